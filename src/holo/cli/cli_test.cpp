@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include "holo/io/npy.h"
 #include "holo/io/png.h"
 #include "holo/io/test_support.h"
+#include "holo/util/json.h"
 
 namespace holo {
 namespace {
@@ -93,10 +95,16 @@ TEST(Cli, FieldOfOnePointIsCentredOnItsPixel) {
     ComplexPlane wrp = ReadNpyComplexPlane(dir.File("wrp.npy"));
     ASSERT_EQ(wrp.width, 96);
     ASSERT_EQ(wrp.height, 64);
-    // On the WRP the disk has unit amplitude within rho_max = d' tan(theta_max) = 12.9 px of
-    // the point and nothing beyond; the phase at the centre is k d' (mod 2 pi).
-    EXPECT_NEAR(std::abs(wrp(60, 20)), 1.0, 1e-5);
-    EXPECT_NEAR(std::abs(wrp(60 + 12, 20)), 1.0, 1e-5);
+    // On the WRP the disk has one amplitude within rho_max = d' tan(theta_max) = 12.9 px of
+    // the point and nothing beyond: 1 / sqrt(N) over its N pixels under the default
+    // hologram.amplitude = "energy" (the point's energy, 1, spread over the disk); the phase at
+    // the centre is k d' (mod 2 pi).
+    int covered = 0;
+    for (const Complex& v : wrp.data) covered += std::abs(v) > 0.0f;
+    ASSERT_GT(covered, 500);  // pi 12.9^2 = 523
+    const double perPixel = 1.0 / std::sqrt(double(covered));
+    EXPECT_NEAR(std::abs(wrp(60, 20)), perPixel, 1e-5 * perPixel);
+    EXPECT_NEAR(std::abs(wrp(60 + 12, 20)), perPixel, 1e-5 * perPixel);
     EXPECT_EQ(std::abs(wrp(60 + 14, 20)), 0.0f);
     EXPECT_EQ(std::abs(wrp(60, 20 + 14)), 0.0f);
     double k = 2 * M_PI / 520e-9;
@@ -127,8 +135,19 @@ TEST(Cli, RenderWritesTheContractFilesAndReconstructs) {
     CommandRun run = Holo("render " + kSmall + " --input builtin --frames 2 --out " + out);
     ASSERT_EQ(run.status, 0) << run.out;
     for (const char* name : {"phase_r_000.png", "phase_g_000.png", "phase_b_000.png", "phase_rgb_000.png",
-                             "phase_r_001.png", "phase_rgb_001.png", "timings.json", "holo.toml"})
+                             "phase_r_001.png", "phase_rgb_001.png", "timings.json", "holo.toml",
+                             "channel_power.json"})
         EXPECT_TRUE(fs::exists(fs::path(out) / name)) << name;
+    // channel_power.json: the colour balance per frame, the brightest channel of the run at 1.
+    std::string power = holo::testing::ReadText((fs::path(out) / "channel_power.json").string());
+    for (const char* key : {"\"format\": \"holo channel power\"", "\"power\"", "\"wrp_energy\""})
+        EXPECT_NE(power.find(key), std::string::npos) << key;
+    double brightest = 0.0;
+    const Json powerDoc = Json::Parse(power, "channel_power.json");
+    ASSERT_NE(powerDoc.Find("power"), nullptr);
+    for (const Json& frame : powerDoc.Find("power")->Items())
+        for (const Json& v : frame.Items()) brightest = std::max(brightest, v.AsDouble());
+    EXPECT_EQ(brightest, 1.0);
     Image grey = ReadPng((fs::path(out) / "phase_g_000.png").string());
     EXPECT_EQ(grey.width, 96);
     EXPECT_EQ(grey.height, 64);
@@ -153,6 +172,15 @@ TEST(Cli, RenderWritesTheContractFilesAndReconstructs) {
     Image image = ReadPng(dir.File("rec_z1.500mm.png"));
     EXPECT_EQ(image.channels, 3);
     EXPECT_EQ(image.width, 96);
+
+    // Without its channel powers a set reconstructs only with equal powers, asked for by name.
+    fs::remove(fs::path(out) / "channel_power.json");
+    ExpectBadInput("reconstruct " + out + " --focus 1.5mm --out " + dir.File("rec2.png"), "channel_power.json");
+    EXPECT_FALSE(fs::exists(dir.File("rec2.png")));
+    run = Holo("reconstruct " + out + " --focus 1.5mm --set reconstruct.channel_power=equal --out " +
+               dir.File("rec2.png"));
+    ASSERT_EQ(run.status, 0) << run.out;
+    EXPECT_TRUE(fs::exists(dir.File("rec2.png")));
 }
 
 TEST(Cli, RenderDemoSceneCountsOcclusionAndSavesFields) {

@@ -12,6 +12,7 @@
 #include "holo/io/exr.h"
 #include "holo/io/npy.h"
 #include "holo/io/png.h"
+#include "holo/pipeline/hologram_files.h"
 #include "holo/reconstruct/reconstruct.h"
 #include "holo/util/config.h"
 #include "holo/util/error.h"
@@ -138,6 +139,19 @@ void RunReconstruct(const ReconstructArgs& args) {
                            options.slm.width, options.slm.height);
             frames[c].push_back(DecodePhase(image.data8, image.width, image.height, lut));
         }
+    }
+    // DESIGN.md "Colour and amplitude": each channel at the laser power its set asks for.
+    if (options.reconstruct.channelPower == ChannelPower::Hologram) {
+        const fs::path powerFile = fs::path(args.directory) / "channel_power.json";
+        if (!fs::exists(powerFile))
+            ThrowInput("{}: missing (hologram sets from before holo wrote channel powers need "
+                       "--set reconstruct.channel_power=equal)",
+                       powerFile.string());
+        std::size_t most = 0;
+        for (int c = 0; c < kChannels; ++c) most = std::max(most, frames[c].size());
+        ChannelPowers power = ReadChannelPowers(powerFile.string(), most);
+        for (int c = 0; c < kChannels; ++c) power[c].resize(frames[c].size());
+        reconstruct.power = std::move(power);
     }
     std::vector<RgbPlanes> images = ReconstructFocalStack(frames, options.slm, reconstruct);
     for (size_t k = 0; k < images.size(); ++k) {

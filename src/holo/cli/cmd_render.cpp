@@ -1,7 +1,8 @@
 // `holo render [CONFIG] [--scene FILE] [--points N] [--frames N] [--seed S] [--scatter M]
 //  [--radius-scale R] [--set key=value]... --out DIR [--save-field] [--stats]`
-// writes DIR/phase_{r,g,b}_NNN.png, DIR/phase_rgb_NNN.png, DIR/timings.json, DIR/holo.toml and,
-// with --save-field, DIR/field_{r,g,b}_NNN.npy (DESIGN.md "Command-line contract").
+// writes DIR/phase_{r,g,b}_NNN.png, DIR/phase_rgb_NNN.png, DIR/channel_power.json,
+// DIR/timings.json, DIR/holo.toml and, with --save-field, DIR/field_{r,g,b}_NNN.npy (DESIGN.md
+// "Command-line contract").
 // `--input FILE.ply|builtin` renders a hologram-space point cloud instead of a scene.
 #include <fmt/core.h>
 
@@ -38,6 +39,7 @@ void RunRender(const RenderArgs& args) {
     const int width = options.slm.width, height = options.slm.height;
     Stats all;
     std::vector<Stats> perFrame;
+    std::vector<std::array<double, kChannels>> energy;
     ProgressBar progress("render", options.render.frames);
     for (int f = 0; f < options.render.frames; ++f) {
         FrameResult result = renderer.Render(f, args.saveField);
@@ -46,11 +48,12 @@ void RunRender(const RenderArgs& args) {
             WritePhaseFrame(out, f, result.levels, width, height, args.saveField ? &result.fields : nullptr);
         }
         perFrame.push_back(result.stats);
+        energy.push_back(result.energy);
         all.Merge(result.stats);
         progress.Advance();
     }
     progress.Done();
-    WriteRunFiles(out, TimingsJson(perFrame, options.render.frames), options);
+    WriteRunFiles(out, TimingsJson(perFrame, options.render.frames), options, energy);
     out.Commit();
     if (args.source.common.stats) fmt::print(stderr, "{}", all.Table());
     fmt::print("{}: {} frame(s), {} x {} phase maps per channel\n", args.out, options.render.frames, width, height);

@@ -93,17 +93,31 @@ RunOptions ParseRunOptions(Config& config) {
         BadValue(config.Where("hologram.d_max"), "hologram.d_max", fmt::format("{}", h.dMax), "must not be below hologram.d_min");
     h.radiusScale = config.GetDouble("hologram.radius_scale", h.radiusScale);
     RequirePositive(config, "hologram.radius_scale", h.radiusScale);
+    // A disk edge at r > 1 would carry spatial frequencies beyond the SLM's Nyquist limit
+    // (sin(theta) > lambda / 2p): they alias instead of diffracting.
+    if (h.radiusScale > 1.0)
+        BadValue(config.Where("hologram.radius_scale"), "hologram.radius_scale", fmt::format("{}", h.radiusScale),
+                 "must be in (0, 1]: beyond 1 the disk's edge exceeds the SLM's Nyquist frequency and aliases");
     std::string trig = config.GetString("hologram.trig", "accurate");
     if (trig == "accurate") h.trig = TrigMode::Accurate;
     else if (trig == "fast") h.trig = TrigMode::Fast;
     else BadValue(config.Where("hologram.trig"), "hologram.trig", trig, "expected \"accurate\" or \"fast\"");
     h.inverseR = config.GetBool("hologram.inverse_r", h.inverseR);
+    std::string amplitude = config.GetString("hologram.amplitude", "energy");
+    if (amplitude == "energy") h.amplitude = AmplitudeRule::Energy;
+    else if (amplitude == "paper") h.amplitude = AmplitudeRule::Paper;
+    else BadValue(config.Where("hologram.amplitude"), "hologram.amplitude", amplitude, "expected \"energy\" or \"paper\"");
 
     std::string padding = config.GetString("propagate.padding", "guard");
     if (padding == "guard") o.propagate.padding = Padding::Guard;
     else if (padding == "2x") o.propagate.padding = Padding::Double;
     else BadValue(config.Where("propagate.padding"), "propagate.padding", padding, "expected \"guard\" or \"2x\"");
     o.propagate.cacheDir = config.GetString("propagate.cache_dir", "");
+    std::string channelPower = config.GetString("reconstruct.channel_power", "hologram");
+    if (channelPower == "hologram") o.reconstruct.channelPower = ChannelPower::Hologram;
+    else if (channelPower == "equal") o.reconstruct.channelPower = ChannelPower::Equal;
+    else BadValue(config.Where("reconstruct.channel_power"), "reconstruct.channel_power", channelPower,
+                  "expected \"hologram\" or \"equal\"");
 
     auto luts = config.GetStrings("encode.lut", {"", "", ""});
     if (luts.size() != kChannels)
@@ -238,9 +252,12 @@ std::string ToToml(const RunOptions& o) {
     t += fmt::format("wrp_distance = {:.17g}\nd_min = {:.17g}\nd_max = {:.17g}\nradius_scale = {:.17g}\n", h.wrpDistance,
                      h.dMin, h.dMax, h.radiusScale);
     t += fmt::format("trig = \"{}\"\ninverse_r = {}\n", h.trig == TrigMode::Fast ? "fast" : "accurate", h.inverseR);
+    t += fmt::format("amplitude = \"{}\"\n", h.amplitude == AmplitudeRule::Paper ? "paper" : "energy");
     t += "\n[propagate]\n";
     t += fmt::format("padding = \"{}\"\n", o.propagate.padding == Padding::Double ? "2x" : "guard");
     if (!o.propagate.cacheDir.empty()) t += fmt::format("cache_dir = {}\n", TomlQuote(o.propagate.cacheDir));
+    t += "\n[reconstruct]\n";
+    t += fmt::format("channel_power = \"{}\"\n", o.reconstruct.channelPower == ChannelPower::Equal ? "equal" : "hologram");
     t += "\n[encode]\n";
     t += fmt::format("lut = [{}, {}, {}]\ndouble_phase = {}\n", TomlQuote(o.encode.lutFiles[0]),
                      TomlQuote(o.encode.lutFiles[1]), TomlQuote(o.encode.lutFiles[2]), o.encode.doublePhase);

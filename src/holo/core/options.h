@@ -19,6 +19,12 @@ enum class Padding { Guard, Double };  // propagate.padding = "guard" | "2x"
 enum class ScatterMethod { Raycast, Gbuffer, Viewports, Surface };  // render.scatter
 enum class PointPhase { Random, Zero };                             // render.point_phase
 enum class ChannelSelect { Importance, Even };                      // render.channel_select
+// hologram.amplitude (DESIGN.md "Colour and amplitude"): a point's energy on the WRP fixed by
+// its radiance whatever its disk's size, or the paper's constant amplitude on every pixel.
+enum class AmplitudeRule { Energy, Paper };
+// reconstruct.channel_power: each channel's reconstruction times the laser power its hologram
+// set asks for (channel_power.json), or every channel at full power.
+enum class ChannelPower { Hologram, Equal };
 
 struct HologramOptions {
     double wrpDistance = 0.01;  // z_w, metres from the SLM
@@ -27,6 +33,7 @@ struct HologramOptions {
     double radiusScale = 1.0;   // r of Eq. 5
     TrigMode trig = TrigMode::Accurate;
     bool inverseR = false;      // multiply each point's wave by 1/R
+    AmplitudeRule amplitude = AmplitudeRule::Energy;
 };
 
 struct PropagateOptions {
@@ -87,6 +94,10 @@ struct RenderOptions {
     double gbufferScale = 0.25;  // gbuffer / viewports resolution as a fraction of the SLM's
 };
 
+struct ReconstructKeys {
+    ChannelPower channelPower = ChannelPower::Hologram;
+};
+
 struct RunOptions {
     SlmSpec slm;
     HologramOptions hologram;
@@ -94,6 +105,7 @@ struct RunOptions {
     EncodeOptions encode;
     RenderOptions render;
     SceneOptions scene;
+    ReconstructKeys reconstruct;
 };
 
 // Reads every known key from `config` (marking it read) and validates values; throws

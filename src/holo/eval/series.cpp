@@ -35,6 +35,7 @@ SeriesTiming RunSeries(const RunOptions& options, const std::vector<EvalView>& v
 
     std::map<std::string, std::vector<double>> stageMs;
     std::vector<double> reconstructMs, points, fragments;
+    double energyReference = 0.0;
     for (int f = 0; f < options.render.frames; ++f) {
         FrameResult frame = renderer.Render(f, false);
         for (auto& [stage, ms] : frame.stats.milliseconds) stageMs[stage].push_back(ms);
@@ -42,7 +43,14 @@ SeriesTiming RunSeries(const RunOptions& options, const std::vector<EvalView>& v
         fragments.push_back(double(frame.stats.counters["fragments"]));
 
         auto start = std::chrono::steady_clock::now();
+        // DESIGN.md "Colour and amplitude": each channel at its frame's laser power, relative
+        // to the brightest channel of the first frame (any fixed unit does: scores are scaled).
+        if (!(energyReference > 0.0)) energyReference = *std::max_element(frame.energy.begin(), frame.energy.end());
         for (int c = 0; c < kChannels; ++c) {
+            const double power = options.reconstruct.channelPower == ChannelPower::Equal ? 1.0
+                                 : energyReference > 0.0 ? frame.energy[c] / energyReference
+                                                         : 0.0;
+            if (power == 0.0) continue;  // black
             RealPlane phase = DecodePhase(frame.levels[c], width, height, luts[c]);
             for (std::size_t g = 0; g < pupils.size(); ++g) {
                 std::vector<double> focus;
@@ -50,7 +58,8 @@ SeriesTiming RunSeries(const RunOptions& options, const std::vector<EvalView>& v
                 const Pupil* pupil = pupils[g] ? &*pupils[g] : nullptr;
                 std::vector<RealPlane> images =
                     ReconstructChannel(std::span<const RealPlane>(&phase, 1), options.slm.wavelengths[c],
-                                       options.slm.pitch, focus, options.propagate.padding, pupil);
+                                       options.slm.pitch, focus, options.propagate.padding, pupil,
+                                       SharedPropagator(), std::span<const double>(&power, 1));
                 for (std::size_t k = 0; k < focus.size(); ++k) {
                     std::vector<double>& sum = sums[viewsOfPupil[g][k]][c];
                     const RealPlane& image = images[k];

@@ -43,6 +43,7 @@ PointFieldSettings FieldSettings(const RunOptions& options, int channel) {
     settings.radiusScale = options.hologram.radiusScale;
     settings.trig = options.hologram.trig;
     settings.inverseR = options.hologram.inverseR;
+    settings.amplitude = options.hologram.amplitude;
     return settings;
 }
 

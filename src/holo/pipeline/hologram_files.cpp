@@ -4,10 +4,13 @@
 
 #include <fmt/core.h>
 
+#include <cmath>
+
 #include "holo/encode/phase.h"
 #include "holo/io/file.h"
 #include "holo/io/npy.h"
 #include "holo/io/png.h"
+#include "holo/util/error.h"
 #include "holo/util/parallel.h"
 #include "holo/util/timing.h"
 
@@ -72,8 +75,64 @@ Json TimingsJson(const std::vector<Stats>& perFrame, int framesRendered) {
     return timings;
 }
 
-void WriteRunFiles(StagedDirectory& out, const Json& timings, const RunOptions& options) {
+Json ChannelPowerJson(const std::vector<std::array<double, kChannels>>& energy) {
+    const ChannelPowers power = PowersFromEnergies(energy);
+    Json doc = Json::MakeObject();
+    doc["format"] = "holo channel power";
+    doc["version"] = 1;
+    doc["description"] =
+        "laser power per frame and channel (r, g, b), relative to the brightest channel of the run; "
+        "wrp_energy is the energy each channel's recording plane received";
+    Json powers = Json::MakeArray(), energies = Json::MakeArray();
+    for (std::size_t f = 0; f < energy.size(); ++f) {
+        Json p = Json::MakeArray(), e = Json::MakeArray();
+        for (int c = 0; c < kChannels; ++c) p.Push(power[c][f]), e.Push(energy[f][c]);
+        powers.Push(p);
+        energies.Push(e);
+    }
+    doc["power"] = powers;
+    doc["wrp_energy"] = energies;
+    return doc;
+}
+
+ChannelPowers ReadChannelPowers(const std::string& path, std::size_t frames, bool all) {
+    const std::vector<uint8_t> bytes = ReadFileBytes(path, std::size_t(1) << 26);
+    const Json doc = Json::Parse(std::string(bytes.begin(), bytes.end()), path);
+    const Json* format = doc.Find("format");
+    if (!format || !format->IsString() || format->AsString() != "holo channel power")
+        ThrowInput("{}: not a holo channel power file (no \"format\": \"holo channel power\")", path);
+    const Json* power = doc.Find("power");
+    if (!power || !power->IsArray()) ThrowInput("{}: \"power\" must be an array of [r, g, b] per frame", path);
+    const Json::Array& rows = power->Items();
+    if (all) frames = rows.size();
+    if (rows.size() < frames) ThrowInput("{}: {} frame(s) of channel power, the phase maps have {}", path, rows.size(), frames);
+    ChannelPowers out;
+    for (std::size_t f = 0; f < frames; ++f) {
+        if (!rows[f].IsArray() || rows[f].Items().size() != std::size_t(kChannels))
+            ThrowInput("{}: power[{}] must be [r, g, b]", path, f);
+        for (int c = 0; c < kChannels; ++c) {
+            const Json& v = rows[f].Items()[std::size_t(c)];
+            const double p = v.IsNumber() ? v.AsDouble() : -1.0;
+            if (!(p >= 0.0) || !std::isfinite(p))
+                ThrowInput("{}: power[{}][{}] must be a number, zero or positive", path, f, c);
+            out[c].push_back(p);
+        }
+    }
+    return out;
+}
+
+std::string FormatChannelPowers(const ChannelPowers& power) {
+    std::string text = "laser power r g b per frame (relative to the brightest):";
+    for (std::size_t f = 0; f < power[0].size(); ++f)
+        text += fmt::format("{} {}: {:.3f} {:.3f} {:.3f}", f ? ";" : "", f, power[0][f], power[1][f], power[2][f]);
+    return text;
+}
+
+void WriteRunFiles(StagedDirectory& out, const Json& timings, const RunOptions& options,
+                   const std::vector<std::array<double, kChannels>>& energy) {
     WriteFileAtomically(out.File("timings.json"), [&](AtomicFile& file) { file.Write(timings.Dump() + "\n"); });
+    WriteFileAtomically(out.File("channel_power.json"),
+                        [&](AtomicFile& file) { file.Write(ChannelPowerJson(energy).Dump() + "\n"); });
     WriteFileAtomically(out.File("holo.toml"), [&](AtomicFile& file) { file.Write(ToToml(options)); });
 }
 

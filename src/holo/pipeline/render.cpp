@@ -3,6 +3,8 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
+#include <algorithm>
+#include <complex>
 #include <memory>
 
 #include "holo/encode/double_phase.h"
@@ -70,6 +72,7 @@ FrameResult FrameRenderer::RenderImpl(int frame, bool keepFields, bool accumulat
         }
         ++accumulated_;
     }
+    for (int c = 0; c < kChannels; ++c) result.energy[c] = PlaneEnergy(wrps_[c]);
     // The SLM fields are cut out of the propagated WRPs only when they are kept or the
     // double-phase coder needs them; the phase coder reads the SLM window in place.
     const bool cutFields = keepFields || options_.encode.doublePhase;
@@ -98,6 +101,23 @@ FrameResult FrameRenderer::RenderImpl(int frame, bool keepFields, bool accumulat
     stats.Count("fragments", int64_t(kernel.fragments));
     total.Stop();
     return result;
+}
+
+double PlaneEnergy(const ComplexPlane& plane) {
+    constexpr std::size_t kBlock = std::size_t(1) << 16;
+    const std::size_t blocks = (plane.size() + kBlock - 1) / kBlock;
+    std::vector<double> partial(blocks, 0.0);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks), [&](const auto& r) {
+        for (std::size_t b = r.begin(); b < r.end(); ++b) {
+            const std::size_t end = std::min(plane.size(), (b + 1) * kBlock);
+            double sum = 0.0;
+            for (std::size_t i = b * kBlock; i < end; ++i) sum += double(std::norm(plane.data[i]));
+            partial[b] = sum;
+        }
+    });
+    double total = 0.0;
+    for (double v : partial) total += v;
+    return total;
 }
 
 PointSource FixedPoints(HologramPoints points) {

@@ -30,8 +30,17 @@ using PointSource = std::function<SplatInput(int frame, Stats& stats)>;
 struct FrameResult {
     std::array<std::vector<uint8_t>, kChannels> levels;  // W x H phase levels per channel
     std::array<ComplexPlane, kChannels> fields;          // SLM fields when kept
+    // The energy each channel's WRP received, sum |U|^2 over the grid (DESIGN.md "Colour and
+    // amplitude"): the colour balance that travels beside the phase-only maps. Units are the
+    // run's own (one point of unit amplitude puts 1 on the plane under hologram.amplitude =
+    // "energy"); only ratios matter (ChannelPowers).
+    std::array<double, kChannels> energy{};
     Stats stats;
 };
+
+// Sum of |U|^2 over a plane, in double, the same bytes for any thread count (fixed blocks
+// summed in order).
+double PlaneEnergy(const ComplexPlane& plane);
 
 class FrameRenderer {
   public:

@@ -41,7 +41,9 @@ PointSource MakePointSource(const RunOptions& options, const std::string& input)
         settings.seed = o.render.seed;
         settings.frame = uint64_t(f);
         settings.bias = pipeline->GetLighting().shadowBias;
-        OcclusionStats occlusion = ComputeSegmentMasks(pipeline->Tracer(), frame->camera, frame->scene, settings, *masks);
+        settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
+        OcclusionStats occlusion = ComputeSegmentMasks(pipeline->Tracer(), frame->camera, frame->scene,
+                                                       frame->hologram.channel.data(), settings, *masks);
         stats.Count("occlusion_rays", int64_t(occlusion.rays));
         stats.Count("segments_culled", int64_t(occlusion.segmentsCulled));
         const bool weighted = o.render.visibilityWeight && (o.render.scatterMethod == ScatterMethod::Raycast ||

@@ -32,14 +32,14 @@ void FillSlmField(const RealPlane& phase, ComplexPlane& grid, int x0, int y0) {
     });
 }
 
-// accumulated += |U|^2 over the window at (x0, y0).
-void AccumulateIntensity(const ComplexPlane& field, int x0, int y0, RealPlane& accumulated) {
+// accumulated += weight |U|^2 over the window at (x0, y0).
+void AccumulateIntensity(const ComplexPlane& field, int x0, int y0, float weight, RealPlane& accumulated) {
     tbb::parallel_for(tbb::blocked_range<int>(0, accumulated.height, 16),
                       [&](const tbb::blocked_range<int>& rows) {
                           for (int j = rows.begin(); j != rows.end(); ++j) {
                               const Complex* u = &field.data[std::size_t(j + y0) * field.width + x0];
                               float* out = &accumulated.data[std::size_t(j) * accumulated.width];
-                              for (int i = 0; i < accumulated.width; ++i) out[i] += std::norm(u[i]);
+                              for (int i = 0; i < accumulated.width; ++i) out[i] += weight * std::norm(u[i]);
                           }
                       });
 }
@@ -54,9 +54,13 @@ void CheckFocus(std::span<const double> focus) {
 
 std::vector<RealPlane> ReconstructChannel(std::span<const RealPlane> frames, double wavelength, double pitch,
                                           std::span<const double> focus, Padding padding, const Pupil* pupil,
-                                          AsmPropagator& propagator) {
+                                          AsmPropagator& propagator, std::span<const double> power) {
     CheckFocus(focus);
     if (frames.empty()) return std::vector<RealPlane>(focus.size());
+    if (!power.empty() && power.size() != frames.size())
+        ThrowInput("reconstruct: {} channel powers for {} frames", power.size(), frames.size());
+    for (double p : power)
+        if (!(p >= 0.0) || !std::isfinite(p)) ThrowInput("reconstruct: channel power {} must be zero or positive", p);
     int width = frames[0].width, height = frames[0].height;
     for (std::size_t f = 0; f < frames.size(); ++f)
         if (frames[f].width != width || frames[f].height != height ||
@@ -74,13 +78,15 @@ std::vector<RealPlane> ReconstructChannel(std::span<const RealPlane> frames, dou
     ComplexPlane spectrum(layout.gridWidth, layout.gridHeight);
     ComplexPlane field;  // one focus distance propagates in place, in `spectrum`
     if (focus.size() > 1) field = ComplexPlane(layout.gridWidth, layout.gridHeight);
-    for (const RealPlane& phase : frames) {
-        FillSlmField(phase, spectrum, layout.inX, layout.inY);
+    for (std::size_t f = 0; f < frames.size(); ++f) {
+        const float weight = power.empty() ? 1.0f : float(power[f]);
+        if (weight == 0.0f) continue;  // the laser is off: black
+        FillSlmField(frames[f], spectrum, layout.inX, layout.inY);
         propagator.Forward(spectrum);
         for (std::size_t k = 0; k < focus.size(); ++k) {
             ComplexPlane& out = focus.size() > 1 ? field : spectrum;
             propagator.FromSpectrum(spectrum, out, wavelength, focus[k], pitch, pupil);
-            AccumulateIntensity(out, layout.outX, layout.outY, intensity[k]);
+            AccumulateIntensity(out, layout.outX, layout.outY, weight, intensity[k]);
         }
     }
     // Time multiplexing: the eye sees the frames' mean intensity.
@@ -110,11 +116,21 @@ std::vector<RgbPlanes> ReconstructFocalStack(const ChannelFrames& frames, const 
             planes.assign(options.focus.size(), RealPlane(slm.width, slm.height, 0.0f));
         } else {
             planes = ReconstructChannel(frames[c], slm.wavelengths[c], slm.pitch, options.focus,
-                                        options.padding, pupil, propagator);
+                                        options.padding, pupil, propagator, options.power[c]);
         }
         for (std::size_t k = 0; k < stack.size(); ++k) stack[k].channel[c] = std::move(planes[k]);
     }
     return stack;
+}
+
+ChannelPowers PowersFromEnergies(std::span<const std::array<double, kChannels>> energy) {
+    double brightest = 0.0;
+    for (const auto& e : energy)
+        for (double v : e) brightest = std::max(brightest, v);
+    ChannelPowers power;
+    for (int c = 0; c < kChannels; ++c)
+        for (const auto& e : energy) power[c].push_back(brightest > 0.0 ? e[c] / brightest : 0.0);
+    return power;
 }
 
 RgbPlanes Reconstruct(const ChannelFrames& frames, const SlmSpec& slm, double focus, Padding padding,

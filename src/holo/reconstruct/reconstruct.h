@@ -27,18 +27,31 @@ struct RgbPlanes {
 // frames[c][f] is channel c, frame f. A channel with no frames reconstructs to zero.
 using ChannelFrames = std::array<std::vector<RealPlane>, kChannels>;
 
+// The power each channel's laser shows each frame with (DESIGN.md "Colour and amplitude"):
+// power[c][f], relative to the brightest channel of the run. An empty vector for a channel
+// means 1 for every frame (equal powers, the phase maps alone).
+using ChannelPowers = std::array<std::vector<double>, kChannels>;
+
 struct ReconstructOptions {
     std::vector<double> focus;  // focus distances z, metres from the SLM (the SLM field propagated by +z)
     Padding padding = Padding::Guard;
     std::optional<Pupil> pupil;  // eye position and aperture in the Fourier plane
+    ChannelPowers power;         // per channel and frame; empty: equal
 };
 
 // One channel at several focus distances: the SLM field of each frame is transformed once and
 // propagated to every z with one multiply and one inverse transform each. Returns one intensity
-// plane (frame average) per focus distance, of the frames' size.
+// plane (frame average) per focus distance, of the frames' size. `power` (empty, or one per
+// frame) scales each frame's intensity: the laser power it is shown with; a frame of power 0
+// is black and costs nothing.
 std::vector<RealPlane> ReconstructChannel(std::span<const RealPlane> frames, double wavelength, double pitch,
                                           std::span<const double> focus, Padding padding, const Pupil* pupil,
-                                          AsmPropagator& propagator = SharedPropagator());
+                                          AsmPropagator& propagator = SharedPropagator(),
+                                          std::span<const double> power = {});
+
+// Powers from per-frame WRP energies energy[f][c]: each divided by the largest over all
+// frames and channels (0 when every channel is empty).
+ChannelPowers PowersFromEnergies(std::span<const std::array<double, kChannels>> energy);
 
 // All three channels, each with its wavelength from `slm`, at every focus distance of
 // `options`: result[k] is the image at options.focus[k]. Throws InputError for a phase map of

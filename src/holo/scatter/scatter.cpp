@@ -24,7 +24,8 @@ void Compact(ScenePoints& points, const std::vector<uint8_t>& keep) {
         values.resize(kept);
     };
     for (int k = 0; k < 3; ++k) {
-        compact(points.position[k]), compact(points.normal[k]), compact(points.albedo[k]);
+        compact(points.position[k]), compact(points.normal[k]), compact(points.geometricNormal[k]);
+        compact(points.albedo[k]);
         compact(points.radiance[k]);
     }
     compact(points.ndcX), compact(points.ndcY), compact(points.lensX), compact(points.lensY);
@@ -40,6 +41,7 @@ void StoreSurface(const SurfaceSample& s, Vec3 view, const Camera& camera, Scene
     for (int k = 0; k < 3; ++k) {
         points.position[k][i] = float(s.position[k]);
         points.normal[k][i] = float(normal[k]);
+        points.geometricNormal[k][i] = float(facing[k]);
         points.albedo[k][i] = s.albedo[k];
         points.radiance[k][i] = 0.0f;
     }
@@ -47,6 +49,39 @@ void StoreSurface(const SurfaceSample& s, Vec3 view, const Camera& camera, Scene
 }
 
 }  // namespace
+
+ViewportLens ViewportLensPosition(int view, int views, double lensRadius) {
+    // Antipodal pairs on a sunflower: pair q's two views sit at opposite angles q times the
+    // golden angle and (+ pi), at the radius that halves the area of the annulus the pair
+    // stands for, so every view represents 1 / N of the circle of confusion and the views'
+    // centroid is the projection centre (no parallax bias). An odd count puts one view at the
+    // centre, standing for the innermost 1 / N.
+    constexpr double kGoldenAngle = 2.39996322972865332;  // pi (3 - sqrt 5)
+    const bool centre = views % 2 == 1;
+    if (centre && view == 0) return {0.0, 0.0};
+    const int k = centre ? view - 1 : view;
+    const int pair = k / 2;
+    const double areaMid = centre ? 2.0 + 2.0 * pair : 1.0 + 2.0 * pair;  // in units of 1 / N
+    const double radius = lensRadius * std::sqrt(areaMid / views);
+    const double angle = pair * kGoldenAngle + (k % 2 ? kPi : 0.0);
+    return {radius * std::cos(angle), radius * std::sin(angle)};
+}
+
+double SurfaceSampleWeight(const Camera& camera, Vec3 position, Vec3 normal, double totalArea) {
+    // Area-uniform samples have image-plane density (1 / A) d^2 cos(alpha) / cos(theta), d the
+    // view depth, theta the angle between the surface normal and the view ray, alpha the ray's
+    // angle to the optical axis: the solid angle dA cos(theta) / r^2 (r = d / cos(alpha)) covers
+    // dA_image = dA cos(theta) / (d^2 cos(alpha)) of the image plane at unit distance. The
+    // weight is the uniform image density 1 / A_image over it.
+    const Vec3 ray = position - camera.position;
+    const double distance = Length(ray);
+    const double depth = Dot(ray, camera.forward);
+    if (!(distance > 0.0) || !(depth > 0.0)) return 0.0;
+    const double cosTheta = std::abs(Dot(normal, ray)) / (Length(normal) * distance);
+    const double cosAlpha = depth / distance;
+    const double imageArea = 4.0 * camera.TanHalfFovX() * camera.tanHalfFovY;
+    return totalArea * cosTheta / (imageArea * depth * depth * cosAlpha);
+}
 
 void StoreHit(const Scene& scene, const Camera& camera, const Ray& ray, const Hit& hit, ScenePoints& points,
               std::size_t i) {
@@ -161,7 +196,8 @@ void Scatterer::RenderView(double lensX, double lensY, ScenePoints& out, std::si
                 StoreHit(scene_, camera, ray, h, out, q);
             else
                 for (int k = 0; k < 3; ++k)
-                    out.position[k][q] = out.normal[k][q] = out.albedo[k][q] = out.radiance[k][q] = 0.0f;
+                    out.position[k][q] = out.normal[k][q] = out.geometricNormal[k][q] = out.albedo[k][q] =
+                        out.radiance[k][q] = 0.0f;
         });
     stats.rays += pixels;
 }
@@ -199,12 +235,10 @@ void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats
     views.resize(total);
     std::vector<uint8_t>& hit = viewHits_;
     hit.resize(total);
-    for (int b = 0; b < grid; ++b)
-        for (int a = 0; a < grid; ++a) {
-            double lensX = ((a + 0.5) * 2.0 / grid - 1.0) * camera_.lensRadius;
-            double lensY = ((b + 0.5) * 2.0 / grid - 1.0) * camera_.lensRadius;
-            RenderView(lensX, lensY, views, (std::size_t(b) * grid + a) * pixels, hit, stats);
-        }
+    for (int view = 0; view < grid * grid; ++view) {
+        const ViewportLens lens = ViewportLensPosition(view, grid * grid, camera_.lensRadius);
+        RenderView(lens.x, lens.y, views, std::size_t(view) * pixels, hit, stats);
+    }
     // Dense shading of every view pixel (misses have zero albedo, hence zero radiance).
     stats.shadowRays += Shade(tracer_, lighting_, views).shadowRays;
     // CDF over luminance, then one binary search per sample.
@@ -260,7 +294,7 @@ void Scatterer::Surface(int64_t count, ScatterStats& stats, ScenePoints& points)
             StoreSurface(s, s.position - camera.position, camera, points, i);
             points.ndcX[i] = float(view.ndcX), points.ndcY[i] = float(view.ndcY);
             points.lensX[i] = points.lensY[i] = 0.0f;
-            points.weight[i] = 1.0f;
+            points.weight[i] = float(SurfaceSampleWeight(camera, s.position, s.geometricNormal, totalArea));
         }
     });
     Compact(points, keep);

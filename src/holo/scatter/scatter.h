@@ -5,12 +5,15 @@
 //               image position (uniform, stratified or foveated); the first hit is a point.
 //  gbuffer      one pinhole view rendered densely at gbuffer_scale x the SLM's resolution,
 //               sub-sampled: n_p pixels drawn uniformly (the paper's naive baseline).
-//  viewports:K  K x K pinhole views whose projection centres sit at the cell centres of a
-//               K x K grid over the square [-r_c, r_c]^2 of the camera plane, each looking
-//               through the same image window; all pixels shaded; n_p samples drawn from
-//               the CDF over luminance by binary search (Fricke et al. 2024).
+//  viewports:K  K x K pinhole views whose projection centres sit inside the circle of
+//               confusion, each standing for an equal part of its area (antipodal pairs on a
+//               sunflower, centroid at the centre: a square K x K grid would put its corner
+//               views outside the aperture for K >= 4), each looking through the same image window; all pixels shaded; n_p
+//               samples drawn from the CDF over luminance by binary search (Fricke et al. 2024).
 //  surface      static samples on the triangles in proportion to area, visibility ignored
-//               (Fricke et al. 2024's mesh-based method); the same points every frame.
+//               (Fricke et al. 2024's mesh-based method); the same points every frame,
+//               weighted to the image-space density of uniform image samples
+//               (SurfaceSampleWeight), so far and grazing surfaces are not brighter.
 // Rays that miss the scene give no point, so a frame can hold fewer than n_p points.
 #pragma once
 
@@ -32,6 +35,19 @@ namespace holo {
 // shading stage fills it). Shared by every scatterer and the evaluation's pinhole reference.
 void StoreHit(const Scene& scene, const Camera& camera, const Ray& ray, const Hit& hit, ScenePoints& points,
               std::size_t i);
+
+// Projection centre of view `view` of `views` for viewports:K (offsets along the camera's
+// right and up, scene units, image plane at unit distance): inside the circle of confusion of
+// radius `lensRadius`, equal areas per view, in antipodal pairs (an odd count adds the centre).
+struct ViewportLens {
+    double x, y;
+};
+ViewportLens ViewportLensPosition(int view, int views, double lensRadius);
+
+// The Monte Carlo weight of an area-uniform surface sample at `position` with face normal
+// `normal` on a scene of total area `totalArea`: uniform image density over its image density,
+// A cos(theta) / (A_image d^2 cos(alpha)). 0 behind the camera.
+double SurfaceSampleWeight(const Camera& camera, Vec3 position, Vec3 normal, double totalArea);
 
 struct ScatterStats {
     uint64_t rays = 0;        // primary rays cast

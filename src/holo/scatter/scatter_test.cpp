@@ -245,9 +245,73 @@ TEST(ScatterViewports, SamplesByLuminanceWithCompensatingWeights) {
     }
     EXPECT_NEAR(meanWeight / points.size(), 1.0, 0.03);
     RecordProperty("mean_weight", std::to_string(meanWeight / points.size()));
-    // The lens offsets are the four grid centres (+-r_c / 2, +-r_c / 2).
-    for (std::size_t i = 0; i < points.size(); ++i)
-        ASSERT_NEAR(std::abs(points.lensX[i]), viewports.camera.lensRadius / 2, 1e-6);
+    // The lens offsets are the four views' projection centres.
+    for (std::size_t i = 0; i < points.size(); ++i) {
+        bool found = false;
+        for (int v = 0; v < 4; ++v) {
+            ViewportLens lens = ViewportLensPosition(v, 4, viewports.camera.lensRadius);
+            found |= std::abs(points.lensX[i] - lens.x) < 1e-6 && std::abs(points.lensY[i] - lens.y) < 1e-6;
+        }
+        ASSERT_TRUE(found) << i;
+    }
+}
+
+// DESIGN.md "Scattering": the multi-viewport views sample the circle of confusion. Every view
+// lies inside it for every K (the square grid of old put the corner views of K >= 4 outside:
+// K = 4's corners at 1.06 r_c); they come in antipodal pairs, so their centroid is the
+// projection centre (within 1e-12 r_c; a plain sunflower's was off by 0.16 r_c at K = 2); and
+// each stands for an equal area: the mean of radius^2 is that of the uniform disk, r_c^2 / 2
+// (less 1 / (2 N^2) for odd N, whose centre view stands for the innermost 1 / N).
+TEST(ScatterViewports, ViewsFillTheCircleOfConfusionEvenly) {
+    const double rc = 0.0711;
+    EXPECT_EQ(ViewportLensPosition(0, 1, rc).x, 0.0);
+    EXPECT_EQ(ViewportLensPosition(0, 1, rc).y, 0.0);
+    for (int k = 2; k <= 16; ++k) {
+        const int n = k * k;
+        double cx = 0.0, cy = 0.0, meanRadius2 = 0.0;
+        for (int v = 0; v < n; ++v) {
+            ViewportLens lens = ViewportLensPosition(v, n, rc);
+            const double radius2 = (lens.x * lens.x + lens.y * lens.y) / (rc * rc);
+            ASSERT_LT(radius2, 1.0) << "K " << k << " view " << v;
+            cx += lens.x / n, cy += lens.y / n, meanRadius2 += radius2 / n;
+        }
+        EXPECT_LT(std::hypot(cx, cy), 1e-12 * rc) << "K " << k;
+        EXPECT_NEAR(meanRadius2, 0.5 - (n % 2 ? 0.5 / (double(n) * n) : 0.0), 1e-12) << "K " << k;
+    }
+}
+
+// The surface baseline's weights make it unbiased in image space: E[w 1(in image)] is the
+// fraction of the image the surfaces cover, whatever their distance or slant. A facing wall
+// and a floor slanted at 60 degrees, each covering the whole image: the mean of w over the
+// samples that land in the image is 1 (measured 1.000 and 0.998; 4% tolerance, the
+// slanted floor's weights vary by 30x). Unweighted, far and grazing parts got more samples
+// per image area and came out brighter.
+TEST(ScatterSurface, WeightsGiveUniformImageDensity) {
+    for (double slant : {0.0, 60.0}) {
+        Scene scene;
+        scene.source = "wall";
+        uint32_t m = scene.AddMaterial({"grey", {0.5f, 0.5f, 0.5f}, -1});
+        // A 40 x 40 quad through (0, 0, -5), tilted about the x axis by `slant` degrees.
+        const double a = slant * kPi / 180.0, h = 20.0;
+        auto corner = [&](double x, double y) {
+            return std::array<float, 3>{float(x), float(y * std::cos(a)), float(-5.0 - y * std::sin(a))};
+        };
+        std::vector<float> vertices;
+        for (auto [x, y] : {std::pair{-h, -h}, std::pair{h, -h}, std::pair{h, h}, std::pair{-h, h}}) {
+            auto c = corner(x, y);
+            vertices.insert(vertices.end(), c.begin(), c.end());
+        }
+        scene.AddMesh(vertices, {0, 1, 2, 0, 2, 3}, m);
+        scene.camera = SceneCamera{{0, 0, 0}, {0, 0, -1}, {0, 1, 0}, 30.0};
+        Fixture surface(std::move(scene), "surface");
+        const int n = 400000;
+        ScenePoints points = surface.Scatter(n, 0);
+        double sum = 0.0;
+        for (std::size_t i = 0; i < points.size(); ++i)
+            if (std::abs(points.ndcX[i]) <= 1.0f && std::abs(points.ndcY[i]) <= 1.0f) sum += points.weight[i];
+        EXPECT_NEAR(sum / n, 1.0, 0.04) << "slant " << slant;
+        RecordProperty(fmt::format("image_weight_{}", int(slant)), std::to_string(sum / n));
+    }
 }
 
 TEST(ScatterRaycast, SameSeedSameRaysAndFrameChangesThem) {

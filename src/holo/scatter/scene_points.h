@@ -12,6 +12,9 @@ namespace holo {
 struct ScenePoints {
     std::array<std::vector<float>, 3> position;  // scene space
     std::array<std::vector<float>, 3> normal;    // unit shading normal, on the side the point is seen from
+    // Unit geometric (face) normal on the same side; zero where the maker had none (then the
+    // shading normal stands in). Self-occlusion tests use it: the surface itself is flat.
+    std::array<std::vector<float>, 3> geometricNormal;
     std::array<std::vector<float>, 3> albedo;    // linear RGB
     std::array<std::vector<float>, 3> radiance;  // linear RGB, set by Shade (or by the viewports scatterer)
     std::vector<float> ndcX, ndcY;               // the image position the sample was taken through
@@ -27,7 +30,8 @@ struct ScenePoints {
     bool empty() const { return viewDepth.empty(); }
     void resize(std::size_t n) {
         for (int k = 0; k < 3; ++k)
-            position[k].resize(n), normal[k].resize(n), albedo[k].resize(n), radiance[k].resize(n);
+            position[k].resize(n), normal[k].resize(n), geometricNormal[k].resize(n), albedo[k].resize(n),
+                radiance[k].resize(n);
         ndcX.resize(n), ndcY.resize(n), lensX.resize(n), lensY.resize(n), viewDepth.resize(n),
             weight.resize(n, 1.0f);
     }
@@ -36,6 +40,7 @@ struct ScenePoints {
         for (int k = 0; k < 3; ++k) {
             position[k][to] = source.position[k][from];
             normal[k][to] = source.normal[k][from];
+            geometricNormal[k][to] = source.geometricNormal[k][from];
             albedo[k][to] = source.albedo[k][from];
             radiance[k][to] = source.radiance[k][from];
         }

@@ -1,5 +1,6 @@
 #include "holo/splat/occlusion.h"
 
+#include <algorithm>
 #include <bit>
 
 #include "holo/util/error.h"
@@ -7,8 +8,15 @@
 
 namespace holo {
 
+std::array<double, 3> OcclusionConeRadii(const SlmSpec& slm, double radiusScale) {
+    std::array<double, 3> radii;
+    for (int c = 0; c < kChannels; ++c) radii[c] = radiusScale * slm.TanThetaMax(c);
+    return radii;
+}
+
 OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera, const ScenePoints& points,
-                                   const OcclusionSettings& settings, std::vector<uint16_t>& masks) {
+                                   const uint8_t* channels, const OcclusionSettings& settings,
+                                   std::vector<uint16_t>& masks) {
     const std::size_t n = points.size();
     masks.assign(n, kAllSegments);
     std::vector<uint8_t> occluded(n * kDiskSegments);
@@ -17,15 +25,27 @@ OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera
     // the point's surface gets a zero-length ray (never occluded by the scene) and is marked
     // culled through `selfOccluded`.
     std::vector<uint8_t> selfOccluded(n * kDiskSegments, 0);
+    std::array<double, 3> cone = settings.coneRadius;
+    for (double& c : cone)
+        if (!(c > 0.0)) c = camera.lensRadius;
+    const bool geometric = points.geometricNormal[0].size() == n;
     tracer.OccludedEach(
         n * kDiskSegments,
         [&](std::size_t i, Ray& ray) {
             const std::size_t p = i / kDiskSegments;
             const int segment = int(i % kDiskSegments);
             const uint64_t bits = random.Bits(i, RandomPurpose::Occlusion);
-            const Vec3 target =
-                SegmentApertureLocation(camera, segment, double(UnitFloatHigh(bits)), double(UnitFloatLow(bits)));
-            const float nx = points.normal[0][p], ny = points.normal[1][p], nz = points.normal[2][p];
+            const int channel = channels ? std::min<int>(channels[p], kChannels - 1) : 0;
+            const Vec3 target = SegmentApertureLocation(camera, cone[channel], segment, double(UnitFloatHigh(bits)),
+                                                        double(UnitFloatLow(bits)));
+            // The flat surface hides what lies behind its face: the geometric normal (the
+            // interpolated shading normal can tilt towards aperture parts the face cannot see).
+            float nx = points.normal[0][p], ny = points.normal[1][p], nz = points.normal[2][p];
+            if (geometric) {
+                const float gx = points.geometricNormal[0][p], gy = points.geometricNormal[1][p],
+                            gz = points.geometricNormal[2][p];
+                if (gx != 0.0f || gy != 0.0f || gz != 0.0f) nx = gx, ny = gy, nz = gz;
+            }
             const float px = points.position[0][p], py = points.position[1][p], pz = points.position[2][p];
             const float dx = float(target.x) - px, dy = float(target.y) - py, dz = float(target.z) - pz;
             if (!(dx * nx + dy * ny + dz * nz > 0.0f)) {

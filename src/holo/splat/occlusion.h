@@ -1,19 +1,23 @@
 // Occlusion of disk segments (paper 3.4, DESIGN.md "Occlusion"). Each point's disk on the
 // WRP is split into 16 angular segments. A WRP offset (rho, phi) from the point's centre is
-// light leaving the point towards the part of the camera aperture at polar coordinates
-// (rho / rho_max * r_c, phi) on the circle of confusion. For segment s one occlusion ray
-// goes from the point, in scene space, towards such an aperture location drawn uniformly
-// within the segment's sector of the aperture (the paper's jittered start, so that with
-// enough points the visibility converges); when the ray is blocked, the segment contributes
-// nothing. A segment whose aperture location lies behind the point's own surface is
-// occluded by that surface.
+// light leaving the point at tan(alpha) = rho / d', towards the camera-plane location at polar
+// coordinates (rho / d', phi) (image plane at unit distance), that is
+// ((rho / rho_max) r tan(theta_k), phi): each channel k and radius scale r has its own cone,
+// inside the circle of confusion r_c = tan(theta_max) of the widest channel. For segment s one
+// occlusion ray goes from the point, in scene space, towards such a location drawn uniformly
+// within the segment's sector of the point's own cone (the paper's jittered start, so that
+// with enough points the visibility converges); when the ray is blocked, the segment
+// contributes nothing. A segment whose aperture location lies behind the point's own surface
+// (its geometric normal) is occluded by that surface.
 #pragma once
 
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstdint>
 #include <vector>
 
+#include "holo/core/slm.h"
 #include "holo/scatter/scene_points.h"
 #include "holo/scene/camera.h"
 #include "holo/scene/ray_tracer.h"
@@ -24,6 +28,10 @@ namespace holo {
 struct OcclusionSettings {
     uint64_t seed = 1;
     uint64_t frame = 0;
+    // The cone radius per channel in the camera plane (image plane at unit distance):
+    // r tan(theta_k), the disk edge's direction (DESIGN.md "Occlusion"). Zero: the camera's
+    // circle of confusion r_c for every channel.
+    std::array<double, 3> coneRadius{0.0, 0.0, 0.0};
     float bias = 1e-4f;  // ray origins leave the surface along the normal by this much (scene units)
 };
 
@@ -32,18 +40,24 @@ struct OcclusionStats {
     uint64_t segmentsCulled = 0;  // segments found occluded (by the scene or the point's own surface)
 };
 
-// The aperture location (scene space) of segment `segment` for the jitter (u, v) in [0, 1)^2:
-// radius r_c sqrt(u), angle (segment + v) 2 pi / 16 counter-clockwise from the camera's right
+// The aperture location (scene space) of segment `segment` for the jitter (u, v) in [0, 1)^2
+// within a cone of radius `coneRadius` (camera plane, image plane at unit distance): radius
+// coneRadius sqrt(u), angle (segment + v) 2 pi / 16 counter-clockwise from the camera's right
 // (hologram +x) towards its up (hologram +y).
-inline Vec3 SegmentApertureLocation(const Camera& camera, int segment, double u, double v) {
+inline Vec3 SegmentApertureLocation(const Camera& camera, double coneRadius, int segment, double u, double v) {
     const double angle = (double(segment) + v) * (kTwoPi / kDiskSegments);
-    return LensPointPolar(camera, camera.lensRadius * std::sqrt(u), angle);
+    return LensPointPolar(camera, coneRadius * std::sqrt(u), angle);
 }
 
+// The cone radii r tan(theta_k) of the three channels (OcclusionSettings::coneRadius).
+std::array<double, 3> OcclusionConeRadii(const SlmSpec& slm, double radiusScale);
+
 // Per point (indexed like `points`), the mask of visible segments: bit s set when segment s
-// is visible. `masks` is resized to points.size().
+// is visible. `channels` (indexed alike) picks each point's cone; nullptr: channel 0's.
+// `masks` is resized to points.size().
 OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera, const ScenePoints& points,
-                                   const OcclusionSettings& settings, std::vector<uint16_t>& masks);
+                                   const uint8_t* channels, const OcclusionSettings& settings,
+                                   std::vector<uint16_t>& masks);
 
 // sqrt(16 / v) for a mask with v of the 16 segments visible (v >= 1); 0 for v = 0 (the point
 // shows nowhere). Scatterers that sample the aperture (raycast, viewports:K) find a surface

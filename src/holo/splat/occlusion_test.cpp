@@ -23,12 +23,14 @@ ScenePoints OnePoint(Vec3 position, Vec3 normal) {
     return points;
 }
 
-uint16_t MaskOf(const Scene& scene, const ScenePoints& points, uint64_t frame, OcclusionStats* stats = nullptr) {
+uint16_t MaskOf(const Scene& scene, const ScenePoints& points, uint64_t frame, OcclusionStats* stats = nullptr,
+               const uint8_t* channels = nullptr, std::array<double, 3> cone = {0.0, 0.0, 0.0}) {
     RayTracer tracer(scene);
     std::vector<uint16_t> masks;
     OcclusionSettings settings;
     settings.frame = frame;
-    OcclusionStats s = ComputeSegmentMasks(tracer, TestCamera(), points, settings, masks);
+    settings.coneRadius = cone;
+    OcclusionStats s = ComputeSegmentMasks(tracer, TestCamera(), points, channels, settings, masks);
     if (stats) *stats = s;
     EXPECT_EQ(masks.size(), points.size());
     return masks[0];
@@ -86,11 +88,58 @@ TEST(Occlusion, ApertureLocationsLieOnTheirSegments) {
     for (int s = 0; s < kDiskSegments; ++s)
         for (double u : {0.01, 0.5, 0.99})
             for (double v : {0.01, 0.5, 0.99}) {
-                Vec3 l = SegmentApertureLocation(camera, s, u, v) - camera.position;
+                Vec3 l = SegmentApertureLocation(camera, camera.lensRadius, s, u, v) - camera.position;
                 double x = Dot(l, camera.right), y = Dot(l, camera.up);
                 EXPECT_NEAR(std::sqrt(x * x + y * y), camera.lensRadius * std::sqrt(u), 1e-12);
                 EXPECT_EQ(SegmentOfOffset(x, y), s) << "segment " << s << " u " << u << " v " << v;
             }
+}
+
+TEST(Occlusion, EachChannelAndRadiusScaleTestsItsOwnCone) {
+    // DESIGN.md "Occlusion": the disk edge of channel k at radius scale r leaves the point at
+    // tan(alpha) = r tan(theta_k), so its segments are tested against that cone, not the red
+    // circle of confusion. An opaque half-plane x >= 0.8 L at z = -1 between the camera and a
+    // point at (0, 0, -5) blocks exactly the aperture locations with lx >= L. With
+    // L = 0.055: red's cone at r = 1 (0.0711) reaches past it in segments 0, 1, 14 and 15
+    // (angles within 39 degrees of +x), green's (0.0579) and blue's (0.0501) never do; at
+    // r = 1/4 no cone does (red 0.0178). Before, every channel used the red cone at any r, so
+    // blue and r = 1/4 points lost those segments in about 40% of the frames.
+    const SlmSpec slm;  // holoeye-luna: 4.5 um, 638 / 520 / 450 nm
+    const double edge = 0.055;
+    Scene scene;
+    uint32_t white = scene.AddMaterial({"white", {0.8f, 0.8f, 0.8f}, -1});
+    AddQuad(scene, -2, 2, -2, 2, -5, white);
+    AddQuad(scene, 0.8 * edge, 2, -2, 2, -1, white);
+    const ScenePoints point = OnePoint({0, 0, -5}, {0, 0, 1});
+    for (double r : {1.0, 0.25}) {
+        const std::array<double, 3> cone = OcclusionConeRadii(slm, r);
+        for (uint8_t channel = 0; channel < 3; ++channel) {
+            const bool reaches = cone[channel] > edge;
+            uint16_t everCulled = 0;
+            for (uint64_t frame = 0; frame < 64; ++frame)
+                everCulled |= uint16_t(~MaskOf(scene, point, frame, nullptr, &channel, cone));
+            if (reaches) {
+                EXPECT_NE(everCulled, 0) << "channel " << int(channel) << " r " << r;
+                EXPECT_EQ(everCulled & ~0xC003, 0) << "channel " << int(channel) << " r " << r;
+            } else {
+                EXPECT_EQ(everCulled, 0) << "channel " << int(channel) << " r " << r;
+            }
+        }
+    }
+}
+
+TEST(Occlusion, SelfOcclusionUsesTheGeometricNormal) {
+    // A flat wall facing the camera whose interpolated shading normal tilts to within 0.3
+    // degrees of +x (as at a smoothed silhouette): a ray towards the aperture location
+    // (lx, ly, 0) makes lx + 0.025 with that normal, so the shading normal would put the
+    // aperture's part lx < -0.025 behind the surface; the face itself sees the whole aperture.
+    Scene scene;
+    uint32_t white = scene.AddMaterial({"white", {0.8f, 0.8f, 0.8f}, -1});
+    AddQuad(scene, -2, 2, -2, 2, -5, white);
+    ScenePoints point = OnePoint({0, 0, -5}, {std::sqrt(1.0 - 0.005 * 0.005), 0, 0.005});
+    EXPECT_NE(MaskOf(scene, point, 0), kAllSegments);  // without a geometric normal: culled
+    point.geometricNormal[2][0] = 1.0f;
+    for (uint64_t frame = 0; frame < 8; ++frame) EXPECT_EQ(MaskOf(scene, point, frame), kAllSegments);
 }
 
 // sqrt(16 / v): 1 with every segment visible, 4 with one, 0 with none (the point shows

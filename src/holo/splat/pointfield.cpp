@@ -9,6 +9,8 @@
 #include <span>
 #include <cmath>
 #include <complex>
+#include <tuple>
+#include <utility>
 #include <vector>
 
 #include "holo/core/slm.h"
@@ -97,7 +99,7 @@ void ForEachTile(const PreparedDisk& disk, const PlaneGeometry& grid, const Tile
 DiskOptics MakeDiskOptics(const PointFieldSettings& settings) {
     ValidateSettings(settings);
     return MakeDiskOptics(settings.wavelength, settings.pitch, settings.radiusScale, settings.inverseR,
-                          settings.allowSeries);
+                          settings.allowSeries, settings.amplitude == AmplitudeRule::Energy);
 }
 
 namespace {
@@ -212,6 +214,7 @@ void AddPointFields(const HologramPoints& points, const std::array<PointFieldSet
         optics[c] = MakeDiskOptics(settings[c]);
         ValidateGrid(settings[c], grid, *planes[c]);
         HOLO_CHECK_MSG(settings[c].trig == settings[0].trig && settings[c].inverseR == settings[0].inverseR &&
+                           settings[c].amplitude == settings[0].amplitude &&
                            settings[c].tile.width == settings[0].tile.width &&
                            settings[c].tile.height == settings[0].tile.height,
                        "channels must share trig, inverseR and tile shape");
@@ -253,10 +256,40 @@ void AddPointFieldReference(const HologramPoints& points, int channel, const Poi
     uint64_t fragments = 0, touched = 0;
     for (uint32_t index : selected) {
         const double x = points.x[index], y = points.y[index], depth = points.depth[index];
-        const double a = points.amplitude[index], phi = points.phase[index];
+        const double phi = points.phase[index];
         const uint16_t mask = segmentMasks ? segmentMasks[index] : kAllSegments;
-        const double rhoMax = DiskRadius(settings.radiusScale, depth, tanThetaMax);  // Eq. 5
-        const double base = std::fmod(k * depth + phi, kTwoPi);                      // (k d' + phi) mod 2 pi
+        double rhoMax = DiskRadius(settings.radiusScale, depth, tanThetaMax);  // Eq. 5
+        const double base = std::fmod(k * depth + phi, kTwoPi);                // (k d' + phi) mod 2 pi
+        double a = points.amplitude[index];
+        if (settings.amplitude == AmplitudeRule::Energy) {
+            // DESIGN.md "Colour and amplitude": energy a^2 whatever the disk, by direct count of
+            // the pixel centres within rho_max over the unbounded grid (and of 1/R^2 with 1/R);
+            // none covered: the disk reaches out to the nearest pixel centre.
+            auto cover = [&](double rho) {
+                double count = 0.0, inverseR2 = 0.0;
+                const int ilo = int(std::floor(grid.ColumnOf(x) - rho / p)) - 1,
+                          ihi = int(std::ceil(grid.ColumnOf(x) + rho / p)) + 1;
+                const int jlo = int(std::floor(grid.RowOf(y) - rho / p)) - 1,
+                          jhi = int(std::ceil(grid.RowOf(y) + rho / p)) + 1;
+                for (int j = jlo; j <= jhi; ++j)
+                    for (int i = ilo; i <= ihi; ++i) {
+                        const double dx = grid.PixelX(i) - x, dy = grid.PixelY(j) - y;
+                        const double rho2 = dx * dx + dy * dy;
+                        if (rho2 > rho * rho) continue;
+                        count += 1.0;
+                        inverseR2 += 1.0 / std::max(rho2 + depth * depth, 0.25 * p * p);
+                    }
+                return std::pair{count, inverseR2};
+            };
+            auto [count, inverseR2] = cover(rhoMax);
+            if (count == 0.0) {
+                const double dx = grid.PixelX(std::nearbyint(grid.ColumnOf(x))) - x,
+                             dy = grid.PixelY(std::nearbyint(grid.RowOf(y))) - y;
+                rhoMax = std::sqrt(dx * dx + dy * dy) * (1.0 + 1e-9) + 1e-15;
+                std::tie(count, inverseR2) = cover(rhoMax);
+            }
+            a *= settings.inverseR ? 1.0 / std::sqrt(inverseR2) : 1.0 / std::sqrt(count);
+        }
         int i0, i1, j0, j1;
         if (!PixelRange(grid.ColumnOf(x), rhoMax / p, grid.width, i0, i1)) continue;
         if (!PixelRange(grid.RowOf(y), rhoMax / p, grid.height, j0, j1)) continue;

@@ -29,6 +29,10 @@ struct PointFieldSettings {
     // Multiply by 1/R (R in metres). R is clamped to R >= p/2 so that a point on the WRP
     // (d' ~ 0) stays finite: such a disk covers at most the pixel under it.
     bool inverseR = false;
+    // DESIGN.md "Colour and amplitude". The kernel's default is the paper's constant amplitude
+    // (a on every pixel of the disk); runs take hologram.amplitude (default "energy": the
+    // disk's energy is a^2, a pixel-less disk gives it to the nearest pixel) via FieldSettings.
+    AmplitudeRule amplitude = AmplitudeRule::Paper;
     // Performance knobs, not physics: tile size, and whether the phase series may replace
     // the exact sqrt/divide form where it is within kPhaseSeriesTolerance.
     TileShape tile{};

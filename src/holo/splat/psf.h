@@ -126,10 +126,15 @@ struct DiskOptics {
     double tanThetaMax = 0.0;  // grating equation, sin(theta_max) = lambda / (2 p)
     bool inverseR = false;     // multiply the wave by 1 / R
     bool allowSeries = true;   // false: always the exact form (for benchmarks and tests)
+    // DESIGN.md "Colour and amplitude": true (hologram.amplitude = "energy"), a point of
+    // amplitude a puts energy a^2 on the plane, spread over the pixel centres its disk covers
+    // (DiskPixelAmplitude); false ("paper"), every covered pixel receives a itself.
+    bool energyAmplitude = false;
 };
 
 HOLO_HOST_DEVICE inline DiskOptics MakeDiskOptics(double wavelength, double pitch, double radiusScale,
-                                                  bool inverseR, bool allowSeries = true) {
+                                                  bool inverseR, bool allowSeries = true,
+                                                  bool energyAmplitude = false) {
     DiskOptics o;
     o.wavelength = wavelength;
     o.pitch = pitch;
@@ -138,7 +143,79 @@ HOLO_HOST_DEVICE inline DiskOptics MakeDiskOptics(double wavelength, double pitc
     o.tanThetaMax = sinThetaMax / std::sqrt(1.0 - sinThetaMax * sinThetaMax);
     o.inverseR = inverseR;
     o.allowSeries = allowSeries;
+    o.energyAmplitude = energyAmplitude;
     return o;
+}
+
+struct DiskRow {
+    int begin = 0, end = 0;  // grid columns [begin, end) with rho <= rho_max (end <= begin: none)
+    double dyUp = 0.0;       // hologram-space offset of the row from the centre, pixels (y up)
+};
+
+// Columns of row j inside the disk centred at (column, row): (i - column)^2 + (j - row)^2 <=
+// radiusSquared. The one definition of which pixels a disk covers.
+HOLO_HOST_DEVICE HOLO_ROW_INLINE DiskRow DiskRowOf(double column, double row, double radiusSquared, int j) {
+    DiskRow r;
+    r.dyUp = row - j;
+    const double rest = radiusSquared - r.dyUp * r.dyUp;
+    if (rest < 0.0) return r;
+    const double halfWidth = std::sqrt(rest);
+    r.begin = int(std::ceil(column - halfWidth));
+    r.end = int(std::floor(column + halfWidth)) + 1;
+    return r;
+}
+
+// ---------------------------------------------------------------------------------------
+// Energy of a disk (DESIGN.md "Colour and amplitude").
+
+// What the pixel centres a disk covers add up to: their number, and the sum of 1 / R^2 over
+// them (R in pixels, clamped to R >= 1/2 as the kernel clamps it), on the unbounded grid (the
+// disk's energy does not depend on where the plane's edges cut it).
+struct DiskCoverage {
+    double pixels = 0.0;
+    double inverseR2 = 0.0;
+};
+
+// Rows j with (row - j)^2 <= radiusSquared, and in each the columns of DiskRowAt: the same
+// expressions, so that the count is exactly the set of pixels the kernel writes. The 1 / R^2
+// sum is exact for small disks; above kExactInverseR2Pixels pixels it is the disk's mean,
+// ln(1 + rho_max^2 / d'^2) / rho_max^2 per pixel (R varies by under 0.3% across a disk at
+// r tan(theta_max) <= 0.08, so the mean differs from the lattice sum by far less than float
+// rounding of the amplitude).
+inline constexpr double kExactInverseR2Pixels = 1024.0;
+
+HOLO_HOST_DEVICE inline DiskCoverage CoverDisk(double column, double row, double radiusSquared, double depthPixels,
+                                               bool inverseR) {
+    DiskCoverage cover;
+    if (!(radiusSquared >= 0.0)) return cover;
+    const double radius = std::sqrt(radiusSquared);
+    const double depth2 = depthPixels * depthPixels;
+    const int j0 = int(std::floor(row - radius)) - 1, j1 = int(std::ceil(row + radius)) + 1;
+    for (int j = j0; j <= j1; ++j) {
+        const DiskRow r = DiskRowOf(column, row, radiusSquared, j);
+        if (r.end > r.begin) cover.pixels += double(r.end - r.begin);
+    }
+    if (!inverseR) return cover;
+    if (cover.pixels > kExactInverseR2Pixels && radiusSquared > 0.0) {
+        cover.inverseR2 = cover.pixels * std::log1p(radiusSquared / depth2) / radiusSquared;
+        return cover;
+    }
+    for (int j = j0; j <= j1; ++j) {
+        const DiskRow r = DiskRowOf(column, row, radiusSquared, j);
+        for (int i = r.begin; i < r.end; ++i) {
+            const double dx = i - column;
+            cover.inverseR2 += 1.0 / std::max(dx * dx + r.dyUp * r.dyUp + depth2, 0.25);
+        }
+    }
+    return cover;
+}
+
+// The factor on a point's amplitude a that makes the disk's energy a^2 under the energy rule:
+// every covered pixel gets a / sqrt(N), or with 1/R, a / (sqrt(sum 1/R^2) R), R in pixels. In
+// the kernel's units (1/R is applied in metres, a / R_metres) the 1/R factor carries the pitch.
+HOLO_HOST_DEVICE inline double DiskEnergyScale(const DiskCoverage& cover, bool inverseR, double pitch) {
+    if (inverseR) return cover.inverseR2 > 0.0 ? pitch / std::sqrt(cover.inverseR2) : 0.0;
+    return cover.pixels > 0.0 ? 1.0 / std::sqrt(cover.pixels) : 0.0;
 }
 
 struct PreparedDisk {
@@ -240,11 +317,29 @@ HOLO_HOST_DEVICE inline PreparedDisk PrepareDisk(const DiskOptics& optics, const
     disk.inverseR = optics.inverseR;
     disk.segmentMask = segmentMask;
 
+    bool widened = false;
+    if (optics.energyAmplitude) {
+        DiskCoverage cover =
+            CoverDisk(disk.column, disk.row, disk.radiusSquared, disk.depthPixels, optics.inverseR);
+        if (cover.pixels == 0.0) {
+            // DESIGN.md: a disk that covers no pixel centre gives its energy to the nearest pixel.
+            // The disk grows to reach it (a hair beyond, so that rounding cannot miss it); ties
+            // share it.
+            const double dx = std::nearbyint(disk.column) - disk.column, dy = std::nearbyint(disk.row) - disk.row;
+            disk.radiusSquared = (dx * dx + dy * dy) * (1.0 + 1e-9) + 1e-12;
+            disk.radius = std::sqrt(disk.radiusSquared);
+            cover = CoverDisk(disk.column, disk.row, disk.radiusSquared, disk.depthPixels, optics.inverseR);
+            widened = true;
+        }
+        amplitude = float(double(amplitude) * DiskEnergyScale(cover, optics.inverseR, optics.pitch));
+    }
+
     const double turnsScale = depth / optics.wavelength;  // D = d' / lambda
     const double rt = optics.radiusScale * optics.tanThetaMax;
     const double uMax = rt * rt;
-    int terms =
-        optics.allowSeries ? PhaseSeriesTerms(turnsScale, uMax, kPhaseSeriesTolerance / kTwoPi) : kExactPhase;
+    // A widened disk reaches beyond u_max, where the series was not fitted: exact form.
+    int terms = optics.allowSeries && !widened ? PhaseSeriesTerms(turnsScale, uMax, kPhaseSeriesTolerance / kTwoPi)
+                                               : kExactPhase;
     // 1/R by series (1 + u)^(-1/2) = 1 - u/2 + 3u^2/8 - 5u^3/16 + ... (alternating, decreasing):
     // only where R >= p/2 holds on the whole disk (d' >= p/2) and kAmplitudeTerms suffice.
     if (optics.inverseR && terms != kExactPhase) {
@@ -286,21 +381,9 @@ HOLO_HOST_DEVICE HOLO_ROW_INLINE double ReduceTurns(double x) {
     return r;
 }
 
-struct DiskRow {
-    int begin = 0, end = 0;  // grid columns [begin, end) with rho <= rho_max (end <= begin: none)
-    double dyUp = 0.0;       // hologram-space offset of the row from the centre, pixels (y up)
-};
-
 // Columns of row j inside the disk: (i - column)^2 + (j - row)^2 <= radius^2.
 HOLO_HOST_DEVICE HOLO_ROW_INLINE DiskRow DiskRowAt(const PreparedDisk& disk, int j) {
-    DiskRow r;
-    r.dyUp = disk.row - j;
-    const double rest = disk.radiusSquared - r.dyUp * r.dyUp;
-    if (rest < 0.0) return r;
-    const double halfWidth = std::sqrt(rest);
-    r.begin = int(std::ceil(disk.column - halfWidth));
-    r.end = int(std::floor(disk.column + halfWidth)) + 1;
-    return r;
+    return DiskRowOf(disk.column, disk.row, disk.radiusSquared, j);
 }
 
 // Float constants of one row for the vector loop, as functions of q = dx^2 (dx = i - column):

@@ -1,6 +1,9 @@
 #include "holo/util/json.h"
 
+#include <cctype>
 #include <cmath>
+#include <cstdlib>
+#include <string>
 
 #include <fmt/format.h>
 
@@ -109,5 +112,174 @@ void SetPath(Json& root, const std::string& dottedPath, Json value) {
         start = dot + 1;
     }
 }
+
+double Json::AsDouble() const {
+    if (auto* i = std::get_if<int64_t>(&value_)) return double(*i);
+    HOLO_CHECK_MSG(std::holds_alternative<double>(value_), "JSON value is not a number");
+    return std::get<double>(value_);
+}
+
+const std::string& Json::AsString() const {
+    HOLO_CHECK_MSG(IsString(), "JSON value is not a string");
+    return std::get<std::string>(value_);
+}
+
+const Json::Array& Json::Items() const {
+    HOLO_CHECK_MSG(IsArray(), "JSON value is not an array");
+    return *std::get<std::shared_ptr<Array>>(value_);
+}
+
+namespace {
+
+class JsonParser {
+  public:
+    JsonParser(const std::string& text, const std::string& where) : text_(text), where_(where) {}
+
+    Json Document() {
+        Json value = Value(0);
+        Space();
+        if (at_ != text_.size()) Fail("text after the JSON value");
+        return value;
+    }
+
+  private:
+    [[noreturn]] void Fail(const char* reason) const { ThrowInput("{}: offset {}: {}", where_, at_, reason); }
+    void Space() {
+        while (at_ < text_.size() && (text_[at_] == ' ' || text_[at_] == '\n' || text_[at_] == '\r' || text_[at_] == '\t'))
+            ++at_;
+    }
+    bool Eat(char c) {
+        Space();
+        if (at_ < text_.size() && text_[at_] == c) return ++at_, true;
+        return false;
+    }
+    void Expect(char c, const char* reason) {
+        if (!Eat(c)) Fail(reason);
+    }
+    bool Word(const char* word) {
+        const std::size_t n = std::char_traits<char>::length(word);
+        if (text_.compare(at_, n, word) != 0) return false;
+        at_ += n;
+        return true;
+    }
+
+    Json Value(int depth) {
+        if (depth > 64) Fail("nested too deeply");
+        Space();
+        if (at_ >= text_.size()) Fail("unexpected end");
+        const char c = text_[at_];
+        if (c == '{') {
+            ++at_;
+            Json object = Json::MakeObject();
+            if (Eat('}')) return object;
+            do {
+                Space();
+                if (at_ >= text_.size() || text_[at_] != '"') Fail("expected a string key");
+                std::string key = String();
+                Expect(':', "expected ':'");
+                object[key] = Value(depth + 1);
+            } while (Eat(','));
+            Expect('}', "expected ',' or '}'");
+            return object;
+        }
+        if (c == '[') {
+            ++at_;
+            Json array = Json::MakeArray();
+            if (Eat(']')) return array;
+            do array.Push(Value(depth + 1));
+            while (Eat(','));
+            Expect(']', "expected ',' or ']'");
+            return array;
+        }
+        if (c == '"') return Json(String());
+        if (Word("true")) return Json(true);
+        if (Word("false")) return Json(false);
+        if (Word("null")) return Json(nullptr);
+        return Number();
+    }
+
+    std::string String() {
+        ++at_;  // the opening quote
+        std::string out;
+        while (true) {
+            if (at_ >= text_.size()) Fail("unterminated string");
+            const char c = text_[at_++];
+            if (c == '"') return out;
+            if (static_cast<unsigned char>(c) < 0x20) Fail("control character in a string");
+            if (c != '\\') {
+                out += c;
+                continue;
+            }
+            if (at_ >= text_.size()) Fail("unterminated escape");
+            const char e = text_[at_++];
+            switch (e) {
+                case '"': out += '"'; break;
+                case '\\': out += '\\'; break;
+                case '/': out += '/'; break;
+                case 'b': out += '\b'; break;
+                case 'f': out += '\f'; break;
+                case 'n': out += '\n'; break;
+                case 'r': out += '\r'; break;
+                case 't': out += '\t'; break;
+                case 'u': {
+                    if (at_ + 4 > text_.size()) Fail("short \\u escape");
+                    unsigned code = 0;
+                    for (int k = 0; k < 4; ++k) {
+                        const char h = text_[at_++];
+                        code = code * 16 + unsigned(std::isdigit(static_cast<unsigned char>(h)) ? h - '0'
+                                                    : (h >= 'a' && h <= 'f')                  ? h - 'a' + 10
+                                                    : (h >= 'A' && h <= 'F')                  ? h - 'A' + 10
+                                                                                              : 99);
+                        if (code > 0xFFFF) Fail("bad \\u escape");
+                    }
+                    // UTF-8 of the code unit (surrogate pairs are kept as two units: holo
+                    // writes none).
+                    if (code < 0x80) out += char(code);
+                    else if (code < 0x800) out += char(0xC0 | (code >> 6)), out += char(0x80 | (code & 0x3F));
+                    else
+                        out += char(0xE0 | (code >> 12)), out += char(0x80 | ((code >> 6) & 0x3F)),
+                            out += char(0x80 | (code & 0x3F));
+                    break;
+                }
+                default: Fail("bad escape");
+            }
+        }
+    }
+
+    Json Number() {
+        const std::size_t start = at_;
+        auto digits = [&] {
+            const std::size_t from = at_;
+            while (at_ < text_.size() && std::isdigit(static_cast<unsigned char>(text_[at_]))) ++at_;
+            return at_ > from;
+        };
+        if (at_ < text_.size() && text_[at_] == '-') ++at_;
+        if (at_ < text_.size() && text_[at_] == '0') ++at_;
+        else if (!digits()) Fail("expected a value");
+        bool integer = true;
+        if (at_ < text_.size() && text_[at_] == '.') {
+            ++at_, integer = false;
+            if (!digits()) Fail("expected digits after '.'");
+        }
+        if (at_ < text_.size() && (text_[at_] == 'e' || text_[at_] == 'E')) {
+            ++at_, integer = false;
+            if (at_ < text_.size() && (text_[at_] == '+' || text_[at_] == '-')) ++at_;
+            if (!digits()) Fail("expected exponent digits");
+        }
+        const std::string number = text_.substr(start, at_ - start);
+        if (integer && number.size() <= 18) return Json(int64_t(std::stoll(number)));
+        const double v = std::strtod(number.c_str(), nullptr);
+        if (!std::isfinite(v)) Fail("number out of range");
+        return Json(v);
+    }
+
+    const std::string& text_;
+    const std::string& where_;
+    std::size_t at_ = 0;
+};
+
+}  // namespace
+
+Json Json::Parse(const std::string& text, const std::string& where) { return JsonParser(text, where).Document(); }
 
 }  // namespace holo

@@ -42,6 +42,17 @@ class Json {
 
     std::string Dump(int indent = 2) const;
 
+    // Reading back what holo wrote (channel_power.json, ...): strict RFC 8259 JSON, nesting
+    // at most 64 deep. Throws InputError "where: offset N: reason" on malformed text.
+    static Json Parse(const std::string& text, const std::string& where);
+    bool IsNull() const { return std::holds_alternative<std::nullptr_t>(value_); }
+    bool IsArray() const { return std::holds_alternative<std::shared_ptr<Array>>(value_); }
+    bool IsNumber() const { return std::holds_alternative<int64_t>(value_) || std::holds_alternative<double>(value_); }
+    bool IsString() const { return std::holds_alternative<std::string>(value_); }
+    double AsDouble() const;             // numbers; CHECKs the type
+    const std::string& AsString() const; // strings; CHECKs the type
+    const Array& Items() const;          // arrays; CHECKs the type
+
   private:
     void DumpTo(std::string& out, int indent, int depth) const;
     std::variant<std::nullptr_t, bool, int64_t, double, std::string, std::shared_ptr<Array>, std::shared_ptr<Object>>

@@ -13,9 +13,11 @@ namespace holo::view {
 void SaveHolograms(const std::string& directory, const std::vector<HologramFramePtr>& frames,
                    const RunOptions& options, const Stats& stats) {
     StagedDirectory out(directory);
+    std::vector<std::array<double, kChannels>> energy;
     for (std::size_t k = 0; k < frames.size(); ++k) {
         const HologramFrame& frame = *frames[k];
         WritePhaseFrame(out, int(k), frame.levels, frame.width, frame.height);
+        energy.push_back(frame.energy);
     }
     // timings.json with holo render's keys; the viewer keeps the last frame's stages only.
     Json timings = TimingsJson({stats}, int(frames.size()));
@@ -24,7 +26,7 @@ void SaveHolograms(const std::string& directory, const std::vector<HologramFrame
     timings["viewer_last_frame"] = viewer;
     RunOptions saved = options;
     saved.render.frames = int(frames.size());
-    WriteRunFiles(out, timings, saved);
+    WriteRunFiles(out, timings, saved, energy);
     out.Commit();
 }
 

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "holo/io/png.h"
+#include "holo/pipeline/hologram_files.h"
 #include "holo/util/error.h"
 #include "holo/util/parallel.h"
 #include "holo/util/timing.h"
@@ -713,6 +714,13 @@ void RunSlm(const RunOptions& options, const SourceFactory& factory, const SlmSe
                     settings.images[k], frames[k].width, frames[k].height, settings.monitor,
                     slm.MonitorName(), slm.Width(), slm.Height());
         slm.SetFrames(frames, settings.images.size() == 1 ? settings.images[0] : "--slm-image");
+        // The operator sets the lasers: the set's channel powers, when it has them.
+        const std::filesystem::path powerFile =
+            std::filesystem::path(settings.images[0]).parent_path() / "channel_power.json";
+        std::error_code ec;
+        if (std::filesystem::exists(powerFile, ec))
+            fmt::print("holo slm: {}: {}\n", powerFile.string(),
+                       FormatChannelPowers(ReadChannelPowers(powerFile.string(), 0, true)));
     } else {
         if (slm.Width() != options.slm.width || slm.Height() != options.slm.height)
             ThrowInput(
@@ -734,6 +742,9 @@ void RunSlm(const RunOptions& options, const SourceFactory& factory, const SlmSe
         slm.SetFrames(images.holograms, settings.view);
         fmt::print("holo slm: {} frame(s) of {} x {}\n", images.holograms.size(), options.slm.width,
                    options.slm.height);
+        std::vector<std::array<double, kChannels>> energy;
+        for (const HologramFramePtr& frame : images.holograms) energy.push_back(frame->energy);
+        fmt::print("holo slm: {}\n", FormatChannelPowers(PowersFromEnergies(energy)));
     }
     const double tick = 1.0 / (slm.RefreshHz() > 0 ? slm.RefreshHz() : kUiHz);
     while (!slm.ShouldClose()) {

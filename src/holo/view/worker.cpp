@@ -44,6 +44,9 @@ struct RenderWorker::Job {
     std::array<RealPlane, kChannels> sum;  // intensity summed over the accumulated frames
     ComplexPlane grid;                     // the reconstruction's transform, reused
     int accumulated = 0;
+    // The colour balance's unit: the brightest channel's WRP energy of the first frame
+    // rendered (DESIGN.md "Colour and amplitude"; reconstruct.channel_power).
+    double energyReference = 0.0;
     Stats lastRender;  // the last rendered frame's stages
     std::string error;
 
@@ -218,6 +221,7 @@ void RenderWorker::Run() {
                 made->width = width;
                 made->height = height;
                 made->levels = std::move(result.levels);
+                made->energy = result.energy;
                 frame = made;
                 j.lastRender = std::move(result.stats);
                 // The hologram set (n_h frames) is always kept; more within the budget.
@@ -234,10 +238,18 @@ void RenderWorker::Run() {
             {
                 const auto start = Clock::now();
                 const Pupil* pupil = s.pupil ? &*s.pupil : nullptr;
+                if (!(j.energyReference > 0.0))
+                    j.energyReference = *std::max_element(frame->energy.begin(), frame->energy.end());
+                const bool hologramPower = options.reconstruct.channelPower == ChannelPower::Hologram;
                 for (int c = 0; c < kChannels; ++c) {
                     if (Stale(hologramGen, reconstructionGen, false)) throw Cancelled{};
+                    const double power = !hologramPower            ? 1.0
+                                         : j.energyReference > 0.0 ? frame->energy[c] / j.energyReference
+                                                                   : 0.0;
+                    if (power == 0.0) continue;  // the channel's laser is off: black
                     AddReconstruction(frame->levels[c], j.luts[c], j.renderer->Layout(),
-                                      options.slm.wavelengths[c], s.focus, pupil, j.grid, j.sum[c]);
+                                      options.slm.wavelengths[c], s.focus, pupil, j.grid, j.sum[c],
+                                      SharedPropagator(), float(power));
                 }
                 ++j.accumulated;
                 count(&Counters::reconstructions);
@@ -296,7 +308,7 @@ void RenderWorker::Run() {
 
 void AddReconstruction(std::span<const uint8_t> levels, const Lut& lut, const WrpLayout& layout,
                        double wavelength, double z, const Pupil* pupil, ComplexPlane& grid, RealPlane& sum,
-                       AsmPropagator& propagator) {
+                       AsmPropagator& propagator, float power) {
     const int width = layout.slmWidth, height = layout.slmHeight;
     HOLO_CHECK(levels.size() == std::size_t(width) * std::size_t(height));
     HOLO_CHECK(sum.width == width && sum.height == height);
@@ -326,7 +338,7 @@ void AddReconstruction(std::span<const uint8_t> levels, const Lut& lut, const Wr
         for (int j = rows.begin(); j != rows.end(); ++j) {
             const Complex* u = &grid.data[std::size_t(j + y0) * grid.width + x0];
             float* out = &sum.data[std::size_t(j) * width];
-            for (int i = 0; i < width; ++i) out[i] += std::norm(u[i]);
+            for (int i = 0; i < width; ++i) out[i] += power * std::norm(u[i]);
         }
     });
 }

@@ -36,6 +36,7 @@ struct HologramFrame {
     int frame = 0;  // frame index f: its random choices derive from (seed, f)
     int width = 0, height = 0;
     std::array<std::vector<uint8_t>, kChannels> levels;
+    std::array<double, kChannels> energy{};  // each channel's WRP energy (FrameResult::energy)
     std::size_t Bytes() const { return levels[0].size() + levels[1].size() + levels[2].size(); }
 };
 using HologramFramePtr = std::shared_ptr<const HologramFrame>;
@@ -116,9 +117,10 @@ class RenderWorker {
 // plane), cropped to the window. The WRP's guard band, z_w tan(theta_max) / p for the
 // longest wavelength, keeps the convolution linear for every z up to z_w (FocusRange), and
 // the transform size is the one the hologram propagation planned already. `grid` is scratch.
+// `power`: the channel's laser power for this frame (DESIGN.md "Colour and amplitude").
 void AddReconstruction(std::span<const uint8_t> levels, const Lut& lut, const WrpLayout& layout,
                        double wavelength, double z, const Pupil* pupil, ComplexPlane& grid, RealPlane& sum,
-                       AsmPropagator& propagator = SharedPropagator());
+                       AsmPropagator& propagator = SharedPropagator(), float power = 1.0f);
 
 // RGBA8 sRGB image of the accumulated intensity (any positive scale; alpha 255): white at the
 // 99.5th percentile of the per-pixel channel maximum, as ScaleForDisplay, through a
