@@ -25,6 +25,7 @@
 
 #include "holo/core/options.h"
 #include "holo/core/slm.h"
+#include "holo/pipeline/hologram.h"
 #include "holo/propagate/asm.h"
 
 namespace holo {
@@ -101,6 +102,84 @@ void BM_AsmFromSpectrum(benchmark::State& state) {
     SetCounters(state, spectrum);
 }
 
+// The pipeline's WRP -> SLM step (PropagateWrpToSlm) for each propagate.padding, range(2):
+// 0 "guard" (the WRP grid in place), 1 "2x" (ChooseWrpLayout's grid of twice the SLM, in
+// place), 2 "linear" (the WRP embedded in the larger grid, refined transfer function, window
+// copied back; the allocation and copies are part of it). docs/propagation.md "Accuracy".
+void BM_AsmPadding(benchmark::State& state) {
+    RunOptions options;
+    options.slm.width = int(state.range(0));
+    options.slm.height = int(state.range(1));
+    options.hologram.wrpDistance = kWrpDistance;
+    options.propagate.padding = state.range(2) == 0 ? Padding::Guard
+                                : state.range(2) == 1 ? Padding::Double
+                                                      : Padding::Linear;
+    WrpLayout layout = ChooseWrpLayout(options);
+    ComplexPlane wrp(layout.grid.width, layout.grid.height);
+    std::mt19937 rng(1);
+    std::normal_distribution<float> normal;
+    for (Complex& v : wrp.data) v = Complex(normal(rng), normal(rng));
+    PropagateWrpToSlm(wrp, 1, options);  // plans, transfer, warm-up
+    for (auto _ : state) {
+        PropagateWrpToSlm(wrp, 1, options);
+        benchmark::DoNotOptimize(wrp.data.data());
+        benchmark::ClobberMemory();
+    }
+    PaddedLayout fft = ChoosePaddedLayout(wrp.width, wrp.height, options.slm.width, options.slm.height,
+                                          options.slm.wavelengths[1], kWrpDistance, options.slm.pitch,
+                                          Padding::Linear);
+    state.counters["grid_w"] = options.propagate.padding == Padding::Linear ? fft.gridWidth : wrp.width;
+    state.counters["grid_h"] = options.propagate.padding == Padding::Linear ? fft.gridHeight : wrp.height;
+    state.counters["threads"] = SharedPropagator().Threads();
+}
+
+// Building one transfer function (once per wavelength, distance and grid; cached): range(2) 0
+// samples H on the grid, 1 the refined kernel of "linear" on its 4200 x 2500 grid. Each
+// iteration asks for a new distance, so nothing is reused.
+void BM_AsmTransferBuild(benchmark::State& state) {
+    RunOptions options;
+    options.slm.width = int(state.range(0));
+    options.slm.height = int(state.range(1));
+    WrpLayout layout = ChooseWrpLayout(options);
+    bool refined = state.range(2) == 1;
+    PaddedLayout fft = ChoosePaddedLayout(layout.grid.width, layout.grid.height, options.slm.width,
+                                          options.slm.height, options.slm.wavelengths[1], kWrpDistance,
+                                          options.slm.pitch, Padding::Linear);
+    int w = refined ? fft.gridWidth : layout.grid.width, h = refined ? fft.gridHeight : layout.grid.height;
+    ComplexPlane spectrum(w, h), out(w, h);
+    AsmPropagator& asmp = SharedPropagator();
+    TransferSampling sampling = refined ? TransferSampling::Refined : TransferSampling::Grid;
+    double z = -kWrpDistance;
+    asmp.FromSpectrum(spectrum, out, options.slm.wavelengths[1], z, options.slm.pitch, nullptr,
+                      BandLimit::Matsushima, sampling);  // plans
+    for (auto _ : state) {
+        z -= 1e-9;
+        asmp.FromSpectrum(spectrum, out, options.slm.wavelengths[1], z, options.slm.pitch, nullptr,
+                          BandLimit::Matsushima, sampling);
+        benchmark::ClobberMemory();
+    }
+    state.counters["grid_w"] = w;
+    state.counters["grid_h"] = h;
+}
+
+BENCHMARK(BM_AsmPadding)
+    ->Args({1920, 1080, 0})
+    ->Args({1920, 1080, 1})
+    ->Args({1920, 1080, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Repetitions(5)
+    ->ComputeStatistics("min", MinOf)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_AsmTransferBuild)
+    ->Args({1920, 1080, 0})
+    ->Args({1920, 1080, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(3)
+    ->Repetitions(3)
+    ->ComputeStatistics("min", MinOf)
+    ->ReportAggregatesOnly(true);
 BENCHMARK(BM_AsmPropagate)
     ->Args({1920, 1080})
     ->Args({512, 512})

@@ -33,6 +33,13 @@ void RunInfo(const CommonArgs& args, bool json) {
     const WrpLayout layout = ChooseWrpLayout(o);
     fmt::print("WRP grid          {} x {} pixels (SLM + guard band {} x {}, grown to an FFT size 2^a 3^b 5^c 7^d)\n",
                layout.grid.width, layout.grid.height, slm.width + 2 * guard, slm.height + 2 * guard);
+    if (o.propagate.padding == Padding::Linear) {
+        // PropagateWrpToSlm's larger grid, so that the kernel's tails do not wrap onto the SLM.
+        PaddedLayout fft = ChoosePaddedLayout(layout.grid.width, layout.grid.height, slm.width, slm.height,
+                                              slm.wavelengths[0], h.wrpDistance, slm.pitch, Padding::Linear);
+        fmt::print("propagation grid  {} x {} pixels (propagate.padding = \"linear\": WRP + SLM - 1, FFT size)\n",
+                   fft.gridWidth, fft.gridHeight);
+    }
     (void)json;
 }
 

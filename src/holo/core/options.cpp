@@ -72,6 +72,15 @@ void SetScatterMethod(RenderOptions& render, const std::string& scatter, const s
     render.viewportGrid = grid;
 }
 
+const char* PaddingName(Padding padding) {
+    switch (padding) {
+        case Padding::Guard: return "guard";
+        case Padding::Double: return "2x";
+        case Padding::Linear: return "linear";
+    }
+    return "linear";
+}
+
 int GuardBandPixels(const SlmSpec& slm, double wrpDistance) {
     double guard = 0.0;
     for (int c = 0; c < kChannels; ++c) guard = std::max(guard, std::abs(wrpDistance) * slm.TanThetaMax(c) / slm.pitch);
@@ -99,10 +108,13 @@ RunOptions ParseRunOptions(Config& config) {
     else BadValue(config.Where("hologram.trig"), "hologram.trig", trig, "expected \"accurate\" or \"fast\"");
     h.inverseR = config.GetBool("hologram.inverse_r", h.inverseR);
 
-    std::string padding = config.GetString("propagate.padding", "guard");
-    if (padding == "guard") o.propagate.padding = Padding::Guard;
+    std::string padding = config.GetString("propagate.padding", PaddingName(o.propagate.padding));
+    if (padding == "linear") o.propagate.padding = Padding::Linear;
+    else if (padding == "guard") o.propagate.padding = Padding::Guard;
     else if (padding == "2x") o.propagate.padding = Padding::Double;
-    else BadValue(config.Where("propagate.padding"), "propagate.padding", padding, "expected \"guard\" or \"2x\"");
+    else
+        BadValue(config.Where("propagate.padding"), "propagate.padding", padding,
+                 "expected \"linear\", \"guard\" or \"2x\"");
     o.propagate.cacheDir = config.GetString("propagate.cache_dir", "");
 
     auto luts = config.GetStrings("encode.lut", {"", "", ""});
@@ -239,7 +251,7 @@ std::string ToToml(const RunOptions& o) {
                      h.dMin, h.dMax, h.radiusScale);
     t += fmt::format("trig = \"{}\"\ninverse_r = {}\n", h.trig == TrigMode::Fast ? "fast" : "accurate", h.inverseR);
     t += "\n[propagate]\n";
-    t += fmt::format("padding = \"{}\"\n", o.propagate.padding == Padding::Double ? "2x" : "guard");
+    t += fmt::format("padding = \"{}\"\n", PaddingName(o.propagate.padding));
     if (!o.propagate.cacheDir.empty()) t += fmt::format("cache_dir = {}\n", TomlQuote(o.propagate.cacheDir));
     t += "\n[encode]\n";
     t += fmt::format("lut = [{}, {}, {}]\ndouble_phase = {}\n", TomlQuote(o.encode.lutFiles[0]),

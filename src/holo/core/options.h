@@ -15,7 +15,9 @@ namespace holo {
 class Config;
 
 enum class TrigMode { Accurate, Fast };
-enum class Padding { Guard, Double };  // propagate.padding = "guard" | "2x"
+// propagate.padding = "linear" | "guard" | "2x"; docs/propagation.md "Accuracy" has each one's
+// error and cost.
+enum class Padding { Guard, Double, Linear };
 enum class ScatterMethod { Raycast, Gbuffer, Viewports, Surface };  // render.scatter
 enum class PointPhase { Random, Zero };                             // render.point_phase
 enum class ChannelSelect { Importance, Even };                      // render.channel_select
@@ -30,7 +32,7 @@ struct HologramOptions {
 };
 
 struct PropagateOptions {
-    Padding padding = Padding::Guard;
+    Padding padding = Padding::Linear;
     std::string cacheDir;  // FFTW wisdom; empty: $HOLO_CACHE_DIR or ~/.cache/holo
 };
 
@@ -111,5 +113,8 @@ void SetScatterMethod(RenderOptions& render, const std::string& scatter, const s
 // Guard band of DESIGN.md "Propagation", in pixels: ceil(z_w tan(theta_max) / p), the
 // largest over the three channels so that one WRP grid serves all three.
 int GuardBandPixels(const SlmSpec& slm, double wrpDistance);
+
+// The config spelling of `padding`: "guard", "2x" or "linear".
+const char* PaddingName(Padding padding);
 
 }  // namespace holo

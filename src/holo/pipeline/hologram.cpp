@@ -68,8 +68,20 @@ ComplexPlane SlmWindow(const ComplexPlane& wrp, const WrpLayout& layout) {
 
 void PropagateWrpToSlm(ComplexPlane& wrp, int channel, const RunOptions& options, AsmPropagator& propagator) {
     // DESIGN.md: the SLM field is the WRP field propagated by -z_w.
-    propagator.PropagateInPlace(wrp, options.slm.wavelengths[channel], -options.hologram.wrpDistance,
-                                options.slm.pitch);
+    double wavelength = options.slm.wavelengths[channel], z = -options.hologram.wrpDistance;
+    if (options.propagate.padding != Padding::Linear) {
+        propagator.PropagateInPlace(wrp, wavelength, z, options.slm.pitch);
+        return;
+    }
+    // The WRP's own grid would wrap the kernel's tails onto the SLM window (docs/propagation.md
+    // "Accuracy"): propagate on the larger grid of Padding::Linear and put the SLM window back
+    // where ChooseWrpLayout has it (same centring, so the same pixel centres).
+    const SlmSpec& slm = options.slm;
+    ComplexPlane window = propagator.Propagate(wrp, wavelength, z, slm.pitch, Padding::Linear, slm.width, slm.height);
+    int x0 = (wrp.width - slm.width) / 2, y0 = (wrp.height - slm.height) / 2;
+    for (int j = 0; j < slm.height; ++j)
+        std::copy_n(&window.data[std::size_t(j) * slm.width], slm.width,
+                    &wrp.data[std::size_t(j + y0) * wrp.width + x0]);
 }
 
 ComplexPlane WrpToSlm(ComplexPlane& wrp, int channel, const RunOptions& options, const WrpLayout& layout,

@@ -17,7 +17,8 @@ namespace holo {
 // The WRP grid: the SLM grid plus a guard band of GuardBandPixels on each side, grown to an
 // FFT-friendly size (2^a 3^b 5^c 7^d) whose difference to the SLM size is even, so that the
 // SLM window sits centred with pixel centres that coincide exactly. Padding::Double makes the
-// grid at least twice the SLM size. One grid serves all three channels.
+// grid at least twice the SLM size; Padding::Linear keeps this grid and propagates on a larger
+// one (PropagateWrpToSlm). One grid serves all three channels.
 struct WrpLayout {
     PlaneGeometry grid;    // the whole WRP, centred on the optical axis
     int guard = 0;         // guard band of DESIGN.md, pixels (largest channel)
@@ -40,7 +41,9 @@ void SplatFrame(const HologramPoints& points, const RunOptions& options, const W
                 KernelStats* kernelStats = nullptr);
 
 // Propagates the WRP (in place) by -z_w to the SLM plane; the SLM field is then the grid's SLM
-// window (SlmWindow, or EncodePhaseWindow in place).
+// window (SlmWindow, or EncodePhaseWindow in place). With Padding::Linear the propagation runs on
+// a larger zero-padded grid and only the SLM window is written back; the guard band is left as
+// it was.
 void PropagateWrpToSlm(ComplexPlane& wrp, int channel, const RunOptions& options,
                        AsmPropagator& propagator = SharedPropagator());
 

@@ -110,8 +110,9 @@ PaddedLayout ChoosePaddedLayout(int inWidth, int inHeight, int outWidth, int out
     // One axis: the grid size n, the input offset, the output offset.
     auto axis = [&](int in, int out, int& grid, int& inOffset, int& outOffset) {
         int base = std::max(in, out);
-        int wanted =
-            padding == Padding::Double ? 2 * base : base + 2 * GuardPixels(wavelength, maxAbsZ, pitch);
+        int wanted = padding == Padding::Double   ? 2 * base
+                     : padding == Padding::Linear ? in + out - 1
+                                                  : base + 2 * GuardPixels(wavelength, maxAbsZ, pitch);
         grid = FftFriendlySize(wanted);
         for (;;) {
             inOffset = (grid - in) / 2;
@@ -238,31 +239,10 @@ std::shared_ptr<const AsmPropagator::Transfer> AsmPropagator::GetTransfer(const 
     // Build outside the lock (two threads may build the same key; the first stored wins).
     auto transfer = std::make_shared<Transfer>();
     transfer->values.resize(std::size_t(spec.nx) * std::size_t(spec.ny));
-    double du = 1.0 / (spec.nx * spec.pitch), dv = 1.0 / (spec.ny * spec.pitch);
-    bool limited = spec.bandLimit == BandLimit::Matsushima;
-    double uLimit =
-        limited ? BandLimitFrequency(spec.wavelength, spec.z, du) : std::numeric_limits<double>::infinity();
-    double vLimit =
-        limited ? BandLimitFrequency(spec.wavelength, spec.z, dv) : std::numeric_limits<double>::infinity();
-    const Pupil* pupil = spec.pupil ? &*spec.pupil : nullptr;
-    // The inverse FFT is unnormalised: fold 1/(nx ny) in here.
-    double norm = 1.0 / (double(spec.nx) * double(spec.ny));
-    std::vector<double> fx(spec.nx);
-    for (int kx = 0; kx < spec.nx; ++kx) fx[kx] = BinFrequency(kx, spec.nx, spec.pitch);
-    arena_->execute([&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, spec.ny, 8), [&](const tbb::blocked_range<int>& rows) {
-            for (int ky = rows.begin(); ky != rows.end(); ++ky) {
-                // Rows count downward while y counts upward: the row frequency is -fy.
-                double fy = -BinFrequency(ky, spec.ny, spec.pitch);
-                Complex* row = &transfer->values[std::size_t(ky) * spec.nx];
-                for (int kx = 0; kx < spec.nx; ++kx) {
-                    std::complex<double> h = norm * TransferValue(fx[kx], fy, spec.wavelength, spec.z,
-                                                                  spec.pitch, uLimit, vLimit, pupil);
-                    row[kx] = Complex(float(h.real()), float(h.imag()));
-                }
-            }
-        });
-    });
+    if (spec.sampling == TransferSampling::Refined)
+        BuildRefinedTransfer(spec, transfer->values.data());
+    else
+        FillTransfer(spec, 1, 0, 0, 1.0 / (double(spec.nx) * double(spec.ny)), transfer->values.data());
 
     std::vector<TransferEntry> evicted;  // freed after the lock is released
     std::lock_guard<std::mutex> guard(mutex_);
@@ -286,6 +266,79 @@ std::shared_ptr<const AsmPropagator::Transfer> AsmPropagator::GetTransfer(const 
         ++stats_.transfersEvicted;
     }
     return transfer;
+}
+
+void AsmPropagator::FillTransfer(const TransferSpec& spec, int refine, int qx, int qy, double norm,
+                                 Complex* values) {
+    // Bin (kx, ky) of the grid stands for bin (k refine + q) of a grid `refine` times finer,
+    // k signed: together the refine^2 (qx, qy) cover every bin of the finer grid once.
+    const int fineX = refine * spec.nx, fineY = refine * spec.ny;
+    double du = 1.0 / (fineX * spec.pitch), dv = 1.0 / (fineY * spec.pitch);
+    bool limited = spec.bandLimit == BandLimit::Matsushima;
+    // The band limit of the grid whose bins these are: the finer one's kernel may be twice as wide.
+    double uLimit =
+        limited ? BandLimitFrequency(spec.wavelength, spec.z, du) : std::numeric_limits<double>::infinity();
+    double vLimit =
+        limited ? BandLimitFrequency(spec.wavelength, spec.z, dv) : std::numeric_limits<double>::infinity();
+    const Pupil* pupil = spec.pupil ? &*spec.pupil : nullptr;
+    auto signedBin = [](int k, int n) { return 2 * k < n ? k : k - n; };
+    std::vector<double> fx(spec.nx);
+    for (int kx = 0; kx < spec.nx; ++kx) fx[kx] = double(signedBin(kx, spec.nx) * refine + qx) * du;
+    arena_->execute([&] {
+        tbb::parallel_for(tbb::blocked_range<int>(0, spec.ny, 8), [&](const tbb::blocked_range<int>& rows) {
+            for (int ky = rows.begin(); ky != rows.end(); ++ky) {
+                // Rows count downward while y counts upward: the row frequency is -fy.
+                double fy = -double(signedBin(ky, spec.ny) * refine + qy) * dv;
+                Complex* row = &values[std::size_t(ky) * spec.nx];
+                for (int kx = 0; kx < spec.nx; ++kx) {
+                    std::complex<double> h = norm * TransferValue(fx[kx], fy, spec.wavelength, spec.z,
+                                                                  spec.pitch, uLimit, vLimit, pupil);
+                    row[kx] = Complex(float(h.real()), float(h.imag()));
+                }
+            }
+        });
+    });
+}
+
+// TransferSampling::Refined. With P = kTransferRefinement and N = nx ny, the kernel of the P
+// times finer grid at signed offset (n, m) is
+//     h(n, m) = 1 / (P^2 N) sum_{qx, qy} exp(j 2 pi (qx n / (P nx) + qy m / (P ny))) B_q(n, m),
+// B_q the unnormalised inverse FFT on this grid of H at the finer bins k P + q. Kept for the
+// signed offsets of this grid only (|d| < n/2, not periodised), its forward FFT divided by N is
+// the transfer function: PropagateInPlace multiplies by it and inverse-transforms unnormalised.
+void AsmPropagator::BuildRefinedTransfer(const TransferSpec& spec, Complex* values) {
+    constexpr int refine = kTransferRefinement;
+    const std::size_t n = std::size_t(spec.nx) * std::size_t(spec.ny);
+    auto plans = GetPlans(spec.nx, spec.ny);
+    AlignedVector<Complex> part(n);
+    std::fill(values, values + n, Complex(0.0f));
+    auto signedBin = [](int k, int size) { return 2 * k < size ? k : k - size; };
+    for (int qy = 0; qy < refine; ++qy)
+        for (int qx = 0; qx < refine; ++qx) {
+            FillTransfer(spec, refine, qx, qy, 1.0, part.data());
+            plans->Backward(part.data());
+            std::vector<std::complex<double>> rampX(spec.nx);
+            for (int x = 0; x < spec.nx; ++x)
+                rampX[x] = std::polar(1.0, kTwoPi * qx * signedBin(x, spec.nx) / double(refine * spec.nx));
+            arena_->execute([&] {
+                tbb::parallel_for(tbb::blocked_range<int>(0, spec.ny, 8), [&](const tbb::blocked_range<int>& rows) {
+                    for (int y = rows.begin(); y != rows.end(); ++y) {
+                        std::complex<double> rampY =
+                            std::polar(1.0, kTwoPi * qy * signedBin(y, spec.ny) / double(refine * spec.ny));
+                        Complex* out = &values[std::size_t(y) * spec.nx];
+                        const Complex* in = &part[std::size_t(y) * spec.nx];
+                        for (int x = 0; x < spec.nx; ++x) {
+                            std::complex<double> r = rampY * rampX[x];
+                            out[x] += in[x] * Complex(float(r.real()), float(r.imag()));
+                        }
+                    }
+                });
+            });
+        }
+    plans->Forward(values);
+    // 1 / (P^2 N) for the kernel, 1 / N for the unnormalised inverse FFT of a propagation.
+    const float norm = float(1.0 / (double(refine) * refine * double(n) * double(n)));
+    for (std::size_t i = 0; i < n; ++i) values[i] *= norm;
 }
 
 void AsmPropagator::Multiply(Complex* out, const Complex* in, const Complex* transfer, std::size_t n) {
@@ -316,13 +369,14 @@ void AsmPropagator::Forward(ComplexPlane& field) {
 }
 
 void AsmPropagator::FromSpectrum(const ComplexPlane& spectrum, ComplexPlane& out, double wavelength, double z,
-                                 double pitch, const Pupil* pupil, BandLimit bandLimit) {
+                                 double pitch, const Pupil* pupil, BandLimit bandLimit,
+                                 TransferSampling sampling) {
     CheckPhysics(wavelength, z, pitch, pupil);
     HOLO_CHECK(spectrum.width >= 1 && spectrum.height >= 1);
     TransferSpec spec{wavelength,      z,
                       pitch,           spectrum.width,
                       spectrum.height, pupil ? std::optional<Pupil>(*pupil) : std::nullopt,
-                      bandLimit};
+                      bandLimit,       sampling};
     auto plans = GetPlans(spectrum.width, spectrum.height);
     auto transfer = GetTransfer(spec);
     if (&out != &spectrum && (out.width != spectrum.width || out.height != spectrum.height)) {
@@ -335,10 +389,10 @@ void AsmPropagator::FromSpectrum(const ComplexPlane& spectrum, ComplexPlane& out
 }
 
 void AsmPropagator::PropagateInPlace(ComplexPlane& field, double wavelength, double z, double pitch,
-                                     const Pupil* pupil, BandLimit bandLimit) {
+                                     const Pupil* pupil, BandLimit bandLimit, TransferSampling sampling) {
     CheckPhysics(wavelength, z, pitch, pupil);
     Forward(field);
-    FromSpectrum(field, field, wavelength, z, pitch, pupil, bandLimit);
+    FromSpectrum(field, field, wavelength, z, pitch, pupil, bandLimit, sampling);
 }
 
 ComplexPlane AsmPropagator::Propagate(const ComplexPlane& in, double wavelength, double z, double pitch,
@@ -349,7 +403,7 @@ ComplexPlane AsmPropagator::Propagate(const ComplexPlane& in, double wavelength,
         ChoosePaddedLayout(in.width, in.height, outWidth, outHeight, wavelength, std::abs(z), pitch, padding);
     ComplexPlane grid(layout.gridWidth, layout.gridHeight);
     EmbedWindow(in, grid, layout.inX, layout.inY);
-    PropagateInPlace(grid, wavelength, z, pitch, pupil, bandLimit);
+    PropagateInPlace(grid, wavelength, z, pitch, pupil, bandLimit, SamplingFor(padding));
     return CropWindow(grid, layout.outX, layout.outY, outWidth, outHeight);
 }
 

@@ -52,6 +52,25 @@ enum class BandLimit {
     Off,         // the plain angular spectrum method, for comparison in tests
 };
 
+// How the transfer function on an n-point FFT grid is obtained (docs/propagation.md "Accuracy").
+// The pass band ends hard at the grid's Nyquist frequency, so the band-limited kernel has tails
+// that decay slowly (about 1 / (distance past the geometric cone)); on a grid of period n they
+// wrap around onto the output.
+enum class TransferSampling {
+    Grid,     // H at the grid's own bins: the kernel periodised with period n, tails and all
+    Refined,  // the grid's DFT of the kernel of a kTransferRefinement times finer frequency
+              // sampling, cut to the signed offsets |d| < n/2: a circular convolution is then a
+              // linear one with the (nearly converged) kernel for every offset |d| < n/2
+};
+// Refined's frequency oversampling: 2 leaves 4e-4 of the converged answer on the tests' setups,
+// at four extra inverse FFTs per transfer function built (cached).
+inline constexpr int kTransferRefinement = 2;
+
+// The sampling that goes with a padding: Padding::Linear sizes the grid for Refined.
+inline TransferSampling SamplingFor(Padding padding) {
+    return padding == Padding::Linear ? TransferSampling::Refined : TransferSampling::Grid;
+}
+
 // What defines a transfer function on an nx x ny FFT grid.
 struct TransferSpec {
     double wavelength = 0.0;  // metres
@@ -60,6 +79,7 @@ struct TransferSpec {
     int nx = 0, ny = 0;       // FFT grid size
     std::optional<Pupil> pupil;
     BandLimit bandLimit = BandLimit::Matsushima;
+    TransferSampling sampling = TransferSampling::Grid;
     bool operator==(const TransferSpec&) const = default;
 };
 
@@ -87,7 +107,10 @@ int GuardPixels(double wavelength, double z, double pitch);
 
 // Where the input and output windows sit inside the zero-padded FFT grid of Propagate().
 //  - Padding::Guard: grid = max(in, out) + 2 GuardPixels on each axis; Padding::Double:
-//    grid = 2 max(in, out); both rounded up by FftFriendlySize.
+//    grid = 2 max(in, out); Padding::Linear: grid = in + out - 1, the smallest on which every
+//    offset between an input and an output pixel is below half the grid (with
+//    TransferSampling::Refined the output window is then a linear convolution); all rounded up
+//    by FftFriendlySize.
 //  - The input sits at (inX, inY), as centred as the grid allows; the output window at
 //    (outX, outY) = (inX + (inW - outW) / 2, inY + (inH - outH) / 2). When in and out sizes
 //    differ by an even number of pixels the pixel centres of both coincide exactly with the
@@ -127,7 +150,7 @@ struct AsmSettings {
 };
 
 // Propagation by the band-limited ASM with cached FFTW plans and transfer functions, keyed by
-// (lambda, z, nx, ny, pitch, pupil, band limit). Each transfer function has the 1/(nx ny)
+// (lambda, z, nx, ny, pitch, pupil, band limit, sampling). Each transfer function has the 1/(nx ny)
 // normalisation and the band limit folded in, so a propagation is one forward FFT, one complex
 // multiply and one inverse FFT. Thread-safe: several threads may propagate at once.
 class AsmPropagator {
@@ -144,10 +167,12 @@ class AsmPropagator {
     // Propagates `field` by z on its own grid (circular convolution: the caller provides the
     // zero padding, e.g. the WRP's guard band).
     void PropagateInPlace(ComplexPlane& field, double wavelength, double z, double pitch,
-                          const Pupil* pupil = nullptr, BandLimit bandLimit = BandLimit::Matsushima);
+                          const Pupil* pupil = nullptr, BandLimit bandLimit = BandLimit::Matsushima,
+                          TransferSampling sampling = TransferSampling::Grid);
 
     // Linear-convolution propagation: embeds `in` centred in a zero-padded grid
-    // (ChoosePaddedLayout), propagates, and returns the centred outWidth x outHeight window.
+    // (ChoosePaddedLayout), propagates (with SamplingFor(padding)), and returns the centred
+    // outWidth x outHeight window.
     ComplexPlane Propagate(const ComplexPlane& in, double wavelength, double z, double pitch, Padding padding,
                            int outWidth, int outHeight, const Pupil* pupil = nullptr,
                            BandLimit bandLimit = BandLimit::Matsushima);
@@ -158,7 +183,8 @@ class AsmPropagator {
     void Forward(ComplexPlane& field);
     void FromSpectrum(const ComplexPlane& spectrum, ComplexPlane& out, double wavelength, double z,
                       double pitch, const Pupil* pupil = nullptr,
-                      BandLimit bandLimit = BandLimit::Matsushima);
+                      BandLimit bandLimit = BandLimit::Matsushima,
+                      TransferSampling sampling = TransferSampling::Grid);
 
     AsmStats Stats() const;
     void ClearCache();  // drops plans and transfer functions (the wisdom stays)
@@ -169,6 +195,9 @@ class AsmPropagator {
   private:
     struct Transfer;
     std::shared_ptr<const Transfer> GetTransfer(const TransferSpec& spec);
+    // H times `norm` at the bins (k refine + q) of a `refine` times finer grid, k this grid's.
+    void FillTransfer(const TransferSpec& spec, int refine, int qx, int qy, double norm, Complex* values);
+    void BuildRefinedTransfer(const TransferSpec& spec, Complex* values);
     std::shared_ptr<const FftPlanPair> GetPlans(int nx, int ny);
     void Multiply(Complex* out, const Complex* in, const Complex* transfer, std::size_t n);
 

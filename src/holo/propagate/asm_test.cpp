@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "holo/core/options.h"
 #include "holo/core/points.h"
 #include "holo/core/slm.h"
 #include "holo/util/error.h"
@@ -399,9 +400,15 @@ TEST(AsmPadding, WindowsKeepPixelCentres) {
     // Odd differences round down: out pixel centres sit half a pixel towards -x and +y.
     check(4, 3, 1, 1);
     check(8, 7, -1, -1);
-    // Double padding too.
+    // Double and linear padding too (at z = 0 the refined kernel is a discrete delta as well).
     ComplexPlane doubled = SharedPropagator().Propagate(in, kGreen, 0.0, pitch, Padding::Double, 5, 4);
     EXPECT_NEAR(doubled(0, 0).real(), in(1, 1).real(), 1e-5);
+    ComplexPlane linear = SharedPropagator().Propagate(in, kGreen, 0.0, pitch, Padding::Linear, 5, 4);
+    for (int j = 0; j < 4; ++j)
+        for (int i = 0; i < 5; ++i) {
+            EXPECT_NEAR(linear(i, j).real(), in(i + 1, j + 1).real(), 1e-5) << i << "," << j;
+            EXPECT_NEAR(linear(i, j).imag(), in(i + 1, j + 1).imag(), 1e-5) << i << "," << j;
+        }
 }
 
 TEST(AsmPadding, LayoutSizes) {
@@ -422,6 +429,141 @@ TEST(AsmPadding, LayoutSizes) {
         ChoosePaddedLayout(1920, 1080, 1920, 1080, slm.wavelengths[0], z, pitch, Padding::Double);
     EXPECT_EQ(d.gridWidth, 3840);
     EXPECT_EQ(d.gridHeight, 2160);
+    // Linear: the 2240 x 1400 WRP into the SLM window, in + out - 1 = 4159 x 2479, rounded up.
+    PaddedLayout lin = ChoosePaddedLayout(2240, 1400, 1920, 1080, slm.wavelengths[0], z, pitch, Padding::Linear);
+    EXPECT_EQ(lin.gridWidth, 4200);
+    EXPECT_EQ(lin.gridHeight, 2500);
+    EXPECT_EQ(lin.outX - lin.inX, 160);
+    EXPECT_EQ(lin.outY - lin.inY, 160);
+}
+
+// ---- Accuracy against a converged reference (docs/propagation.md "Accuracy") ----
+
+// A WRP as the pipeline makes it: the SLM grid plus the guard band of the reddest channel,
+// FFT-friendly with an even difference to the SLM, filled with point disks (spherical waves
+// exp(+j k R) of random phase out to d' tan(theta), d' up to z_w) centred anywhere inside the
+// guard band, so that the disks near its edge send light towards the SLM's far side.
+struct AccuracySetup {
+    int slmWidth, slmHeight;
+    double z;  // z_w
+};
+
+int FriendlyEvenDifference(int n, int base) {
+    int m = FftFriendlySize(n);
+    while ((m - base) % 2 != 0) m = FftFriendlySize(m + 1);
+    return m;
+}
+
+ComplexPlane PointDiskWrp(const AccuracySetup& setup, double wavelength, double pitch, uint32_t seed) {
+    SlmSpec slm;
+    slm.width = setup.slmWidth;
+    slm.height = setup.slmHeight;
+    slm.pitch = pitch;
+    int guard = GuardBandPixels(slm, setup.z);
+    int extentW = setup.slmWidth + 2 * guard, extentH = setup.slmHeight + 2 * guard;
+    PlaneGeometry g{FriendlyEvenDifference(extentW, setup.slmWidth),
+                    FriendlyEvenDifference(extentH, setup.slmHeight), pitch};
+    ComplexPlane wrp(g.width, g.height);
+    std::mt19937 rng(seed);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    double tanTheta = std::tan(std::asin(wavelength / (2.0 * pitch)));
+    double k = kTwoPi / wavelength;
+    for (int n = 0; n < 60; ++n) {
+        double d = 0.2e-3 + unit(rng) * (setup.z - 0.2e-3);
+        double cx = (unit(rng) - 0.5) * (extentW - 1) * pitch, cy = (unit(rng) - 0.5) * (extentH - 1) * pitch;
+        double phase = kTwoPi * unit(rng), rho2 = d * tanTheta * d * tanTheta;
+        for (int j = 0; j < g.height; ++j)
+            for (int i = 0; i < g.width; ++i) {
+                double x = g.PixelX(i) - cx, y = g.PixelY(j) - cy, r2 = x * x + y * y;
+                if (r2 > rho2) continue;
+                wrp(i, j) += Complex(std::polar(1.0, k * std::sqrt(r2 + d * d) + phase));
+            }
+    }
+    return wrp;
+}
+
+// The SLM window of the WRP propagated by -z_w on a grid of `gridW` x `gridH` (the WRP centred
+// in it) with the plain grid-sampled transfer function: the pipeline's "guard" and "2x", and
+// with a large grid the converged reference.
+ComplexPlane PaddedWindow(const ComplexPlane& wrp, int slmW, int slmH, double wavelength, double z, double pitch,
+                          int gridW, int gridH) {
+    ComplexPlane grid(gridW, gridH);
+    int x0 = (gridW - wrp.width) / 2, y0 = (gridH - wrp.height) / 2;
+    EmbedWindow(wrp, grid, x0, y0);
+    SharedPropagator().PropagateInPlace(grid, wavelength, -z, pitch);
+    return CropWindow(grid, x0 + (wrp.width - slmW) / 2, y0 + (wrp.height - slmH) / 2, slmW, slmH);
+}
+
+struct PaddingErrors {
+    double guard = 0.0, doubled = 0.0, linear = 0.0, linearGridSampled = 0.0;
+    double four = 0.0, six = 0.0;  // 4x and 6x padded references against 8x: convergence
+};
+
+// Each choice against the band-limited ASM on a grid `refPad` times the WRP (converged).
+PaddingErrors MeasurePadding(const AccuracySetup& setup, double wavelength, int refPad, bool convergence) {
+    const double pitch = 4.5e-6;
+    ComplexPlane wrp = PointDiskWrp(setup, wavelength, pitch, 7);
+    int sw = setup.slmWidth, sh = setup.slmHeight;
+    auto padded = [&](int factor) {
+        return PaddedWindow(wrp, sw, sh, wavelength, setup.z, pitch,
+                            FriendlyEvenDifference(factor * wrp.width, wrp.width),
+                            FriendlyEvenDifference(factor * wrp.height, wrp.height));
+    };
+    ComplexPlane reference = padded(refPad);
+    PaddingErrors e;
+    e.guard = RelativeL2(PaddedWindow(wrp, sw, sh, wavelength, setup.z, pitch, wrp.width, wrp.height), reference);
+    // ChooseWrpLayout's "2x": the WRP grid grown to twice the SLM, propagated in place.
+    e.doubled = RelativeL2(PaddedWindow(wrp, sw, sh, wavelength, setup.z, pitch,
+                                        FriendlyEvenDifference(std::max(wrp.width, 2 * sw), sw),
+                                        FriendlyEvenDifference(std::max(wrp.height, 2 * sh), sh)),
+                           reference);
+    e.linear = RelativeL2(SharedPropagator().Propagate(wrp, wavelength, -setup.z, pitch, Padding::Linear, sw, sh),
+                          reference);
+    PaddedLayout lin =
+        ChoosePaddedLayout(wrp.width, wrp.height, sw, sh, wavelength, setup.z, pitch, Padding::Linear);
+    e.linearGridSampled =
+        RelativeL2(PaddedWindow(wrp, sw, sh, wavelength, setup.z, pitch, lin.gridWidth, lin.gridHeight), reference);
+    if (convergence) {
+        e.four = RelativeL2(padded(4), reference);
+        e.six = RelativeL2(padded(6), reference);
+    }
+    return e;
+}
+
+// The setup of issue 10 item 5: 256 x 192 at 4.5 um, z_w = 4 mm, disks all over the guard band.
+// The guard-band grid (384 x 320) was 9e-3 off; "linear" is the default so that this stays below
+// 2e-3. Measured (float, reference 6x):
+//   guard   1.25e-2 / 1.20e-2 / 7.6e-3   (638 / 520 / 450 nm)
+//   linear  TODO
+TEST(AsmAccuracy, DefaultPaddingMatchesConvergedReference) {
+    const AccuracySetup setup{256, 192, 4e-3};
+    SlmSpec slm;
+    for (int c = 0; c < kChannels; ++c) {
+        PaddingErrors e = MeasurePadding(setup, slm.wavelengths[c], 6, false);
+        std::printf("[ AsmAccuracy ] %.0f nm: guard %.2e, 2x %.2e, linear %.2e\n", slm.wavelengths[c] * 1e9,
+                    e.guard, e.doubled, e.linear);
+        EXPECT_LT(e.linear, 2e-3) << c;
+        // The documented bounds of the faster choices (docs/propagation.md "Accuracy").
+        EXPECT_LT(e.guard, 1.6e-2) << c;
+        EXPECT_LT(e.doubled, 7e-3) << c;
+    }
+    RunOptions defaults;
+    EXPECT_EQ(defaults.propagate.padding, Padding::Linear);
+}
+
+// The table of docs/propagation.md "Accuracy" (slow; run with --gtest_also_run_disabled_tests
+// --gtest_filter='AsmAccuracy.DISABLED_Table').
+TEST(AsmAccuracy, DISABLED_Table) {
+    SlmSpec slm;
+    for (AccuracySetup setup : {AccuracySetup{256, 192, 4e-3}, AccuracySetup{256, 192, 10e-3},
+                                AccuracySetup{480, 270, 10e-3}}) {
+        for (int c = 0; c < kChannels; ++c) {
+            PaddingErrors e = MeasurePadding(setup, slm.wavelengths[c], 8, true);
+            std::printf("| %d x %d, z_w %.0f mm | %.0f nm | %.1e | %.1e | %.2e | %.2e | %.2e | %.2e |\n",
+                        setup.slmWidth, setup.slmHeight, setup.z * 1e3, slm.wavelengths[c] * 1e9, e.four, e.six,
+                        e.guard, e.doubled, e.linearGridSampled, e.linear);
+        }
+    }
 }
 
 // Caching: a second propagation with the same key plans nothing and builds no transfer

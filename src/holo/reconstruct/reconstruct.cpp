@@ -79,7 +79,8 @@ std::vector<RealPlane> ReconstructChannel(std::span<const RealPlane> frames, dou
         propagator.Forward(spectrum);
         for (std::size_t k = 0; k < focus.size(); ++k) {
             ComplexPlane& out = focus.size() > 1 ? field : spectrum;
-            propagator.FromSpectrum(spectrum, out, wavelength, focus[k], pitch, pupil);
+            propagator.FromSpectrum(spectrum, out, wavelength, focus[k], pitch, pupil, BandLimit::Matsushima,
+                                    SamplingFor(padding));
             AccumulateIntensity(out, layout.outX, layout.outY, intensity[k]);
         }
     }
