@@ -530,11 +530,12 @@ PaddingErrors MeasurePadding(const AccuracySetup& setup, double wavelength, int 
     return e;
 }
 
-// The setup of issue 10 item 5: 256 x 192 at 4.5 um, z_w = 4 mm, disks all over the guard band.
-// The guard-band grid (384 x 320) was 9e-3 off; "linear" is the default so that this stays below
-// 2e-3. Measured (float, reference 6x):
-//   guard   1.25e-2 / 1.20e-2 / 7.6e-3   (638 / 520 / 450 nm)
-//   linear  TODO
+// The setup of issue 10 item 5: 256 x 192 at 4.5 um, z_w = 4 mm, disks all over the guard band,
+// against the same band-limited ASM on a grid 6 times the WRP (4x is 3e-4 from 8x, 6x 8e-5).
+// Measured (638 / 520 / 450 nm):
+//   "linear" (default, 640 x 512)  4.2e-4 / 3.5e-4 / 3.2e-4   tolerance 2e-3 (issue 10)
+//   "guard" (384 x 320)            1.18e-2 / 8.2e-3 / 7.1e-3  bound 1.6e-2 (docs)
+//   "2x" (512 x 384)               4.7e-3 / 3.9e-3 / 3.6e-3   bound 7e-3 (docs)
 TEST(AsmAccuracy, DefaultPaddingMatchesConvergedReference) {
     const AccuracySetup setup{256, 192, 4e-3};
     SlmSpec slm;
@@ -555,14 +556,35 @@ TEST(AsmAccuracy, DefaultPaddingMatchesConvergedReference) {
 // --gtest_filter='AsmAccuracy.DISABLED_Table').
 TEST(AsmAccuracy, DISABLED_Table) {
     SlmSpec slm;
-    for (AccuracySetup setup : {AccuracySetup{256, 192, 4e-3}, AccuracySetup{256, 192, 10e-3},
-                                AccuracySetup{480, 270, 10e-3}}) {
+    for (AccuracySetup setup : {AccuracySetup{256, 192, 4e-3}, AccuracySetup{320, 180, 10e-3},
+                                AccuracySetup{256, 192, 10e-3}}) {
         for (int c = 0; c < kChannels; ++c) {
             PaddingErrors e = MeasurePadding(setup, slm.wavelengths[c], 8, true);
             std::printf("| %d x %d, z_w %.0f mm | %.0f nm | %.1e | %.1e | %.2e | %.2e | %.2e | %.2e |\n",
                         setup.slmWidth, setup.slmHeight, setup.z * 1e3, slm.wavelengths[c] * 1e9, e.four, e.six,
                         e.guard, e.doubled, e.linearGridSampled, e.linear);
+            std::fflush(stdout);
         }
+    }
+}
+
+// The full 1920 x 1080 SLM (z_w = 10 mm), where an 8x reference does not fit: each choice
+// against "linear", itself within 5e-4 of converged above (slow; run as DISABLED_Table).
+TEST(AsmAccuracy, DISABLED_FullSize) {
+    const AccuracySetup setup{1920, 1080, 10e-3};
+    const double pitch = 4.5e-6;
+    SlmSpec slm;
+    for (int c = 0; c < kChannels; ++c) {
+        double wavelength = slm.wavelengths[c];
+        ComplexPlane wrp = PointDiskWrp(setup, wavelength, pitch, 7);
+        ComplexPlane linear =
+            SharedPropagator().Propagate(wrp, wavelength, -setup.z, pitch, Padding::Linear, 1920, 1080);
+        double guard = RelativeL2(PaddedWindow(wrp, 1920, 1080, wavelength, setup.z, pitch, wrp.width, wrp.height),
+                                  linear);
+        double doubled = RelativeL2(PaddedWindow(wrp, 1920, 1080, wavelength, setup.z, pitch, 3840, 2160), linear);
+        std::printf("| 1920 x 1080, z_w 10 mm (against linear) | %.0f nm | guard %.2e | 2x %.2e |\n",
+                    wavelength * 1e9, guard, doubled);
+        std::fflush(stdout);
     }
 }
 
