@@ -1,6 +1,7 @@
 #include "holo/pipeline/hologram.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "holo/propagate/fft.h"
 #include "holo/util/error.h"
@@ -76,11 +77,20 @@ void PropagateWrpToSlm(ComplexPlane& wrp, int channel, const RunOptions& options
     // The WRP's own grid would wrap the kernel's tails onto the SLM window (docs/propagation.md
     // "Accuracy"): propagate on the larger grid of Padding::Linear and put the SLM window back
     // where ChooseWrpLayout has it (same centring, so the same pixel centres).
+    // The grid is kept per thread: allocating its 84 MB (1920 x 1080) anew each time cost more
+    // than the FFTs on the shared development machine (page faults).
     const SlmSpec& slm = options.slm;
-    ComplexPlane window = propagator.Propagate(wrp, wavelength, z, slm.pitch, Padding::Linear, slm.width, slm.height);
+    PaddedLayout fft =
+        ChoosePaddedLayout(wrp.width, wrp.height, slm.width, slm.height, wavelength, std::abs(z), slm.pitch,
+                           Padding::Linear);
+    static thread_local ComplexPlane grid;
+    if (grid.width != fft.gridWidth || grid.height != fft.gridHeight) grid = ComplexPlane(fft.gridWidth, fft.gridHeight);
+    EmbedWindow(wrp, grid, fft.inX, fft.inY);
+    propagator.PropagateInPlace(grid, wavelength, z, slm.pitch, nullptr, BandLimit::Matsushima,
+                                TransferSampling::Refined);
     int x0 = (wrp.width - slm.width) / 2, y0 = (wrp.height - slm.height) / 2;
     for (int j = 0; j < slm.height; ++j)
-        std::copy_n(&window.data[std::size_t(j) * slm.width], slm.width,
+        std::copy_n(&grid.data[std::size_t(j + fft.outY) * grid.width + fft.outX], slm.width,
                     &wrp.data[std::size_t(j + y0) * wrp.width + x0]);
 }
 
