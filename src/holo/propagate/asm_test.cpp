@@ -15,6 +15,7 @@
 #include "holo/core/options.h"
 #include "holo/core/points.h"
 #include "holo/core/slm.h"
+#include "holo/pipeline/hologram.h"
 #include "holo/util/error.h"
 
 namespace holo {
@@ -536,20 +537,36 @@ PaddingErrors MeasurePadding(const AccuracySetup& setup, double wavelength, int 
 //   "linear" (default, 640 x 512)  4.2e-4 / 3.5e-4 / 3.2e-4   tolerance 2e-3 (issue 10)
 //   "guard" (384 x 320)            1.18e-2 / 8.2e-3 / 7.1e-3  bound 1.6e-2 (docs)
 //   "2x" (512 x 384)               4.7e-3 / 3.9e-3 / 3.6e-3   bound 7e-3 (docs)
+// The pipeline's own WRP -> SLM step with the default options gives the same as "linear" here.
 TEST(AsmAccuracy, DefaultPaddingMatchesConvergedReference) {
     const AccuracySetup setup{256, 192, 4e-3};
-    SlmSpec slm;
+    const double pitch = 4.5e-6;
+    RunOptions options;
+    EXPECT_EQ(options.propagate.padding, Padding::Linear);
+    options.slm.width = setup.slmWidth;
+    options.slm.height = setup.slmHeight;
+    options.slm.pitch = pitch;
+    options.hologram.wrpDistance = setup.z;
+    WrpLayout layout = ChooseWrpLayout(options);
     for (int c = 0; c < kChannels; ++c) {
-        PaddingErrors e = MeasurePadding(setup, slm.wavelengths[c], 6, false);
-        std::printf("[ AsmAccuracy ] %.0f nm: guard %.2e, 2x %.2e, linear %.2e\n", slm.wavelengths[c] * 1e9,
-                    e.guard, e.doubled, e.linear);
+        double wavelength = options.slm.wavelengths[c];
+        PaddingErrors e = MeasurePadding(setup, wavelength, 6, false);
+        std::printf("[ AsmAccuracy ] %.0f nm: guard %.2e, 2x %.2e, linear %.2e\n", wavelength * 1e9, e.guard,
+                    e.doubled, e.linear);
         EXPECT_LT(e.linear, 2e-3) << c;
         // The documented bounds of the faster choices (docs/propagation.md "Accuracy").
         EXPECT_LT(e.guard, 1.6e-2) << c;
         EXPECT_LT(e.doubled, 7e-3) << c;
+
+        ComplexPlane wrp = PointDiskWrp(setup, wavelength, pitch, 7);
+        ASSERT_EQ(wrp.width, layout.grid.width);
+        ASSERT_EQ(wrp.height, layout.grid.height);
+        ComplexPlane linear =
+            SharedPropagator().Propagate(wrp, wavelength, -setup.z, pitch, Padding::Linear, setup.slmWidth,
+                                         setup.slmHeight);
+        PropagateWrpToSlm(wrp, c, options);
+        EXPECT_LT(RelativeL2(SlmWindow(wrp, layout), linear), 1e-6) << c;
     }
-    RunOptions defaults;
-    EXPECT_EQ(defaults.propagate.padding, Padding::Linear);
 }
 
 // The table of docs/propagation.md "Accuracy" (slow; run with --gtest_also_run_disabled_tests
