@@ -17,6 +17,17 @@
 // (the second run's last two rows were disturbed by another job starting). So one FFT is
 // ~9 ms and the in-place multiply ~1.5 ms; the target of 25 ms per propagation holds on an idle
 // machine. While the other engineers' builds ran (load 2-3) the same medians were 28-58 ms.
+//
+// BM_AsmPadding and BM_AsmTransferBuild compare the propagate.padding choices (docs/propagation.md
+// "Accuracy"), `--benchmark_filter='AsmPadding|AsmTransferBuild'`, two runs at load 13-15 (so
+// 5-7 times the idle times; read the ratios), median (min):
+//   BM_AsmPadding/1920/1080/0 "guard"  (2240 x 1400)   93.5 ms (72.6)   132 ms (92.4)
+//   BM_AsmPadding/1920/1080/1 "2x"     (3840 x 2160)    240 ms (207)    377 ms (284)
+//   BM_AsmPadding/1920/1080/2 "linear" (4200 x 2500)    362 ms (316)    560 ms (423)
+//   BM_AsmTransferBuild/1920/1080/0 (sampled)                           118 ms (84.2)
+//   BM_AsmTransferBuild/1920/1080/1 (refined, "linear")                 557 ms (215)
+// In the first run of "linear", allocating its grid every call took 840 of 1660 ms: hence the
+// per-thread grid in PropagateWrpToSlm.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
