@@ -275,7 +275,8 @@ void AsmPropagator::FillTransfer(const TransferSpec& spec, int refine, int qx, i
     const int fineX = refine * spec.nx, fineY = refine * spec.ny;
     double du = 1.0 / (fineX * spec.pitch), dv = 1.0 / (fineY * spec.pitch);
     bool limited = spec.bandLimit == BandLimit::Matsushima;
-    // The band limit of the grid whose bins these are: the finer one's kernel may be twice as wide.
+    // The finer grid's band limit: its window, `refine` times as wide, has room for a kernel as
+    // much wider (Matsushima's condition is on the grid that is sampled).
     double uLimit =
         limited ? BandLimitFrequency(spec.wavelength, spec.z, du) : std::numeric_limits<double>::infinity();
     double vLimit =
