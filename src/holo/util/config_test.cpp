@@ -21,6 +21,29 @@ TEST(Config, DefaultsMatchDesign) {
     EXPECT_EQ(o.render.scatter, "raycast");
 }
 
+// propagate.padding: "linear" by default (docs/propagation.md "Accuracy"), every value read back
+// from ToToml, anything else refused naming the key.
+TEST(Config, PropagatePadding) {
+    Config defaults;
+    EXPECT_EQ(ParseRunOptions(defaults).propagate.padding, Padding::Linear);
+    for (const char* name : {"linear", "guard", "2x"}) {
+        Config config;
+        config.Set(std::string("propagate.padding=") + name);
+        RunOptions o = ParseRunOptions(config);
+        EXPECT_STREQ(PaddingName(o.propagate.padding), name);
+        Config again = Config::FromString(ToToml(o), "again.toml");
+        EXPECT_EQ(ParseRunOptions(again).propagate.padding, o.propagate.padding) << name;
+    }
+    Config bad;
+    bad.Set("propagate.padding=4x");
+    try {
+        ParseRunOptions(bad);
+        FAIL();
+    } catch (const InputError& e) {
+        EXPECT_NE(std::string(e.what()).find("propagate.padding"), std::string::npos) << e.what();
+    }
+}
+
 TEST(Config, SetOverridesAndTypos) {
     Config config = Config::FromString("[slm]\nwidth = 64\n[hologram]\nradius_scale = 0.5\n", "a.toml");
     config.Set("slm.height=32");
