@@ -26,6 +26,9 @@
 //   BM_AsmPadding/1920/1080/2 "linear" (4200 x 2500)    362 ms (316)    560 ms (423)
 //   BM_AsmTransferBuild/1920/1080/0 (sampled)                           118 ms (84.2)
 //   BM_AsmTransferBuild/1920/1080/1 (refined, "linear")                 557 ms (215)
+// (those two built by hand with the Release flags while the project build ran). Run 3,
+// ./build/release/holo_bench at load 8: "guard" 86.8 ms (73.8), "2x" 215 ms (165), "linear"
+// 249 ms (234); builds 57.6 ms (35.9) and 127 ms (103); BM_AsmPropagate/1920/1080 54.1 ms.
 // In the first run of "linear", allocating its grid every call took 840 of 1660 ms: hence the
 // per-thread grid in PropagateWrpToSlm.
 #include <benchmark/benchmark.h>
