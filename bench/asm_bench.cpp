@@ -17,6 +17,20 @@
 // (the second run's last two rows were disturbed by another job starting). So one FFT is
 // ~9 ms and the in-place multiply ~1.5 ms; the target of 25 ms per propagation holds on an idle
 // machine. While the other engineers' builds ran (load 2-3) the same medians were 28-58 ms.
+//
+// BM_AsmPadding and BM_AsmTransferBuild compare the propagate.padding choices (docs/propagation.md
+// "Accuracy"), `--benchmark_filter='AsmPadding|AsmTransferBuild'`, two runs at load 13-15 (so
+// 5-7 times the idle times; read the ratios), median (min):
+//   BM_AsmPadding/1920/1080/0 "guard"  (2240 x 1400)   93.5 ms (72.6)   132 ms (92.4)
+//   BM_AsmPadding/1920/1080/1 "2x"     (3840 x 2160)    240 ms (207)    377 ms (284)
+//   BM_AsmPadding/1920/1080/2 "linear" (4200 x 2500)    362 ms (316)    560 ms (423)
+//   BM_AsmTransferBuild/1920/1080/0 (sampled)                           118 ms (84.2)
+//   BM_AsmTransferBuild/1920/1080/1 (refined, "linear")                 557 ms (215)
+// (those two built by hand with the Release flags while the project build ran). Run 3,
+// ./build/release/holo_bench at load 8: "guard" 86.8 ms (73.8), "2x" 215 ms (165), "linear"
+// 249 ms (234); builds 57.6 ms (35.9) and 127 ms (103); BM_AsmPropagate/1920/1080 54.1 ms.
+// In the first run of "linear", allocating its grid every call took 840 of 1660 ms: hence the
+// per-thread grid in PropagateWrpToSlm.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -25,6 +39,7 @@
 
 #include "holo/core/options.h"
 #include "holo/core/slm.h"
+#include "holo/pipeline/hologram.h"
 #include "holo/propagate/asm.h"
 
 namespace holo {
@@ -101,6 +116,84 @@ void BM_AsmFromSpectrum(benchmark::State& state) {
     SetCounters(state, spectrum);
 }
 
+// The pipeline's WRP -> SLM step (PropagateWrpToSlm) for each propagate.padding, range(2):
+// 0 "guard" (the WRP grid in place), 1 "2x" (ChooseWrpLayout's grid of twice the SLM, in
+// place), 2 "linear" (the WRP embedded in the larger grid, refined transfer function, window
+// copied back; the allocation and copies are part of it). docs/propagation.md "Accuracy".
+void BM_AsmPadding(benchmark::State& state) {
+    RunOptions options;
+    options.slm.width = int(state.range(0));
+    options.slm.height = int(state.range(1));
+    options.hologram.wrpDistance = kWrpDistance;
+    options.propagate.padding = state.range(2) == 0 ? Padding::Guard
+                                : state.range(2) == 1 ? Padding::Double
+                                                      : Padding::Linear;
+    WrpLayout layout = ChooseWrpLayout(options);
+    ComplexPlane wrp(layout.grid.width, layout.grid.height);
+    std::mt19937 rng(1);
+    std::normal_distribution<float> normal;
+    for (Complex& v : wrp.data) v = Complex(normal(rng), normal(rng));
+    PropagateWrpToSlm(wrp, 1, options);  // plans, transfer, warm-up
+    for (auto _ : state) {
+        PropagateWrpToSlm(wrp, 1, options);
+        benchmark::DoNotOptimize(wrp.data.data());
+        benchmark::ClobberMemory();
+    }
+    PaddedLayout fft = ChoosePaddedLayout(wrp.width, wrp.height, options.slm.width, options.slm.height,
+                                          options.slm.wavelengths[1], kWrpDistance, options.slm.pitch,
+                                          Padding::Linear);
+    state.counters["grid_w"] = options.propagate.padding == Padding::Linear ? fft.gridWidth : wrp.width;
+    state.counters["grid_h"] = options.propagate.padding == Padding::Linear ? fft.gridHeight : wrp.height;
+    state.counters["threads"] = SharedPropagator().Threads();
+}
+
+// Building one transfer function (once per wavelength, distance and grid; cached): range(2) 0
+// samples H on the grid, 1 the refined kernel of "linear" on its 4200 x 2500 grid. Each
+// iteration asks for a new distance, so nothing is reused.
+void BM_AsmTransferBuild(benchmark::State& state) {
+    RunOptions options;
+    options.slm.width = int(state.range(0));
+    options.slm.height = int(state.range(1));
+    WrpLayout layout = ChooseWrpLayout(options);
+    bool refined = state.range(2) == 1;
+    PaddedLayout fft = ChoosePaddedLayout(layout.grid.width, layout.grid.height, options.slm.width,
+                                          options.slm.height, options.slm.wavelengths[1], kWrpDistance,
+                                          options.slm.pitch, Padding::Linear);
+    int w = refined ? fft.gridWidth : layout.grid.width, h = refined ? fft.gridHeight : layout.grid.height;
+    ComplexPlane spectrum(w, h), out(w, h);
+    AsmPropagator& asmp = SharedPropagator();
+    TransferSampling sampling = refined ? TransferSampling::Refined : TransferSampling::Grid;
+    double z = -kWrpDistance;
+    asmp.FromSpectrum(spectrum, out, options.slm.wavelengths[1], z, options.slm.pitch, nullptr,
+                      BandLimit::Matsushima, sampling);  // plans
+    for (auto _ : state) {
+        z -= 1e-9;
+        asmp.FromSpectrum(spectrum, out, options.slm.wavelengths[1], z, options.slm.pitch, nullptr,
+                          BandLimit::Matsushima, sampling);
+        benchmark::ClobberMemory();
+    }
+    state.counters["grid_w"] = w;
+    state.counters["grid_h"] = h;
+}
+
+BENCHMARK(BM_AsmPadding)
+    ->Args({1920, 1080, 0})
+    ->Args({1920, 1080, 1})
+    ->Args({1920, 1080, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Repetitions(5)
+    ->ComputeStatistics("min", MinOf)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_AsmTransferBuild)
+    ->Args({1920, 1080, 0})
+    ->Args({1920, 1080, 1})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(3)
+    ->Repetitions(3)
+    ->ComputeStatistics("min", MinOf)
+    ->ReportAggregatesOnly(true);
 BENCHMARK(BM_AsmPropagate)
     ->Args({1920, 1080})
     ->Args({512, 512})
