@@ -27,13 +27,14 @@ PinholeReference RenderPinholeReference(const PointPipeline& pipeline, const Run
     const Camera& camera = pipeline.GetCamera();
     const int width = options.slm.width, height = options.slm.height;
     const std::size_t pixels = std::size_t(width) * height;
-    // Slots [0, pixels): front surfaces; [pixels, 2 pixels): the surface behind each.
+    // Slots [l pixels, (l + 1) pixels): the l-th surface along each pixel's ray (0: front).
+    const int layers = kPinholeLayers;
     ScenePoints points;
-    points.resize(2 * pixels);
+    points.resize(layers * pixels);
     for (int k = 0; k < 3; ++k) std::fill(points.albedo[k].begin(), points.albedo[k].end(), 0.0f);
     std::fill(points.normal[2].begin(), points.normal[2].end(), 1.0f);
-    std::vector<uint8_t> hit(2 * pixels, 0);
-    std::vector<float> hitT(pixels, 0.0f);
+    std::vector<uint8_t> hit(layers * pixels, 0);
+    std::vector<float> hitT(pixels, 0.0f);  // the last hit along each pixel's ray
     auto pixelRay = [&](std::size_t p, Ray& ray) {
         int i = int(p % width), j = int(p / width);
         double x = (i + 0.5) * 2.0 / width - 1.0, y = 1.0 - (j + 0.5) * 2.0 / height;
@@ -52,33 +53,40 @@ PinholeReference RenderPinholeReference(const PointPipeline& pipeline, const Run
         hitT[p] = h.t;
         StoreHit(scene, camera, ray, h, points, p);
     });
-    // The next surface: the same ray, starting just past the first hit.
-    tracer.IntersectEach(
-        pixels,
-        [&](std::size_t p, Ray& ray) {
-            pixelRay(p, ray);
-            if (hit[p])
-                ray.tNear = hitT[p] * 1.0001f + 1e-5f;
-            else
-                ray.tFar = 0.0f;  // nothing in front: nothing behind
-        },
-        [&](std::size_t p, const Ray& ray, const Hit& h) {
-            if (!hit[p] || !h.Valid()) return;
-            hit[pixels + p] = 1;
-            StoreHit(scene, camera, ray, h, points, pixels + p);
-        });
+    // The next surfaces: the same ray, starting just past the previous hit.
+    for (int l = 1; l < layers; ++l) {
+        const std::size_t previous = std::size_t(l - 1) * pixels, slot = std::size_t(l) * pixels;
+        tracer.IntersectEach(
+            pixels,
+            [&](std::size_t p, Ray& ray) {
+                pixelRay(p, ray);
+                if (hit[previous + p])
+                    ray.tNear = hitT[p] * 1.0001f + 1e-5f;
+                else
+                    ray.tFar = 0.0f;  // nothing in front: nothing behind
+            },
+            [&](std::size_t p, const Ray& ray, const Hit& h) {
+                if (!hit[previous + p] || !h.Valid()) return;
+                hit[slot + p] = 1;
+                hitT[p] = h.t;
+                StoreHit(scene, camera, ray, h, points, slot + p);
+            });
+    }
     Shade(tracer, pipeline.GetLighting(), points);
 
     PinholeReference reference;
     reference.front = MakeLayer(width, height);
     reference.back = MakeLayer(width, height);
+    reference.deeper.assign(std::size_t(layers - 2), MakeLayer(width, height));
     float maximum = 0.0f;
     for (std::size_t p = 0; p < pixels; ++p)
         if (hit[p])
             for (int k = 0; k < 3; ++k) maximum = std::max(maximum, points.radiance[k][p]);
     reference.radianceScale = maximum > 0.0f ? 1.0 / maximum : 1.0;
-    for (int layer = 0; layer < 2; ++layer) {
-        PinholeLayer& out = layer == 0 ? reference.front : reference.back;
+    for (int layer = 0; layer < layers; ++layer) {
+        PinholeLayer& out = layer == 0   ? reference.front
+                            : layer == 1 ? reference.back
+                                         : reference.deeper[std::size_t(layer - 2)];
         for (std::size_t p = 0; p < pixels; ++p) {
             std::size_t q = layer * pixels + p;
             if (!hit[q]) continue;
