@@ -125,13 +125,45 @@ TEST(EvalTrends, QuickEvaluationShowsThePaperTrends) {
     RecordProperty("fig5_ssim",
                    fmt::format("{} vs {}", f5->Number(0, "ssim_srgb"), f5->Number(1, "ssim_srgb")));
 
+    // Every table that scores against the pinhole scores against the defocus-aware reference too
+    // (the same keys with "_defocus"), with finite values.
+    for (const char* name : {"table1", "convergence", "table3", "table4", "fig5", "fig7"}) {
+        const ResultTable* t = results.Find(name);
+        ASSERT_NE(t, nullptr) << name;
+        for (std::size_t r = 0; r < t->Rows(); ++r)
+            for (const char* key : {"psnr_srgb", "ssim_srgb", "flip"}) {
+                EXPECT_TRUE(std::isfinite(t->Number(r, key))) << name << " " << key;
+                EXPECT_TRUE(std::isfinite(t->Number(r, std::string(key) + "_defocus"))) << name << " " << key;
+            }
+    }
+
+    // A reconstruction defocuses what is off its focus plane, as it should: it matches the
+    // defocus-aware reference better than the all-in-focus pinhole. Measured at n_p 1e5, n_h 12:
+    // PSNR sRGB 11.93 dB against the pinhole, 12.22 against the defocus-aware reference; SSIM
+    // 0.148 and 0.156 (the blur is at most 3.2 pixels here, under the speckle grain of 4). Figure
+    // 7, whose blur reaches 9.5 pixels: SSIM 0.065 -> 0.069 (front), 0.053 -> 0.064 (back).
+    std::size_t last = 0;
+    for (std::size_t r = 0; r < t1->Rows(); ++r)
+        if (t1->Number(r, "n_h") == e.frames.back() && t1->Number(r, "n_p") == double(e.points.back())) last = r;
+    RecordProperty("table1_last_psnr", fmt::format("{:.3f} -> {:.3f}", t1->Number(last, "psnr_srgb"),
+                                                   t1->Number(last, "psnr_srgb_defocus")));
+    RecordProperty("table1_last_ssim", fmt::format("{:.4f} -> {:.4f}", t1->Number(last, "ssim_srgb"),
+                                                   t1->Number(last, "ssim_srgb_defocus")));
+    EXPECT_GT(t1->Number(last, "psnr_srgb_defocus"), t1->Number(last, "psnr_srgb"));
+    EXPECT_GT(t1->Number(last, "ssim_srgb_defocus"), t1->Number(last, "ssim_srgb"));
+    const ResultTable* f7 = results.Find("fig7");
+    ASSERT_NE(f7, nullptr);
+    for (std::size_t r = 0; r < f7->Rows(); ++r)
+        EXPECT_GT(f7->Number(r, "ssim_srgb_defocus"), f7->Number(r, "ssim_srgb")) << f7->Text(r, "focus");
+
     // Every experiment wrote its table; the outputs are complete.
     for (const char* name : {"table1", "convergence", "table3", "table4", "fig5", "fig6", "fig7"})
         EXPECT_NE(results.Find(name), nullptr) << name;
     WriteEvalOutputs(results, dir.Path().string(), "holo eval (test)", false);
     for (const char* file :
          {"eval.json", "report.md", "tables/table1.md", "tables/table1.csv", "tables/table1.json",
-          "images/reference.png", "images/converged.png", "images/fig5_even.png"})
+          "images/reference.png", "images/reference_defocus.png", "images/converged.png",
+          "images/fig5_even.png"})
         EXPECT_TRUE(fs::exists(dir.Path() / file)) << file;
 }
 

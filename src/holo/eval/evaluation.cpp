@@ -9,6 +9,7 @@
 #include <map>
 #include <optional>
 
+#include "holo/eval/defocus_reference.h"
 #include "holo/eval/reference.h"
 #include "holo/eval/series.h"
 #include "holo/io/file.h"
@@ -115,6 +116,41 @@ std::string RadiusLabel(double r) {
     return fmt::format("{}r", r);
 }
 
+// The columns of the scores against the defocus-aware reference (defocus_reference.h), beside
+// those against the pinhole: the same names with "_defocus".
+std::vector<TableColumn> DefocusColumns(bool linear) {
+    std::vector<TableColumn> c{{"psnr_srgb_defocus", "PSNR sRGB dof", 2},
+                               {"ssim_srgb_defocus", "SSIM sRGB dof", 3},
+                               {"flip_defocus", "FLIP dof", 3}};
+    if (linear) {
+        c.push_back({"psnr_linear_defocus", "PSNR lin dof", 2});
+        c.push_back({"ssim_linear_defocus", "SSIM lin dof", 3});
+    }
+    return c;
+}
+std::vector<TableCell> DefocusCells(const ImageScore& s, bool linear) {
+    std::vector<TableCell> c{s.psnrSrgb, s.ssimSrgb, s.flip};
+    if (linear) c.insert(c.end(), {s.psnrLinear, s.ssimLinear});
+    return c;
+}
+// Columns `before`, the defocus columns, then `after`.
+std::vector<TableColumn> WithDefocus(std::vector<TableColumn> before, bool linear,
+                                     const std::vector<TableColumn>& after) {
+    for (TableColumn& c : DefocusColumns(linear)) before.push_back(c);
+    before.insert(before.end(), after.begin(), after.end());
+    return before;
+}
+std::vector<TableCell> Cells(std::vector<TableCell> before, const std::vector<TableCell>& middle,
+                             const std::vector<TableCell>& after) {
+    before.insert(before.end(), middle.begin(), middle.end());
+    before.insert(before.end(), after.begin(), after.end());
+    return before;
+}
+
+const char kDefocusCaption[] =
+    " 'dof' columns (JSON keys *_defocus): the same scores against the defocus-aware reference, the "
+    "view of an eye focused where the reconstruction is, through its pupil (docs/evaluation.md).";
+
 struct Context {
     const EvalOptions& eval;
     RunOptions options;  // the miniature
@@ -124,6 +160,7 @@ struct Context {
     double focusDepth = 0.0;             // d' the tables focus on
     double focusZ = 0.0;                 // the same as a distance from the SLM
     std::optional<RgbPlanes> converged;  // scaled to the pinhole reference
+    std::map<std::string, RgbPlanes> defocusReferences{};  // by view: see Defocus()
     Json figures = Json::MakeArray();
     Json series = Json::MakeArray();  // every series: its setup and timings
 
@@ -132,6 +169,34 @@ struct Context {
                                       : std::nullopt;
     }
     EvalView MainView() const { return {focusZ, ViewerPupil()}; }
+
+    // The defocus-aware reference of `ref` (rendered with `o`'s SLM, depth range from `o`) focused
+    // at d' = focusDepth through `pupil`, for disks of radius scale r; computed once per view
+    // (a view is known by its scene file, depth ranges, focus, pupil and r).
+    const RgbPlanes& Defocus(const PinholeReference& ref, const RunOptions& o, double depth,
+                             const std::optional<Pupil>& pupil, double r) {
+        const std::string key =
+            fmt::format("{} {} {} {} {} {} {} {} {} {} {}", o.scene.file, o.scene.dNear, o.scene.dFar,
+                        o.hologram.dMin, o.hologram.dMax, depth, pupil.has_value(), pupil ? pupil->cx : 0.0,
+                        pupil ? pupil->cy : 0.0, pupil ? pupil->radius : 0.0, r);
+        auto it = defocusReferences.find(key);
+        if (it != defocusReferences.end()) return it->second;
+        auto start = std::chrono::steady_clock::now();
+        DefocusImage d = RenderDefocusReference(ref, o, {depth, pupil ? &*pupil : nullptr, r});
+        double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        log(fmt::format("defocus reference: focus d' = {:.3f} mm, pupil {}, r = {}: blur up to {:.1f} / {:.1f} "
+                        "/ {:.1f} px (r, g, b), {} / {} / {} directions, {:.2f} s",
+                        depth * 1e3,
+                        pupil ? fmt::format("({}, {}) radius {}", pupil->cx, pupil->cy, pupil->radius)
+                              : std::string("the whole band"),
+                        r, d.maxBlurPixels[0], d.maxBlurPixels[1], d.maxBlurPixels[2], d.samples[0],
+                        d.samples[1], d.samples[2], seconds));
+        return defocusReferences.emplace(key, std::move(d.image)).first->second;
+    }
+    // The main view's: the tables' focus and viewer pupil, the run's radius scale.
+    const RgbPlanes& MainDefocus() {
+        return Defocus(reference, options, focusDepth, ViewerPupil(), options.hologram.radiusScale);
+    }
 
     // Writes the image as sRGB PNG after `scale`, returns its path relative to outDir.
     std::string Save(const std::string& name, const RgbPlanes& image, double scale) const {
@@ -219,30 +284,33 @@ void Converged(Context& ctx) {
 void Table1(Context& ctx, EvalResults& results) {
     const EvalOptions& e = ctx.eval;
     ResultTable table("table1", "Table 1: quality against n_h and n_p",
-                      {{"n_h", "n_h", -1},
-                       {"n_p", "n_p (paper)", -1},
-                       {"n_p_used", "n_p used", -1},
-                       {"psnr_srgb", "PSNR sRGB", 2},
-                       {"ssim_srgb", "SSIM sRGB", 3},
-                       {"flip", "FLIP", 3},
-                       {"psnr_linear", "PSNR lin", 2},
-                       {"ssim_linear", "SSIM lin", 3},
-                       {"ssim_converged", "SSIM vs conv.", 3},
-                       {"flip_converged", "FLIP vs conv.", 3},
-                       {"ms_per_frame", "ms/frame", 1},
-                       {"ms_total", "ms total", 0},
-                       {"paper_psnr", "paper PSNR", 3},
-                       {"paper_ssim", "paper SSIM", 3},
-                       {"paper_lpips", "paper LPIPS", 3}});
+                      WithDefocus({{"n_h", "n_h", -1},
+                                   {"n_p", "n_p (paper)", -1},
+                                   {"n_p_used", "n_p used", -1},
+                                   {"psnr_srgb", "PSNR sRGB", 2},
+                                   {"ssim_srgb", "SSIM sRGB", 3},
+                                   {"flip", "FLIP", 3},
+                                   {"psnr_linear", "PSNR lin", 2},
+                                   {"ssim_linear", "SSIM lin", 3}},
+                                  true,
+                                  {{"ssim_converged", "SSIM vs conv.", 3},
+                                   {"flip_converged", "FLIP vs conv.", 3},
+                                   {"ms_per_frame", "ms/frame", 1},
+                                   {"ms_total", "ms total", 0},
+                                   {"paper_psnr", "paper PSNR", 3},
+                                   {"paper_ssim", "paper SSIM", 3},
+                                   {"paper_lpips", "paper LPIPS", 3}}));
     ResultTable curves("convergence", "Convergence: quality against n_h per n_p",
-                       {{"n_p", "n_p (paper)", -1},
-                        {"n_h", "n_h", -1},
-                        {"psnr_srgb", "PSNR sRGB", 2},
-                        {"ssim_srgb", "SSIM sRGB", 3},
-                        {"flip", "FLIP", 3},
-                        {"psnr_converged", "PSNR vs conv.", 2},
-                        {"ssim_converged", "SSIM vs conv.", 3},
-                        {"flip_converged", "FLIP vs conv.", 3}});
+                       WithDefocus({{"n_p", "n_p (paper)", -1},
+                                    {"n_h", "n_h", -1},
+                                    {"psnr_srgb", "PSNR sRGB", 2},
+                                    {"ssim_srgb", "SSIM sRGB", 3},
+                                    {"flip", "FLIP", 3}},
+                                   false,
+                                   {{"psnr_converged", "PSNR vs conv.", 2},
+                                    {"ssim_converged", "SSIM vs conv.", 3},
+                                    {"flip_converged", "FLIP vs conv.", 3}}));
+    const RgbPlanes& defocus = ctx.MainDefocus();
     const int maxFrames = e.frames.back();
     std::vector<int> checkpoints = e.frames;
     for (int n : {1, 2, 3, 5, 8, 12, 20, 32, 50, 75, 100, 150, 200, 300, 500, 1000})
@@ -256,10 +324,12 @@ void Table1(Context& ctx, EvalResults& results) {
         o.render.points = ScaledPoints(paperPoints, e);
         o.render.frames = maxFrames;
         std::map<int, std::pair<ImageScore, std::optional<ImageScore>>> scores;
+        std::map<int, ImageScore> defocusScores;
         SeriesTiming t = ctx.Run(
             fmt::format("table1 n_p {}", PaperPoints(paperPoints)), o, {ctx.MainView()}, checkpoints,
             [&](int n, const std::vector<RgbPlanes>& images) {
                 ImageScore s = ScoreImage(images[0], ctx.reference.front.radiance, e.flipPixelsPerDegree);
+                defocusScores[n] = ScoreImage(images[0], defocus, e.flipPixelsPerDegree);
                 std::optional<ImageScore> c;
                 if (ctx.converged) c = ScoreImage(images[0], *ctx.converged, e.flipPixelsPerDegree);
                 scores[n] = {s, c};
@@ -270,20 +340,22 @@ void Table1(Context& ctx, EvalResults& results) {
         const double msPerFrame = SeriesMs(t, "total");
         for (int n : checkpoints) {
             auto& [s, c] = scores.at(n);
-            curves.AddRow({paperPoints, int64_t(n), s.psnrSrgb, s.ssimSrgb, s.flip,
-                           c ? TableCell(c->psnrSrgb) : TableCell(), c ? TableCell(c->ssimSrgb) : TableCell(),
-                           c ? TableCell(c->flip) : TableCell()});
+            curves.AddRow(Cells({paperPoints, int64_t(n), s.psnrSrgb, s.ssimSrgb, s.flip},
+                                DefocusCells(defocusScores.at(n), false),
+                                {c ? TableCell(c->psnrSrgb) : TableCell(), c ? TableCell(c->ssimSrgb) : TableCell(),
+                                 c ? TableCell(c->flip) : TableCell()}));
         }
         for (int n : e.frames) {
             auto& [s, c] = scores.at(n);
             auto paper = PaperTable1().find({n, paperPoints});
             bool known = paper != PaperTable1().end();
-            table.AddRow({int64_t(n), paperPoints, o.render.points, s.psnrSrgb, s.ssimSrgb, s.flip,
-                          s.psnrLinear, s.ssimLinear, c ? TableCell(c->ssimSrgb) : TableCell(),
-                          c ? TableCell(c->flip) : TableCell(), msPerFrame, msPerFrame * n,
-                          known ? TableCell(paper->second.psnr) : TableCell(),
-                          known ? TableCell(paper->second.ssim) : TableCell(),
-                          known ? TableCell(paper->second.lpips) : TableCell()});
+            table.AddRow(Cells({int64_t(n), paperPoints, o.render.points, s.psnrSrgb, s.ssimSrgb, s.flip,
+                                s.psnrLinear, s.ssimLinear},
+                               DefocusCells(defocusScores.at(n), true),
+                               {c ? TableCell(c->ssimSrgb) : TableCell(), c ? TableCell(c->flip) : TableCell(),
+                                msPerFrame, msPerFrame * n, known ? TableCell(paper->second.psnr) : TableCell(),
+                                known ? TableCell(paper->second.ssim) : TableCell(),
+                                known ? TableCell(paper->second.lpips) : TableCell()}));
         }
     }
     // Rows sorted by n_h, then n_p, as the paper's table.
@@ -309,11 +381,13 @@ void Table1(Context& ctx, EvalResults& results) {
         "the "
         "pinhole render after the least-squares scale (FLIP: lower is better; the paper's third metric is "
         "LPIPS). "
-        "ms/frame: one frame of three holograms on this machine.",
-        ctx.options.slm.width, ctx.options.slm.height, e.pointsScale);
+        "ms/frame: one frame of three holograms on this machine.{}",
+        ctx.options.slm.width, ctx.options.slm.height, e.pointsScale, kDefocusCaption);
     results.tables.push_back(sorted);
-    curves.caption =
-        "Every checkpoint n_h of the Table 1 series; 'conv.': against the converged reconstruction.";
+    curves.caption = std::string(
+                         "Every checkpoint n_h of the Table 1 series; 'conv.': against the converged "
+                         "reconstruction.") +
+                     kDefocusCaption;
     results.tables.push_back(curves);
 
     // Figure 4: rows n_h, columns n_p.
@@ -330,24 +404,29 @@ void Table1(Context& ctx, EvalResults& results) {
 void Table3(Context& ctx, EvalResults& results) {
     const EvalOptions& e = ctx.eval;
     ResultTable table("table3", "Table 3: radius scale r, quality and time",
-                      {{"radius", "radius", -1},
-                       {"radius_scale", "r", 4},
-                       {"psnr_srgb", "PSNR sRGB", 2},
-                       {"ssim_srgb", "SSIM sRGB", 3},
-                       {"flip", "FLIP", 3},
-                       {"psnr_linear", "PSNR lin", 2},
-                       {"ssim_linear", "SSIM lin", 3},
-                       {"ms_per_frame", "ms/frame", 1},
+                      WithDefocus({{"radius", "radius", -1},
+                                   {"radius_scale", "r", 4},
+                                   {"psnr_srgb", "PSNR sRGB", 2},
+                                   {"ssim_srgb", "SSIM sRGB", 3},
+                                   {"flip", "FLIP", 3},
+                                   {"psnr_linear", "PSNR lin", 2},
+                                   {"ssim_linear", "SSIM lin", 3}},
+                                  true,
+                      {{"ms_per_frame", "ms/frame", 1},
                        {"splat_ms", "splat ms", 1},
                        {"fragments", "fragments/frame", 0},
                        {"seconds_total", "s for n_h frames", 2},
                        {"paper_psnr", "paper PSNR", 3},
                        {"paper_ssim", "paper SSIM", 3},
                        {"paper_lpips", "paper LPIPS", 3},
-                       {"paper_seconds", "paper s", 3}});
+                       {"paper_seconds", "paper s", 3}}));
     Json panels = Json::MakeArray();
     panels.Push(Panel("images/reference.png", "pinhole reference"));
+    panels.Push(Panel("images/reference_defocus.png", "defocus reference"));
     for (double r : e.radiusScales) {
+        // The disks' cone narrows with r: below the pupil's radius it sets the blur.
+        const RgbPlanes& defocus = ctx.Defocus(ctx.reference, ctx.options, ctx.focusDepth, ctx.ViewerPupil(), r);
+        ImageScore sd;
         RunOptions o = ctx.options;
         o.render.points = ScaledPoints(e.radiusPoints, e);
         o.render.frames = e.radiusFrames;
@@ -357,20 +436,24 @@ void Table3(Context& ctx, EvalResults& results) {
             ctx.Run(fmt::format("table3 {}", RadiusLabel(r)), o, {ctx.MainView()}, {o.render.frames},
                     [&](int, const std::vector<RgbPlanes>& images) {
                         s = ScoreImage(images[0], ctx.reference.front.radiance, e.flipPixelsPerDegree);
+                        sd = ScoreImage(images[0], defocus, e.flipPixelsPerDegree);
                         panels.Push(Panel(ctx.Save(fmt::format("table3_r{}", r), images[0], s.scale),
                                           RadiusLabel(r)));
                     });
         auto paper = PaperTable3(r);
         const double ms = SeriesMs(t, "total");
-        table.AddRow({RadiusLabel(r), r, s.psnrSrgb, s.ssimSrgb, s.flip, s.psnrLinear, s.ssimLinear, ms,
-                      SeriesMs(t, "splat"), t.fragmentsPerFrame, ms * o.render.frames * 1e-3,
-                      paper ? TableCell(paper->first.psnr) : TableCell(),
-                      paper ? TableCell(paper->first.ssim) : TableCell(),
-                      paper ? TableCell(paper->first.lpips) : TableCell(),
-                      paper ? TableCell(paper->second) : TableCell()});
+        table.AddRow(Cells({RadiusLabel(r), r, s.psnrSrgb, s.ssimSrgb, s.flip, s.psnrLinear, s.ssimLinear},
+                           DefocusCells(sd, true),
+                           {ms, SeriesMs(t, "splat"), t.fragmentsPerFrame, ms * o.render.frames * 1e-3,
+                            paper ? TableCell(paper->first.psnr) : TableCell(),
+                            paper ? TableCell(paper->first.ssim) : TableCell(),
+                            paper ? TableCell(paper->first.lpips) : TableCell(),
+                            paper ? TableCell(paper->second) : TableCell()}));
     }
-    table.caption = fmt::format("n_p (paper) {} ({} used), n_h {}; the paper: n_p 4e6, n_h 100, RTX 4090.",
-                                PaperPoints(e.radiusPoints), ScaledPoints(e.radiusPoints, e), e.radiusFrames);
+    table.caption = fmt::format(
+        "n_p (paper) {} ({} used), n_h {}; the paper: n_p 4e6, n_h 100, RTX 4090.{} Each r has its own: the "
+        "disks' cone r tan(theta_k) narrows the blur once it is narrower than the pupil.",
+        PaperPoints(e.radiusPoints), ScaledPoints(e.radiusPoints, e), e.radiusFrames, kDefocusCaption);
     results.tables.push_back(table);
     Json rows = Json::MakeArray();
     rows.Push(FigureRow("", panels));
@@ -380,17 +463,19 @@ void Table3(Context& ctx, EvalResults& results) {
 void Table4(Context& ctx, EvalResults& results) {
     const EvalOptions& e = ctx.eval;
     ResultTable table("table4", "Table 4: raycast against viewports:K, equal n_p and n_h",
-                      {{"method", "method", -1},
-                       {"psnr_srgb", "PSNR sRGB", 2},
-                       {"ssim_srgb", "SSIM sRGB", 3},
-                       {"flip", "FLIP", 3},
-                       {"psnr_linear", "PSNR lin", 2},
-                       {"ssim_linear", "SSIM lin", 3},
-                       {"scatter_ms", "scatter ms", 2},
-                       {"ms_per_frame", "ms/frame", 1},
-                       {"paper_psnr", "paper PSNR", 3},
-                       {"paper_ssim", "paper SSIM", 3},
-                       {"paper_lpips", "paper LPIPS", 3}});
+                      WithDefocus({{"method", "method", -1},
+                                   {"psnr_srgb", "PSNR sRGB", 2},
+                                   {"ssim_srgb", "SSIM sRGB", 3},
+                                   {"flip", "FLIP", 3},
+                                   {"psnr_linear", "PSNR lin", 2},
+                                   {"ssim_linear", "SSIM lin", 3}},
+                                  true,
+                                  {{"scatter_ms", "scatter ms", 2},
+                                   {"ms_per_frame", "ms/frame", 1},
+                                   {"paper_psnr", "paper PSNR", 3},
+                                   {"paper_ssim", "paper SSIM", 3},
+                                   {"paper_lpips", "paper LPIPS", 3}}));
+    const RgbPlanes& defocus = ctx.MainDefocus();
     std::vector<std::string> methods;
     for (int k : e.viewports) methods.push_back(fmt::format("viewports:{}", k));
     methods.push_back("raycast");
@@ -400,24 +485,27 @@ void Table4(Context& ctx, EvalResults& results) {
         o.render.points = ScaledPoints(e.viewportPoints, e);
         o.render.frames = e.viewportFrames;
         SetScatterMethod(o.render, method);
-        ImageScore s;
+        ImageScore s, sd;
         SeriesTiming t =
             ctx.Run("table4 " + method, o, {ctx.MainView()}, {o.render.frames},
                     [&](int, const std::vector<RgbPlanes>& images) {
                         s = ScoreImage(images[0], ctx.reference.front.radiance, e.flipPixelsPerDegree);
+                        sd = ScoreImage(images[0], defocus, e.flipPixelsPerDegree);
                         std::string name = method == "raycast" ? "raycast" : "viewports" + method.substr(10);
                         panels.Push(Panel(ctx.Save("table4_" + name, images[0], s.scale), method));
                     });
         auto paper = PaperTable4(method == "raycast" ? 0 : o.render.viewportGrid);
-        table.AddRow(
-            {method, s.psnrSrgb, s.ssimSrgb, s.flip, s.psnrLinear, s.ssimLinear, SeriesMs(t, "scatter"),
-             SeriesMs(t, "total"), paper ? TableCell(paper->psnr) : TableCell(),
-             paper ? TableCell(paper->ssim) : TableCell(), paper ? TableCell(paper->lpips) : TableCell()});
+        table.AddRow(Cells({method, s.psnrSrgb, s.ssimSrgb, s.flip, s.psnrLinear, s.ssimLinear},
+                           DefocusCells(sd, true),
+                           {SeriesMs(t, "scatter"), SeriesMs(t, "total"),
+                            paper ? TableCell(paper->psnr) : TableCell(),
+                            paper ? TableCell(paper->ssim) : TableCell(),
+                            paper ? TableCell(paper->lpips) : TableCell()}));
     }
     table.caption = fmt::format(
-        "n_p (paper) {} ({} used), n_h {}; viewports:K views at render.gbuffer_scale = {} of the SLM.",
+        "n_p (paper) {} ({} used), n_h {}; viewports:K views at render.gbuffer_scale = {} of the SLM.{}",
         PaperPoints(e.viewportPoints), ScaledPoints(e.viewportPoints, e), e.viewportFrames,
-        ctx.options.render.gbufferScale);
+        ctx.options.render.gbufferScale, kDefocusCaption);
     results.tables.push_back(table);
     Json rows = Json::MakeArray();
     rows.Push(FigureRow("", panels));
@@ -427,15 +515,19 @@ void Table4(Context& ctx, EvalResults& results) {
 void Fig5(Context& ctx, EvalResults& results) {
     const EvalOptions& e = ctx.eval;
     ResultTable table("fig5", "Figure 5: colour channel selection at equal points",
-                      {{"channel_select", "channels", -1},
-                       {"psnr_srgb", "PSNR sRGB", 2},
-                       {"ssim_srgb", "SSIM sRGB", 3},
-                       {"flip", "FLIP", 3},
-                       {"psnr_linear", "PSNR lin", 2},
-                       {"ssim_linear", "SSIM lin", 3},
-                       {"colour_pixels", "coloured px", -1},
-                       {"colour_psnr_srgb", "coloured PSNR sRGB", 2},
-                       {"colour_flip", "coloured FLIP", 3}});
+                      WithDefocus({{"channel_select", "channels", -1},
+                                   {"psnr_srgb", "PSNR sRGB", 2},
+                                   {"ssim_srgb", "SSIM sRGB", 3},
+                                   {"flip", "FLIP", 3},
+                                   {"psnr_linear", "PSNR lin", 2},
+                                   {"ssim_linear", "SSIM lin", 3}},
+                                  true,
+                                  {{"colour_pixels", "coloured px", -1},
+                                   {"colour_psnr_srgb", "coloured PSNR sRGB", 2},
+                                   {"colour_flip", "coloured FLIP", 3},
+                                   {"colour_psnr_srgb_defocus", "coloured PSNR sRGB dof", 2},
+                                   {"colour_flip_defocus", "coloured FLIP dof", 3}}));
+    const RgbPlanes& defocus = ctx.MainDefocus();
     // Where the choice matters: saturated pixels of the reference (the channels differ by more
     // than half of the largest), e.g. the demo's green and red bunnies, not its white wall.
     const RgbPlanes& reference = ctx.reference.front.radiance;
@@ -451,29 +543,37 @@ void Fig5(Context& ctx, EvalResults& results) {
     }
     Json panels = Json::MakeArray();
     panels.Push(Panel("images/reference.png", "pinhole reference"));
+    panels.Push(Panel("images/reference_defocus.png", "defocus reference"));
     for (ChannelSelect select : {ChannelSelect::Importance, ChannelSelect::Even}) {
         const std::string name = select == ChannelSelect::Even ? "even" : "importance";
         RunOptions o = ctx.options;
         o.render.points = ScaledPoints(e.channelPoints, e);
         o.render.frames = e.channelFrames;
         o.render.channelSelect = select;
-        ImageScore s;
-        std::pair<double, double> region;
+        ImageScore s, sd;
+        std::pair<double, double> region, regionDefocus;
         ctx.Run("fig5 " + name, o, {ctx.MainView()}, {o.render.frames},
                 [&](int, const std::vector<RgbPlanes>& images) {
                     s = ScoreImage(images[0], ctx.reference.front.radiance, e.flipPixelsPerDegree);
+                    sd = ScoreImage(images[0], defocus, e.flipPixelsPerDegree);
                     region =
                         RegionScores(Scaled(images[0], s.scale), reference, coloured, e.flipPixelsPerDegree);
+                    // The same (pinhole-saturated) pixels, against the defocus reference.
+                    regionDefocus =
+                        RegionScores(Scaled(images[0], sd.scale), defocus, coloured, e.flipPixelsPerDegree);
                     panels.Push(Panel(ctx.Save("fig5_" + name, images[0], s.scale),
                                       name == "even" ? "even split" : "importance sampled"));
                 });
-        table.AddRow({name, s.psnrSrgb, s.ssimSrgb, s.flip, s.psnrLinear, s.ssimLinear, colouredCount,
-                      region.first, region.second});
+        table.AddRow(Cells({name, s.psnrSrgb, s.ssimSrgb, s.flip, s.psnrLinear, s.ssimLinear},
+                           DefocusCells(sd, true),
+                           {colouredCount, region.first, region.second, regionDefocus.first,
+                            regionDefocus.second}));
     }
     table.caption = fmt::format(
         "n_p (paper) {} ({} used) per frame, n_h {}, as the paper's Figure 5. Coloured: the "
-        "reference's saturated pixels, where the channel choice matters.",
-        PaperPoints(e.channelPoints), ScaledPoints(e.channelPoints, e), e.channelFrames);
+        "reference's saturated pixels, where the channel choice matters (the pinhole's, for both "
+        "references).{}",
+        PaperPoints(e.channelPoints), ScaledPoints(e.channelPoints, e), e.channelFrames, kDefocusCaption);
     results.tables.push_back(table);
     Json rows = Json::MakeArray();
     rows.Push(FigureRow("", panels));
@@ -555,6 +655,10 @@ void Fig6(Context& ctx, EvalResults& results) {
                        {"psnr_srgb", "PSNR sRGB", 2},
                        {"ssim_srgb", "SSIM sRGB", 3},
                        {"flip", "FLIP", 3},
+                       {"psnr_srgb_defocus", "PSNR sRGB dof", 2},
+                       {"ssim_srgb_defocus", "SSIM sRGB dof", 3},
+                       {"flip_defocus", "FLIP dof", 3},
+                       {"region_brightness_defocus", "region brightness dof", 3},
                        {"corr_geometric", "corr. geometric", 3},
                        {"corr_mirrored", "corr. mirrored", 3}});
     // The scene: the run's (with its reference and focus) or the bar scene (its own).
@@ -592,9 +696,14 @@ void Fig6(Context& ctx, EvalResults& results) {
     // of a point d' behind it (reference.h). The view with the opposite parallax is kept only to
     // check that the reconstructions agree with geometric optics (the correlation columns).
     std::vector<OffAxisView> refs, mirrored;
+    std::vector<const RgbPlanes*> defocusRefs;
     for (auto& side : sides) {
         refs.push_back(OffAxisReference(reference, base, side.second, focusDepth, +1));
         mirrored.push_back(OffAxisReference(reference, base, side.second, focusDepth, -1));
+        // The defocus-aware view through the same pupil: OffAxisReference is its limit for a
+        // small pupil; this one has the pupil's blur too.
+        defocusRefs.push_back(&ctx.Defocus(reference, base, focusDepth, Pupil{side.second, 0.0, rho},
+                                           base.hologram.radiusScale));
     }
     Json rows = Json::MakeArray(), refPanels = Json::MakeArray(), maskPanels = Json::MakeArray();
     if (bar) refPanels.Push(Panel(ctx.Save("fig6_bar_pinhole", reference.front.radiance, 1.0), "pinhole"));
@@ -602,6 +711,8 @@ void Fig6(Context& ctx, EvalResults& results) {
         const std::string& side = sides[k].first;
         refPanels.Push(
             Panel(ctx.Save("fig6_reference_" + side, refs[k].image, 1.0), "reference, " + side + " pupil"));
+        refPanels.Push(Panel(ctx.Save("fig6_reference_defocus_" + side, *defocusRefs[k], 1.0),
+                             "defocus reference, " + side + " pupil"));
         maskPanels.Push(
             Panel(ctx.SaveMask("fig6_region_" + side, refs[k].offAxisOnly), "off-axis-only region, " + side));
     }
@@ -629,6 +740,14 @@ void Fig6(Context& ctx, EvalResults& results) {
             double psnr = count ? 10.0 * std::log10(1.0 / std::max(1e-12, squared / (3.0 * count))) : NAN;
             double flip = MaskedMean(flipMap, ref.offAxisOnly);
             double brightness = lumRef > 0 ? lumImage / lumRef : NAN;
+            const RgbPlanes& defocusRef = *defocusRefs[k];
+            ImageScore wholeDefocus = ScoreImage(images[m][k], defocusRef, e.flipPixelsPerDegree);
+            double lumDefocusImage = 0.0, lumDefocusRef = 0.0;
+            for (std::size_t p = 0; p < ref.offAxisOnly.size(); ++p)
+                if (ref.offAxisOnly[p])
+                    lumDefocusImage += wholeDefocus.scale * Luminance(images[m][k], p),
+                        lumDefocusRef += Luminance(defocusRef, p);
+            double brightnessDefocus = lumDefocusRef > 0 ? lumDefocusImage / lumDefocusRef : NAN;
             const double corr = LuminanceCorrelation(images[m][k], ref.image),
                          corrMirrored = LuminanceCorrelation(images[m][k], mirrored[k].image);
             if (!(corr > corrMirrored))
@@ -637,7 +756,8 @@ void Fig6(Context& ctx, EvalResults& results) {
                                 "parallax ({:.3f}) than with geometric optics ({:.3f})",
                                 methods[m], sides[k].first, corrMirrored, corr));
             table.AddRow({methods[m], sides[k].first, count, psnr, flip, brightness, whole.psnrSrgb,
-                          whole.ssimSrgb, whole.flip, corr, corrMirrored});
+                          whole.ssimSrgb, whole.flip, wholeDefocus.psnrSrgb, wholeDefocus.ssimSrgb,
+                          wholeDefocus.flip, brightnessDefocus, corr, corrMirrored});
             sums[0] += psnr, sums[1] += flip, sums[2] += brightness, sums[3] += double(count);
             panels.Push(Panel(
                 ctx.Save(fmt::format("fig6_{}_{}", methods[m], sides[k].first), images[m][k], whole.scale),
@@ -645,7 +765,8 @@ void Fig6(Context& ctx, EvalResults& results) {
         }
         const double n = double(sides.size());
         table.AddRow({methods[m], std::string("mean"), int64_t(sums[3] / n), sums[0] / n, sums[1] / n,
-                      sums[2] / n, TableCell(), TableCell(), TableCell(), TableCell(), TableCell()});
+                      sums[2] / n, TableCell(), TableCell(), TableCell(), TableCell(), TableCell(), TableCell(),
+                      TableCell(), TableCell(), TableCell()});
         rows.Push(FigureRow(methods[m], panels));
     }
     rows.Push(FigureRow("region", maskPanels));
@@ -657,7 +778,9 @@ void Fig6(Context& ctx, EvalResults& results) {
         "moves away from the pupil's side). Region brightness: the reconstruction's luminance there over "
         "the reference's, after the whole-image least-squares scale. corr.: luminance correlation of the "
         "whole reconstruction with that view (geometric) and with the view of the opposite parallax "
-        "(mirrored).",
+        "(mirrored). 'dof' columns (JSON *_defocus): the whole image against the defocus-aware view "
+        "through the same pupil (its blur as well as its parallax), and the region's brightness against "
+        "that view (docs/evaluation.md).",
         bar ? fmt::format("Scene: the bar in front of a lit wall (eval.fig6_scene = \"bar\", "
                           "scenes/fig6_bar.obj), WRP at {:.2f} mm",
                           base.hologram.wrpDistance * 1e3)
@@ -688,6 +811,9 @@ void Fig7(Context& ctx, EvalResults& results) {
                        {"psnr_srgb", "PSNR sRGB", 2},
                        {"ssim_srgb", "SSIM sRGB", 3},
                        {"flip", "FLIP", 3},
+                       {"psnr_srgb_defocus", "PSNR sRGB dof", 2},
+                       {"ssim_srgb_defocus", "SSIM sRGB dof", 3},
+                       {"flip_defocus", "FLIP dof", 3},
                        {"ms_per_frame", "ms/frame", 1},
                        {"splat_ms", "splat ms", 1},
                        {"fragments", "fragments/frame", 0}});
@@ -697,8 +823,14 @@ void Fig7(Context& ctx, EvalResults& results) {
         o.render.points = ScaledPoints(e.depthPoints, e);
         o.render.frames = e.depthFrames;
         o.hologram.radiusScale = r;
-        ImageScore scores[2];
+        ImageScore scores[2], defocusScores[2];
         std::string paths[2];
+        const RgbPlanes* defocus[2];
+        for (int k = 0; k < 2; ++k) {
+            defocus[k] = &ctx.Defocus(ctx.reference, deep, depths[k], ctx.ViewerPupil(), r);
+            if (r == e.depthRadiusScales.front())
+                ctx.Save(fmt::format("fig7_reference_defocus_{}", names[k]), *defocus[k], 1.0);
+        }
         std::vector<EvalView> views{{deep.hologram.wrpDistance - depths[0], ctx.ViewerPupil()},
                                     {deep.hologram.wrpDistance - depths[1], ctx.ViewerPupil()}};
         SeriesTiming t = ctx.Run(
@@ -706,20 +838,24 @@ void Fig7(Context& ctx, EvalResults& results) {
             [&](int, const std::vector<RgbPlanes>& images) {
                 for (int k = 0; k < 2; ++k) {
                     scores[k] = ScoreImage(images[k], ctx.reference.front.radiance, e.flipPixelsPerDegree);
+                    defocusScores[k] = ScoreImage(images[k], *defocus[k], e.flipPixelsPerDegree);
                     paths[k] = ctx.Save(fmt::format("fig7_r{}_{}", r, names[k]), images[k], scores[k].scale);
                 }
             });
         const double ms = SeriesMs(t, "total");
         for (int k = 0; k < 2; ++k) {
             table.AddRow({RadiusLabel(r), r, std::string(names[k]), depths[k] * 1e3, scores[k].psnrSrgb,
-                          scores[k].ssimSrgb, scores[k].flip, ms, SeriesMs(t, "splat"), t.fragmentsPerFrame});
+                          scores[k].ssimSrgb, scores[k].flip, defocusScores[k].psnrSrgb, defocusScores[k].ssimSrgb,
+                          defocusScores[k].flip, ms, SeriesMs(t, "splat"), t.fragmentsPerFrame});
             panels[k].Push(Panel(paths[k], fmt::format("{}, {:.0f} ms/frame", RadiusLabel(r), ms)));
         }
     }
     table.caption = fmt::format(
         "Depth range d' in [{:.2f}, {:.2f}] mm ({} x the configured one), WRP at {:.2f} mm; n_p (paper) {} "
         "({} used), "
-        "n_h {}. Scores against the all-in-focus pinhole render, so the parts out of focus count as errors.",
+        "n_h {}. Scores against the all-in-focus pinhole render, so the parts out of focus count as errors; "
+        "the 'dof' columns (JSON *_defocus) score against the defocus-aware reference of each focus and r "
+        "(images/fig7_reference_defocus_*.png for the first r), where they do not.",
         deep.hologram.dMin * 1e3, deep.hologram.dMax * 1e3, e.depthFactor, deep.hologram.wrpDistance * 1e3,
         PaperPoints(e.depthPoints), ScaledPoints(e.depthPoints, e), e.depthFrames);
     results.tables.push_back(table);
@@ -770,6 +906,11 @@ EvalResults RunEvaluation(const RunOptions& base, const EvalOptions& eval, const
     log(fmt::format("reference: pinhole render {} x {}, focus d' = {:.3f} mm (z = {:.3f} mm from the SLM)",
                     ctx.options.slm.width, ctx.options.slm.height, ctx.focusDepth * 1e3, ctx.focusZ * 1e3));
 
+    // The defocus-aware reference of the main view (the tables' focus, the viewer pupil), saved
+    // whenever an experiment that scores against it runs.
+    if (eval.Runs("table1") || eval.Runs("table3") || eval.Runs("table4") || eval.Runs("fig5"))
+        ctx.Save("reference_defocus", ctx.MainDefocus(), 1.0);
+
     EvalResults results;
     if (eval.Runs("table1")) {
         Converged(ctx);
@@ -812,6 +953,8 @@ EvalResults RunEvaluation(const RunOptions& base, const EvalOptions& eval, const
     root["figures"] = ctx.figures;
     root["series"] = ctx.series;
     root["images"]["reference"] = "images/reference.png";
+    if (fs::exists(fs::path(outDir) / "images" / "reference_defocus.png"))
+        root["images"]["reference_defocus"] = "images/reference_defocus.png";
     if (ctx.converged) root["images"]["converged"] = "images/converged.png";
     results.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     root["seconds"] = results.seconds;
@@ -820,7 +963,10 @@ EvalResults RunEvaluation(const RunOptions& base, const EvalOptions& eval, const
         "[{:.3f}, {:.3f}] mm "
         "(depth scale {}), points x {} (tables give the full-size n_p); focus d' = {:.3f} mm (z = {:.3f} mm "
         "from the SLM); "
-        "viewer pupil {} of the band; render.occlusion = {}; FLIP at {} pixels per degree; seed {}.",
+        "viewer pupil {} of the band; render.occlusion = {}; FLIP at {} pixels per degree; seed {}. Scores "
+        "against two references: the all-in-focus pinhole render and the defocus-aware view (what an eye "
+        "focused on the reconstruction's plane sees through its pupil, geometric optics; 'dof' columns, "
+        "JSON keys *_defocus).",
         base.scene.file.empty() ? std::string("demo") : base.scene.file, ctx.options.slm.width,
         ctx.options.slm.height, ctx.options.slm.pitch * 1e6, base.slm.width, base.slm.height, eval.slmScale,
         ctx.options.hologram.wrpDistance * 1e3, ctx.options.hologram.dMin * 1e3,
