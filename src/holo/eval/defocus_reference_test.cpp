@@ -199,7 +199,7 @@ TEST(DefocusReference, BlurKeepsTheEnergy) {
 
 // Occlusion as depth of field has it. (1) An occluder on the focus plane in front of a blurred
 // bright wall stays exactly as it is, to its last pixel: the wall's light aimed at it is blocked
-// by it (a blur without depth order would spread the wall over its edge: measured below).
+// by it (a blur without depth order would spread the wall over its edge).
 // (2) A blurred occluder in front of a wall in focus spreads over the wall and uncovers the wall
 // behind its edge (the second layer): across the edge the image rises from the occluder's 0.1
 // to the wall's 1, monotonically, and is about half way (0.55) at the edge.
@@ -257,6 +257,44 @@ TEST(DefocusReference, OccluderIsNotHiddenByTheBlurredBackground) {
             EXPECT_NEAR(edge, 0.55, 0.15) << profile;
             EXPECT_EQ(g(x0 - 8, j), 1.0f);  // beyond the blur the wall is back
         }
+    }
+}
+
+// Through a small off-axis pupil the reference is OffAxisReference's view (its limit): every
+// surface moved by the parallax of the pupil's centre, the nearest winning. The demo scene,
+// pupil of radius 1e-3 at cx = 0.75, focused on the wall. The two differ only where the
+// footprints do (OffAxisReference moves each pixel's own unit interval, this joins neighbours
+// on one surface) and where OffAxisReference's two layers run out (769 pixels it leaves
+// uncovered, not compared). Measured: of 36095 pixels 35714, 35929, 35861 equal (r, g, b:
+// 98.9%, 99.5%, 99.4%), mean |difference| 0.0059, 0.0013, 0.0007 of the mean. Tolerances: 98%
+// equal, mean difference 1%.
+TEST(DefocusReference, SmallOffAxisPupilIsTheOffAxisView) {
+    Config config;
+    config.Set("eval.slm_scale=0.13333333333333333");
+    Config defaults;
+    RunOptions demo = MiniatureOptions(ParseRunOptions(defaults), ParseEvalOptions(config, false));
+    PointPipeline pipeline(demo);
+    PinholeReference reference = RenderPinholeReference(pipeline, demo);
+    const double focus = MedianRemappedDepth(reference, demo);
+    Pupil pupil{0.75, 0.0, 1e-3};
+    DefocusImage d = RenderDefocusReference(reference, demo, {focus, &pupil});
+    OffAxisView view = OffAxisReference(reference, demo, 0.75, focus);
+    for (int c = 0; c < 3; ++c) {
+        std::size_t equal = 0, valid = 0, uncovered = 0;
+        double difference = 0.0, total = 0.0;
+        for (std::size_t p = 0; p < view.valid.size(); ++p) {
+            const float a = d.image.channel[c].data[p], b = view.image.channel[c].data[p];
+            if (!view.valid[p]) {
+                ++uncovered;
+                continue;
+            }
+            ++valid, equal += a == b, difference += std::abs(a - b), total += b;
+        }
+        RecordProperty(fmt::format("equal_c{}", c),
+                       fmt::format("{} of {} ({} uncovered by OffAxisReference), mean |difference| {:.4f} of the mean",
+                                   equal, valid, uncovered, difference / total));
+        EXPECT_GT(double(equal), 0.98 * double(valid)) << c;
+        EXPECT_LT(difference / total, 0.01) << c;
     }
 }
 
