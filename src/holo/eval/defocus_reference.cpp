@@ -126,15 +126,16 @@ DefocusImage RenderDefocusReference(const PinholeReference& reference, const Run
     DefocusImage result;
     for (int c = 0; c < kChannels; ++c) {
         const double sinTheta = options.slm.SinThetaMax(c), tanTheta = options.slm.TanThetaMax(c);
-        // The blur radius of the farthest point from the focus plane, in pixels, sets N: about two
-        // directions per pixel of the largest blur disk, so that its footprint is filled.
+        // The blur radius of the farthest point from the focus plane, in pixels, sets N: about one
+        // direction per pixel of the largest blur disk, so that its footprint is filled (the Vogel
+        // spiral spreads them evenly), up to maxSamples.
         const double pupilTan = view.pupil ? view.pupil->radius * sinTheta /
                                                  std::sqrt(std::max(1e-12, 1.0 - std::pow(view.pupil->radius * sinTheta, 2)))
                                            : tanTheta;
         const double apertureTan = std::min(pupilTan, view.radiusScale * tanTheta);
         const double blur = maxOffset * apertureTan / options.slm.pitch;
         const int target =
-            int(std::clamp(std::ceil(2.0 * std::numbers::pi * blur * blur), std::min(16.0, double(view.maxSamples)),
+            int(std::clamp(std::ceil(std::numbers::pi * blur * blur), std::min(16.0, double(view.maxSamples)),
                            double(view.maxSamples)));
         const std::vector<Direction> directions =
             ApertureDirections(sinTheta, tanTheta, view.pupil, view.radiusScale, std::min(target, view.maxSamples));

@@ -46,7 +46,10 @@ struct DefocusView {
     double focusDepth = 0.0;    // d'_f, metres (hologram space, as RemapDepth)
     const Pupil* pupil = nullptr;  // none: the whole band
     double radiusScale = 1.0;   // the disks' r (the cone of light each point sends)
-    int maxSamples = 1024;      // directions at most (the blur of the deepest point sets N)
+    // Directions at most. N is about one per pixel of the largest blur disk, pi R^2; beyond
+    // R = sqrt(maxSamples / pi) (12.8 pixels) the most defocused points blur to a pattern of
+    // dots sqrt(pi R^2 / maxSamples) pixels apart instead of a filled disk.
+    int maxSamples = 512;
 };
 
 struct DefocusImage {

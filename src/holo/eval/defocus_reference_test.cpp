@@ -122,9 +122,9 @@ TEST(DefocusReference, InFocusIsThePinhole) {
     std::size_t same = 0;
     for (std::size_t p = 0; p < blurred.image.channel[1].size(); ++p)
         same += blurred.image.channel[1].data[p] == reference.front.radiance.channel[1].data[p];
-    // Measured: 30219 of 36864 pixels (82%) unchanged, the bunnies and the wall around them
-    // blurred; green blur radius at most 2.58 pixels, 42 directions. The blur keeps the scene's
-    // energy: measured ratios 0.99972, 0.99984, 0.99980 (r, g, b; occlusion moves a little light:
+    // Measured: 30229 of 36864 pixels (82%) unchanged, the bunnies and the wall around them
+    // blurred; green blur radius at most 2.58 pixels, 21 directions. The blur keeps the scene's
+    // energy: measured ratios 0.99962, 0.99980, 0.99974 (r, g, b; occlusion moves a little light:
     // the blurred bunnies cover some wall, their silhouettes uncover wall from the deeper
     // layers); tolerance 1%.
     RecordProperty("unchanged", fmt::format("{} of {}", same, blurred.image.channel[1].size()));
@@ -143,11 +143,12 @@ TEST(DefocusReference, InFocusIsThePinhole) {
 // pupil 0.25 of the band on axis (R = 7.88, 6.42, 5.56 pixels for r, g, b), off axis at
 // cx = 0.5 (the disk moves by the chief ray's parallax, 2 mm tan(asin(0.5 sin theta_k)) / p),
 // and disks of radius scale 1/8, whose cone (r tan theta_k) is narrower than the pupil.
-// Measured: radii 7.881, 6.428, 5.535 against 7.878, 6.420, 5.556 on axis; 7.903, 6.434, 5.532
-// off axis; 3.904, 3.192, 2.671 against 3.948, 3.215, 2.781 at r = 1/8 (within 0.11 pixel);
-// centroids within 0.035 pixel of the prediction (off axis 63.777 against 63.763 for red);
-// farthest lit pixel at most R + 0.45; energy 1 to 1e-7. Tolerances: radius and centre within a
-// pixel (the issue's), farthest lit pixel R + 1.5, energy 1%.
+// Measured (195, 130, 97 directions on axis): radii 7.916, 6.431, 5.544 against 7.878, 6.420,
+// 5.556 on axis; 7.859, 6.384, 5.590 off axis; 4.013, 3.358, 2.891 against 3.948, 3.215, 2.781
+// at r = 1/8 (within 0.15 pixel); centroids within 0.13 pixel of the prediction (off axis
+// 63.795 against 63.763 for red); farthest lit pixel at most R + 0.36; energy 1 to 1e-7.
+// Tolerances: radius and centre within a pixel (the issue's), farthest lit pixel R + 1.5,
+// energy 1%.
 TEST(DefocusReference, PointBlursToTheDiskOfItsDefocus) {
     RunOptions o = SyntheticOptions(96, 96);
     const double focus = 1.0e-3, depth = 3.0e-3, defocus = depth - focus;
@@ -204,8 +205,8 @@ TEST(DefocusReference, BlurKeepsTheEnergy) {
 // behind its edge (the second layer): across the edge the image rises from the occluder's 0.1
 // to the wall's 1, monotonically, and is about half way (0.55) at the edge.
 // Measured: (1) every occluder pixel exactly 0.1; (2) from 8 pixels inside to 8 outside
-// 0.100 0.100 0.100 0.131 0.183 0.259 0.332 0.422 0.505 | 0.598 0.682 0.765 0.841 0.920 0.969
-// 1.000 1.000 (edge mean 0.552). Tolerances: exact for (1), edge 0.55 +- 0.15 for (2).
+// 0.100 0.100 0.100 0.128 0.183 0.245 0.328 0.412 0.502 | 0.585 0.688 0.765 0.848 0.910 0.972
+// 1.000 1.000 (edge mean 0.544). Tolerances: exact for (1), edge 0.55 +- 0.15 for (2).
 TEST(DefocusReference, OccluderIsNotHiddenByTheBlurredBackground) {
     RunOptions o = SyntheticOptions(96, 80);
     const int x0 = 30, x1 = 66, y0 = 20, y1 = 60;  // the occluder: [x0, x1) x [y0, y1)
