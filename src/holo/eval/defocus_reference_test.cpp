@@ -122,9 +122,9 @@ TEST(DefocusReference, InFocusIsThePinhole) {
     std::size_t same = 0;
     for (std::size_t p = 0; p < blurred.image.channel[1].size(); ++p)
         same += blurred.image.channel[1].data[p] == reference.front.radiance.channel[1].data[p];
-    // Measured: 30229 of 36864 pixels (82%) unchanged, the bunnies and the wall around them
+    // Measured: 30228 of 36864 pixels (82%) unchanged, the bunnies and the wall around them
     // blurred; green blur radius at most 2.58 pixels, 21 directions. The blur keeps the scene's
-    // energy: measured ratios 0.99962, 0.99980, 0.99974 (r, g, b; occlusion moves a little light:
+    // energy: measured ratios 0.99973, 0.99990, 0.99984 (r, g, b; occlusion moves a little light:
     // the blurred bunnies cover some wall, their silhouettes uncover wall from the deeper
     // layers); tolerance 1%.
     RecordProperty("unchanged", fmt::format("{} of {}", same, blurred.image.channel[1].size()));

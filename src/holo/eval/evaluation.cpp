@@ -175,10 +175,20 @@ struct Context {
     // (a view is known by its scene file, depth ranges, focus, pupil and r).
     const RgbPlanes& Defocus(const PinholeReference& ref, const RunOptions& o, double depth,
                              const std::optional<Pupil>& pupil, double r) {
+        // Where the pupil lies inside every channel's cone of the disks (r tan(theta_k), Eq. 5), r
+        // does not change the view: Table 3's and Figure 7's r = 1, 1/2, 1/4 share one reference
+        // with the viewer pupil 0.25.
+        bool coneClips = !pupil;
+        for (int c = 0; c < kChannels && !coneClips; ++c) {
+            const double coneTan = r * o.slm.TanThetaMax(c);
+            coneClips = (std::hypot(pupil->cx, pupil->cy) + pupil->radius) * o.slm.SinThetaMax(c) >
+                        coneTan / std::sqrt(1.0 + coneTan * coneTan);
+        }
         const std::string key =
             fmt::format("{} {} {} {} {} {} {} {} {} {} {}", o.scene.file, o.scene.dNear, o.scene.dFar,
                         o.hologram.dMin, o.hologram.dMax, depth, pupil.has_value(), pupil ? pupil->cx : 0.0,
-                        pupil ? pupil->cy : 0.0, pupil ? pupil->radius : 0.0, r);
+                        pupil ? pupil->cy : 0.0, pupil ? pupil->radius : 0.0,
+                        coneClips ? fmt::format("{}", r) : std::string("pupil"));
         auto it = defocusReferences.find(key);
         if (it != defocusReferences.end()) return it->second;
         auto start = std::chrono::steady_clock::now();

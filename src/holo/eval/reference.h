@@ -28,15 +28,16 @@ struct PinholeLayer {
 struct PinholeReference {
     PinholeLayer front;          // the image
     PinholeLayer back;           // the next surface behind the front one
-    // The surfaces behind `back` along the same ray (third, fourth hit): behind a closed object
-    // such as a bunny, `back` is its far side and the wall comes only here. The defocus-aware
-    // reference (defocus_reference.h) needs the wall that a blurred silhouette uncovers.
+    // The surfaces behind `back` along the same ray (third hit and on): behind a closed object
+    // such as a bunny, `back` is its far side and the wall comes only here (behind an ear in
+    // front of the head, fifth). The defocus-aware reference (defocus_reference.h) needs the
+    // wall that a blurred silhouette uncovers.
     std::vector<PinholeLayer> deeper;
     double radianceScale = 1.0;  // radiance = scene radiance x radianceScale
 };
 
 // Layers RenderPinholeReference peels: front, back and kPinholeLayers - 2 deeper ones.
-constexpr int kPinholeLayers = 4;
+constexpr int kPinholeLayers = 8;
 
 // Renders the reference of `pipeline`'s scene at options.slm's resolution. Pixel (i, j) looks
 // through NDC ((i + 0.5) 2 / W - 1, 1 - (j + 0.5) 2 / H), where the point projection puts a
