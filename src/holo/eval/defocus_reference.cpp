@@ -54,8 +54,9 @@ std::vector<Direction> ApertureDirections(double sinTheta, double tanTheta, cons
             if (!other || other->Holds(u, v)) kept.push_back({u, v});
         }
         if (int(kept.size()) >= target || int(kept.size()) == count) break;
-        count = int(std::min<int64_t>(int64_t(count) * 64,
-                                      int64_t(std::ceil(double(count) * target / std::max<std::size_t>(kept.size(), 1)))));
+        count = int(std::min<int64_t>(
+            int64_t(count) * 64,
+            int64_t(std::ceil(double(count) * target / std::max<std::size_t>(kept.size(), 1)))));
     }
     if (kept.empty()) {
         // The pupil misses the disks' cone: no light would reach the eye. Keep the pupil centre's
@@ -76,10 +77,10 @@ std::vector<Direction> ApertureDirections(double sinTheta, double tanTheta, cons
 
 // One layer of the layered depth image, ready to move.
 struct Layer {
-    std::vector<float> offset;     // d' - d'_f, metres
-    std::vector<float> z;          // depth order: d', or the largest float for an empty pixel
-    std::vector<uint8_t> present;  // 1 where the layer has a surface (or, front only, the black sky)
-    std::vector<uint32_t> sources; // the pixels that are present
+    std::vector<float> offset;      // d' - d'_f, metres
+    std::vector<float> z;           // depth order: d', or the largest float for an empty pixel
+    std::vector<uint8_t> present;   // 1 where the layer has a surface (or, front only, the black sky)
+    std::vector<uint32_t> sources;  // the pixels that are present
     const RgbPlanes* radiance = nullptr;
 };
 
@@ -90,8 +91,10 @@ DefocusImage RenderDefocusReference(const PinholeReference& reference, const Run
     const int width = options.slm.width, height = options.slm.height;
     const std::size_t pixels = std::size_t(width) * height;
     HOLO_CHECK(reference.front.hit.size() == pixels);
-    if (view.maxSamples < 1) ThrowInput("defocus reference: maxSamples {} must be at least 1", view.maxSamples);
-    if (!(view.radiusScale > 0.0)) ThrowInput("defocus reference: radius scale {} must be positive", view.radiusScale);
+    if (view.maxSamples < 1)
+        ThrowInput("defocus reference: maxSamples {} must be at least 1", view.maxSamples);
+    if (!(view.radiusScale > 0.0))
+        ThrowInput("defocus reference: radius scale {} must be positive", view.radiusScale);
 
     // The layers: the front one everywhere (a pixel whose ray met nothing is black sky at d_max,
     // behind everything: Eq. 4 clamps an infinite depth to d_max), the others where they hit.
@@ -129,16 +132,16 @@ DefocusImage RenderDefocusReference(const PinholeReference& reference, const Run
         // The blur radius of the farthest point from the focus plane, in pixels, sets N: about one
         // direction per pixel of the largest blur disk, so that its footprint is filled (the Vogel
         // spiral spreads them evenly), up to maxSamples.
-        const double pupilTan = view.pupil ? view.pupil->radius * sinTheta /
-                                                 std::sqrt(std::max(1e-12, 1.0 - std::pow(view.pupil->radius * sinTheta, 2)))
-                                           : tanTheta;
+        const double pupilTan =
+            view.pupil ? view.pupil->radius * sinTheta /
+                             std::sqrt(std::max(1e-12, 1.0 - std::pow(view.pupil->radius * sinTheta, 2)))
+                       : tanTheta;
         const double apertureTan = std::min(pupilTan, view.radiusScale * tanTheta);
         const double blur = maxOffset * apertureTan / options.slm.pitch;
-        const int target =
-            int(std::clamp(std::ceil(std::numbers::pi * blur * blur), std::min(16.0, double(view.maxSamples)),
-                           double(view.maxSamples)));
-        const std::vector<Direction> directions =
-            ApertureDirections(sinTheta, tanTheta, view.pupil, view.radiusScale, std::min(target, view.maxSamples));
+        const int target = int(std::clamp(std::ceil(std::numbers::pi * blur * blur),
+                                          std::min(16.0, double(view.maxSamples)), double(view.maxSamples)));
+        const std::vector<Direction> directions = ApertureDirections(
+            sinTheta, tanTheta, view.pupil, view.radiusScale, std::min(target, view.maxSamples));
         result.samples[c] = int(directions.size());
         result.maxBlurPixels[c] = blur;
 
@@ -154,7 +157,8 @@ DefocusImage RenderDefocusReference(const PinholeReference& reference, const Run
             count.assign(pixels, 0);
             std::vector<float> zbuffer(pixels), value(pixels);
             for (std::size_t v = std::size_t(chunk); v < directions.size(); v += std::size_t(chunks)) {
-                const double kx = directions[v].tx / options.slm.pitch, ky = directions[v].ty / options.slm.pitch;
+                const double kx = directions[v].tx / options.slm.pitch,
+                             ky = directions[v].ty / options.slm.pitch;
                 // Neighbours whose parallax differs by less than half a pixel are one surface.
                 const double joinOffset = 0.5 / std::max(1e-30, std::hypot(kx, ky));
                 std::fill(zbuffer.begin(), zbuffer.end(), std::numeric_limits<float>::infinity());
@@ -170,13 +174,17 @@ DefocusImage RenderDefocusReference(const PinholeReference& reference, const Run
                         };
                         double left = x - 0.5, right = x + 0.5, top = y - 0.5, bottom = y + 0.5;
                         if (i > 0 && joined(p - 1)) left = 0.5 * (x + (i - 1) + layer.offset[p - 1] * kx);
-                        if (i + 1 < width && joined(p + 1)) right = 0.5 * (x + (i + 1) + layer.offset[p + 1] * kx);
-                        if (j > 0 && joined(p - width)) top = 0.5 * (y + (j - 1) + layer.offset[p - width] * ky);
+                        if (i + 1 < width && joined(p + 1))
+                            right = 0.5 * (x + (i + 1) + layer.offset[p + 1] * kx);
+                        if (j > 0 && joined(p - width))
+                            top = 0.5 * (y + (j - 1) + layer.offset[p - width] * ky);
                         if (j + 1 < height && joined(p + width))
                             bottom = 0.5 * (y + (j + 1) + layer.offset[p + width] * ky);
                         // Target centres t with left <= t < right (and top <= t < bottom).
-                        const int i0 = std::max(0, int(std::ceil(left))), i1 = std::min(width - 1, int(std::ceil(right)) - 1);
-                        const int j0 = std::max(0, int(std::ceil(top))), j1 = std::min(height - 1, int(std::ceil(bottom)) - 1);
+                        const int i0 = std::max(0, int(std::ceil(left))),
+                                  i1 = std::min(width - 1, int(std::ceil(right)) - 1);
+                        const int j0 = std::max(0, int(std::ceil(top))),
+                                  j1 = std::min(height - 1, int(std::ceil(bottom)) - 1);
                         const float z = layer.z[p], r = radiance[p];
                         for (int tj = j0; tj <= j1; ++tj)
                             for (int ti = i0; ti <= i1; ++ti) {
@@ -194,7 +202,8 @@ DefocusImage RenderDefocusReference(const PinholeReference& reference, const Run
         for (std::size_t t = 0; t < pixels; ++t) {
             double s = 0.0;
             uint32_t n = 0;
-            for (int chunk = 0; chunk < chunks; ++chunk) s += sums[std::size_t(chunk)][t], n += counts[std::size_t(chunk)][t];
+            for (int chunk = 0; chunk < chunks; ++chunk)
+                s += sums[std::size_t(chunk)][t], n += counts[std::size_t(chunk)][t];
             out.data[t] = n ? float(s / n) : reference.front.radiance.channel[c].data[t];
         }
     }

@@ -43,9 +43,9 @@
 namespace holo {
 
 struct DefocusView {
-    double focusDepth = 0.0;    // d'_f, metres (hologram space, as RemapDepth)
+    double focusDepth = 0.0;       // d'_f, metres (hologram space, as RemapDepth)
     const Pupil* pupil = nullptr;  // none: the whole band
-    double radiusScale = 1.0;   // the disks' r (the cone of light each point sends)
+    double radiusScale = 1.0;      // the disks' r (the cone of light each point sends)
     // Directions at most. N is about one per pixel of the largest blur disk, pi R^2; beyond
     // R = sqrt(maxSamples / pi) (12.8 pixels) the most defocused points blur to a pattern of
     // dots sqrt(pi R^2 / maxSamples) pixels apart instead of a filled disk.
@@ -53,8 +53,8 @@ struct DefocusView {
 };
 
 struct DefocusImage {
-    RgbPlanes image;                       // linear, the pinhole reference's scale
-    std::array<int, kChannels> samples{};  // directions averaged, per channel
+    RgbPlanes image;                                // linear, the pinhole reference's scale
+    std::array<int, kChannels> samples{};           // directions averaged, per channel
     std::array<double, kChannels> maxBlurPixels{};  // the largest blur radius, pixels
 };
 

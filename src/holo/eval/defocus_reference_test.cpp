@@ -30,7 +30,8 @@ double ViewDepthFor(const RunOptions& o, double dPrime) {
     double lo = o.scene.dNear, hi = o.scene.dFar;
     for (int k = 0; k < 100; ++k) {
         double mid = 0.5 * (lo + hi);
-        (RemapDepth(mid, o.scene.dNear, o.scene.dFar, o.hologram.dMin, o.hologram.dMax) < dPrime ? lo : hi) = mid;
+        (RemapDepth(mid, o.scene.dNear, o.scene.dFar, o.hologram.dMin, o.hologram.dMax) < dPrime ? lo : hi) =
+            mid;
     }
     return 0.5 * (lo + hi);
 }
@@ -117,7 +118,8 @@ TEST(DefocusReference, InFocusIsThePinhole) {
     const double focus = MedianRemappedDepth(reference, demo);
     Pupil tiny{0.0, 0.0, 1e-4};
     DefocusImage sharp = RenderDefocusReference(reference, demo, {focus, &tiny});
-    for (int c = 0; c < 3; ++c) EXPECT_EQ(sharp.image.channel[c].data, reference.front.radiance.channel[c].data);
+    for (int c = 0; c < 3; ++c)
+        EXPECT_EQ(sharp.image.channel[c].data, reference.front.radiance.channel[c].data);
     DefocusImage blurred = RenderDefocusReference(reference, demo, {focus, &pupil});
     std::size_t same = 0;
     for (std::size_t p = 0; p < blurred.image.channel[1].size(); ++p)
@@ -128,7 +130,8 @@ TEST(DefocusReference, InFocusIsThePinhole) {
     // the blurred bunnies cover some wall, their silhouettes uncover wall from the deeper
     // layers); tolerance 1%.
     RecordProperty("unchanged", fmt::format("{} of {}", same, blurred.image.channel[1].size()));
-    RecordProperty("green", fmt::format("{} directions, blur {:.2f} px", blurred.samples[1], blurred.maxBlurPixels[1]));
+    RecordProperty(
+        "green", fmt::format("{} directions, blur {:.2f} px", blurred.samples[1], blurred.maxBlurPixels[1]));
     EXPECT_GT(same, blurred.image.channel[1].size() / 2);
     EXPECT_LT(same, blurred.image.channel[1].size());
     for (int c = 0; c < 3; ++c) {
@@ -160,18 +163,18 @@ TEST(DefocusReference, PointBlursToTheDiskOfItsDefocus) {
         Pupil pupil{k.cx, 0.0, k.radius};
         DefocusImage d = RenderDefocusReference(r, o, {focus, &pupil, k.radiusScale});
         for (int c = 0; c < 3; ++c) {
-            const double predicted =
-                k.radiusScale < k.radius
-                    ? defocus * k.radiusScale * o.slm.TanThetaMax(c) / o.slm.pitch
-                    : PredictedRadius(o, c, defocus, k.radius);
+            const double predicted = k.radiusScale < k.radius
+                                         ? defocus * k.radiusScale * o.slm.TanThetaMax(c) / o.slm.pitch
+                                         : PredictedRadius(o, c, defocus, k.radius);
             const double shift = PredictedRadius(o, c, defocus, k.cx);
             Blob b = Measure(d.image.channel[c]);
             const std::string label = fmt::format("cx {} r {} channel {}", k.cx, k.radiusScale, c);
-            RecordProperty(fmt::format("cx{}_r{}_c{}", k.cx, k.radiusScale, c),
-                           fmt::format("radius {:.3f} predicted {:.3f}, centre ({:.3f}, {:.3f}) predicted ({:.3f}, 40), "
-                                       "farthest {:.2f}, energy {:.7f}, {} directions",
-                                       b.radius, predicted, b.x, b.y, 48 + shift, b.farthest,
-                                       Sum(d.image.channel[c]), d.samples[c]));
+            RecordProperty(
+                fmt::format("cx{}_r{}_c{}", k.cx, k.radiusScale, c),
+                fmt::format("radius {:.3f} predicted {:.3f}, centre ({:.3f}, {:.3f}) predicted ({:.3f}, 40), "
+                            "farthest {:.2f}, energy {:.7f}, {} directions",
+                            b.radius, predicted, b.x, b.y, 48 + shift, b.farthest, Sum(d.image.channel[c]),
+                            d.samples[c]));
             EXPECT_NEAR(b.radius, predicted, 1.0) << label;
             EXPECT_NEAR(b.x, 48 + shift, 1.0) << label;
             EXPECT_NEAR(b.y, 40.0, 1.0) << label;
@@ -291,9 +294,10 @@ TEST(DefocusReference, SmallOffAxisPupilIsTheOffAxisView) {
             }
             ++valid, equal += a == b, difference += std::abs(a - b), total += b;
         }
-        RecordProperty(fmt::format("equal_c{}", c),
-                       fmt::format("{} of {} ({} uncovered by OffAxisReference), mean |difference| {:.4f} of the mean",
-                                   equal, valid, uncovered, difference / total));
+        RecordProperty(
+            fmt::format("equal_c{}", c),
+            fmt::format("{} of {} ({} uncovered by OffAxisReference), mean |difference| {:.4f} of the mean",
+                        equal, valid, uncovered, difference / total));
         EXPECT_GT(double(equal), 0.98 * double(valid)) << c;
         EXPECT_LT(difference / total, 0.01) << c;
     }

@@ -144,7 +144,8 @@ TEST(EvalTrends, QuickEvaluationShowsThePaperTrends) {
     // 7, whose blur reaches 9.5 pixels: SSIM 0.065 -> 0.069 (front), 0.053 -> 0.064 (back).
     std::size_t last = 0;
     for (std::size_t r = 0; r < t1->Rows(); ++r)
-        if (t1->Number(r, "n_h") == e.frames.back() && t1->Number(r, "n_p") == double(e.points.back())) last = r;
+        if (t1->Number(r, "n_h") == e.frames.back() && t1->Number(r, "n_p") == double(e.points.back()))
+            last = r;
     RecordProperty("table1_last_psnr", fmt::format("{:.3f} -> {:.3f}", t1->Number(last, "psnr_srgb"),
                                                    t1->Number(last, "psnr_srgb_defocus")));
     RecordProperty("table1_last_ssim", fmt::format("{:.4f} -> {:.4f}", t1->Number(last, "ssim_srgb"),
@@ -160,10 +161,9 @@ TEST(EvalTrends, QuickEvaluationShowsThePaperTrends) {
     for (const char* name : {"table1", "convergence", "table3", "table4", "fig5", "fig6", "fig7"})
         EXPECT_NE(results.Find(name), nullptr) << name;
     WriteEvalOutputs(results, dir.Path().string(), "holo eval (test)", false);
-    for (const char* file :
-         {"eval.json", "report.md", "tables/table1.md", "tables/table1.csv", "tables/table1.json",
-          "images/reference.png", "images/reference_defocus.png", "images/converged.png",
-          "images/fig5_even.png"})
+    for (const char* file : {"eval.json", "report.md", "tables/table1.md", "tables/table1.csv",
+                             "tables/table1.json", "images/reference.png", "images/reference_defocus.png",
+                             "images/converged.png", "images/fig5_even.png"})
         EXPECT_TRUE(fs::exists(dir.Path() / file)) << file;
 }
 

@@ -184,23 +184,23 @@ struct Context {
             coneClips = (std::hypot(pupil->cx, pupil->cy) + pupil->radius) * o.slm.SinThetaMax(c) >
                         coneTan / std::sqrt(1.0 + coneTan * coneTan);
         }
-        const std::string key =
-            fmt::format("{} {} {} {} {} {} {} {} {} {} {}", o.scene.file, o.scene.dNear, o.scene.dFar,
-                        o.hologram.dMin, o.hologram.dMax, depth, pupil.has_value(), pupil ? pupil->cx : 0.0,
-                        pupil ? pupil->cy : 0.0, pupil ? pupil->radius : 0.0,
-                        coneClips ? fmt::format("{}", r) : std::string("pupil"));
+        const std::string key = fmt::format(
+            "{} {} {} {} {} {} {} {} {} {} {}", o.scene.file, o.scene.dNear, o.scene.dFar, o.hologram.dMin,
+            o.hologram.dMax, depth, pupil.has_value(), pupil ? pupil->cx : 0.0, pupil ? pupil->cy : 0.0,
+            pupil ? pupil->radius : 0.0, coneClips ? fmt::format("{}", r) : std::string("pupil"));
         auto it = defocusReferences.find(key);
         if (it != defocusReferences.end()) return it->second;
         auto start = std::chrono::steady_clock::now();
         DefocusImage d = RenderDefocusReference(ref, o, {depth, pupil ? &*pupil : nullptr, r});
         double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-        log(fmt::format("defocus reference: focus d' = {:.3f} mm, pupil {}, r = {}: blur up to {:.1f} / {:.1f} "
-                        "/ {:.1f} px (r, g, b), {} / {} / {} directions, {:.2f} s",
-                        depth * 1e3,
-                        pupil ? fmt::format("({}, {}) radius {}", pupil->cx, pupil->cy, pupil->radius)
-                              : std::string("the whole band"),
-                        r, d.maxBlurPixels[0], d.maxBlurPixels[1], d.maxBlurPixels[2], d.samples[0],
-                        d.samples[1], d.samples[2], seconds));
+        log(fmt::format(
+            "defocus reference: focus d' = {:.3f} mm, pupil {}, r = {}: blur up to {:.1f} / {:.1f} "
+            "/ {:.1f} px (r, g, b), {} / {} / {} directions, {:.2f} s",
+            depth * 1e3,
+            pupil ? fmt::format("({}, {}) radius {}", pupil->cx, pupil->cy, pupil->radius)
+                  : std::string("the whole band"),
+            r, d.maxBlurPixels[0], d.maxBlurPixels[1], d.maxBlurPixels[2], d.samples[0], d.samples[1],
+            d.samples[2], seconds));
         return defocusReferences.emplace(key, std::move(d.image)).first->second;
     }
     // The main view's: the tables' focus and viewer pupil, the run's radius scale.
@@ -350,22 +350,24 @@ void Table1(Context& ctx, EvalResults& results) {
         const double msPerFrame = SeriesMs(t, "total");
         for (int n : checkpoints) {
             auto& [s, c] = scores.at(n);
-            curves.AddRow(Cells({paperPoints, int64_t(n), s.psnrSrgb, s.ssimSrgb, s.flip},
-                                DefocusCells(defocusScores.at(n), false),
-                                {c ? TableCell(c->psnrSrgb) : TableCell(), c ? TableCell(c->ssimSrgb) : TableCell(),
-                                 c ? TableCell(c->flip) : TableCell()}));
+            curves.AddRow(
+                Cells({paperPoints, int64_t(n), s.psnrSrgb, s.ssimSrgb, s.flip},
+                      DefocusCells(defocusScores.at(n), false),
+                      {c ? TableCell(c->psnrSrgb) : TableCell(), c ? TableCell(c->ssimSrgb) : TableCell(),
+                       c ? TableCell(c->flip) : TableCell()}));
         }
         for (int n : e.frames) {
             auto& [s, c] = scores.at(n);
             auto paper = PaperTable1().find({n, paperPoints});
             bool known = paper != PaperTable1().end();
-            table.AddRow(Cells({int64_t(n), paperPoints, o.render.points, s.psnrSrgb, s.ssimSrgb, s.flip,
-                                s.psnrLinear, s.ssimLinear},
-                               DefocusCells(defocusScores.at(n), true),
-                               {c ? TableCell(c->ssimSrgb) : TableCell(), c ? TableCell(c->flip) : TableCell(),
-                                msPerFrame, msPerFrame * n, known ? TableCell(paper->second.psnr) : TableCell(),
-                                known ? TableCell(paper->second.ssim) : TableCell(),
-                                known ? TableCell(paper->second.lpips) : TableCell()}));
+            table.AddRow(
+                Cells({int64_t(n), paperPoints, o.render.points, s.psnrSrgb, s.ssimSrgb, s.flip, s.psnrLinear,
+                       s.ssimLinear},
+                      DefocusCells(defocusScores.at(n), true),
+                      {c ? TableCell(c->ssimSrgb) : TableCell(), c ? TableCell(c->flip) : TableCell(),
+                       msPerFrame, msPerFrame * n, known ? TableCell(paper->second.psnr) : TableCell(),
+                       known ? TableCell(paper->second.ssim) : TableCell(),
+                       known ? TableCell(paper->second.lpips) : TableCell()}));
         }
     }
     // Rows sorted by n_h, then n_p, as the paper's table.
@@ -422,20 +424,21 @@ void Table3(Context& ctx, EvalResults& results) {
                                    {"psnr_linear", "PSNR lin", 2},
                                    {"ssim_linear", "SSIM lin", 3}},
                                   true,
-                      {{"ms_per_frame", "ms/frame", 1},
-                       {"splat_ms", "splat ms", 1},
-                       {"fragments", "fragments/frame", 0},
-                       {"seconds_total", "s for n_h frames", 2},
-                       {"paper_psnr", "paper PSNR", 3},
-                       {"paper_ssim", "paper SSIM", 3},
-                       {"paper_lpips", "paper LPIPS", 3},
-                       {"paper_seconds", "paper s", 3}}));
+                                  {{"ms_per_frame", "ms/frame", 1},
+                                   {"splat_ms", "splat ms", 1},
+                                   {"fragments", "fragments/frame", 0},
+                                   {"seconds_total", "s for n_h frames", 2},
+                                   {"paper_psnr", "paper PSNR", 3},
+                                   {"paper_ssim", "paper SSIM", 3},
+                                   {"paper_lpips", "paper LPIPS", 3},
+                                   {"paper_seconds", "paper s", 3}}));
     Json panels = Json::MakeArray();
     panels.Push(Panel("images/reference.png", "pinhole reference"));
     panels.Push(Panel("images/reference_defocus.png", "defocus reference"));
     for (double r : e.radiusScales) {
         // The disks' cone narrows with r: below the pupil's radius it sets the blur.
-        const RgbPlanes& defocus = ctx.Defocus(ctx.reference, ctx.options, ctx.focusDepth, ctx.ViewerPupil(), r);
+        const RgbPlanes& defocus =
+            ctx.Defocus(ctx.reference, ctx.options, ctx.focusDepth, ctx.ViewerPupil(), r);
         ImageScore sd;
         RunOptions o = ctx.options;
         o.render.points = ScaledPoints(e.radiusPoints, e);
@@ -505,12 +508,10 @@ void Table4(Context& ctx, EvalResults& results) {
                         panels.Push(Panel(ctx.Save("table4_" + name, images[0], s.scale), method));
                     });
         auto paper = PaperTable4(method == "raycast" ? 0 : o.render.viewportGrid);
-        table.AddRow(Cells({method, s.psnrSrgb, s.ssimSrgb, s.flip, s.psnrLinear, s.ssimLinear},
-                           DefocusCells(sd, true),
-                           {SeriesMs(t, "scatter"), SeriesMs(t, "total"),
-                            paper ? TableCell(paper->psnr) : TableCell(),
-                            paper ? TableCell(paper->ssim) : TableCell(),
-                            paper ? TableCell(paper->lpips) : TableCell()}));
+        table.AddRow(Cells(
+            {method, s.psnrSrgb, s.ssimSrgb, s.flip, s.psnrLinear, s.ssimLinear}, DefocusCells(sd, true),
+            {SeriesMs(t, "scatter"), SeriesMs(t, "total"), paper ? TableCell(paper->psnr) : TableCell(),
+             paper ? TableCell(paper->ssim) : TableCell(), paper ? TableCell(paper->lpips) : TableCell()}));
     }
     table.caption = fmt::format(
         "n_p (paper) {} ({} used), n_h {}; viewports:K views at render.gbuffer_scale = {} of the SLM.{}",
@@ -574,10 +575,9 @@ void Fig5(Context& ctx, EvalResults& results) {
                     panels.Push(Panel(ctx.Save("fig5_" + name, images[0], s.scale),
                                       name == "even" ? "even split" : "importance sampled"));
                 });
-        table.AddRow(Cells({name, s.psnrSrgb, s.ssimSrgb, s.flip, s.psnrLinear, s.ssimLinear},
-                           DefocusCells(sd, true),
-                           {colouredCount, region.first, region.second, regionDefocus.first,
-                            regionDefocus.second}));
+        table.AddRow(
+            Cells({name, s.psnrSrgb, s.ssimSrgb, s.flip, s.psnrLinear, s.ssimLinear}, DefocusCells(sd, true),
+                  {colouredCount, region.first, region.second, regionDefocus.first, regionDefocus.second}));
     }
     table.caption = fmt::format(
         "n_p (paper) {} ({} used) per frame, n_h {}, as the paper's Figure 5. Coloured: the "
@@ -775,8 +775,8 @@ void Fig6(Context& ctx, EvalResults& results) {
         }
         const double n = double(sides.size());
         table.AddRow({methods[m], std::string("mean"), int64_t(sums[3] / n), sums[0] / n, sums[1] / n,
-                      sums[2] / n, TableCell(), TableCell(), TableCell(), TableCell(), TableCell(), TableCell(),
-                      TableCell(), TableCell(), TableCell()});
+                      sums[2] / n, TableCell(), TableCell(), TableCell(), TableCell(), TableCell(),
+                      TableCell(), TableCell(), TableCell(), TableCell()});
         rows.Push(FigureRow(methods[m], panels));
     }
     rows.Push(FigureRow("region", maskPanels));
@@ -855,8 +855,9 @@ void Fig7(Context& ctx, EvalResults& results) {
         const double ms = SeriesMs(t, "total");
         for (int k = 0; k < 2; ++k) {
             table.AddRow({RadiusLabel(r), r, std::string(names[k]), depths[k] * 1e3, scores[k].psnrSrgb,
-                          scores[k].ssimSrgb, scores[k].flip, defocusScores[k].psnrSrgb, defocusScores[k].ssimSrgb,
-                          defocusScores[k].flip, ms, SeriesMs(t, "splat"), t.fragmentsPerFrame});
+                          scores[k].ssimSrgb, scores[k].flip, defocusScores[k].psnrSrgb,
+                          defocusScores[k].ssimSrgb, defocusScores[k].flip, ms, SeriesMs(t, "splat"),
+                          t.fragmentsPerFrame});
             panels[k].Push(Panel(paths[k], fmt::format("{}, {:.0f} ms/frame", RadiusLabel(r), ms)));
         }
     }

@@ -42,15 +42,18 @@ std::vector<std::string> TrendChecks(const EvalResults& results) {
         // cell's scores against both references side by side.
         std::size_t best = 0;
         for (std::size_t r = 1; r < t->Rows(); ++r)
-            if (t->Number(r, "n_h") * 1e12 + t->Number(r, "n_p") > t->Number(best, "n_h") * 1e12 + t->Number(best, "n_p"))
+            if (t->Number(r, "n_h") * 1e12 + t->Number(r, "n_p") >
+                t->Number(best, "n_h") * 1e12 + t->Number(best, "n_p"))
                 best = r;
         if (t->Rows())
-            lines.push_back(fmt::format(
-                "Table 1 at n_h {}, n_p {}: PSNR {:.2f} dB against the pinhole, {:.2f} dB against the defocus-aware "
-                "reference; SSIM {:.3f} and {:.3f}; FLIP {:.3f} and {:.3f}",
-                t->Number(best, "n_h"), t->Number(best, "n_p"), t->Number(best, "psnr_srgb"),
-                t->Number(best, "psnr_srgb_defocus"), t->Number(best, "ssim_srgb"),
-                t->Number(best, "ssim_srgb_defocus"), t->Number(best, "flip"), t->Number(best, "flip_defocus")));
+            lines.push_back(
+                fmt::format("Table 1 at n_h {}, n_p {}: PSNR {:.2f} dB against the pinhole, {:.2f} dB "
+                            "against the defocus-aware "
+                            "reference; SSIM {:.3f} and {:.3f}; FLIP {:.3f} and {:.3f}",
+                            t->Number(best, "n_h"), t->Number(best, "n_p"), t->Number(best, "psnr_srgb"),
+                            t->Number(best, "psnr_srgb_defocus"), t->Number(best, "ssim_srgb"),
+                            t->Number(best, "ssim_srgb_defocus"), t->Number(best, "flip"),
+                            t->Number(best, "flip_defocus")));
     }
     if (const ResultTable* t = results.Find("fig5"); t && t->Rows() == 2) {
         bool ssim = t->Number(0, "ssim_srgb") > t->Number(1, "ssim_srgb"),
@@ -62,10 +65,11 @@ std::vector<std::string> TrendChecks(const EvalResults& results) {
             t->Number(1, "flip"), Yes(flip)));
         bool ssimDof = t->Number(0, "ssim_srgb_defocus") > t->Number(1, "ssim_srgb_defocus"),
              flipDof = t->Number(0, "flip_defocus") < t->Number(1, "flip_defocus");
-        lines.push_back(fmt::format(
-            "Figure 5 against the defocus-aware reference: SSIM {:.3f} vs {:.3f} ({}), FLIP {:.3f} vs {:.3f} ({})",
-            t->Number(0, "ssim_srgb_defocus"), t->Number(1, "ssim_srgb_defocus"), Yes(ssimDof),
-            t->Number(0, "flip_defocus"), t->Number(1, "flip_defocus"), Yes(flipDof)));
+        lines.push_back(
+            fmt::format("Figure 5 against the defocus-aware reference: SSIM {:.3f} vs {:.3f} ({}), FLIP "
+                        "{:.3f} vs {:.3f} ({})",
+                        t->Number(0, "ssim_srgb_defocus"), t->Number(1, "ssim_srgb_defocus"), Yes(ssimDof),
+                        t->Number(0, "flip_defocus"), t->Number(1, "flip_defocus"), Yes(flipDof)));
     }
     if (const ResultTable* t = results.Find("fig6")) {
         double g[3] = {NAN, NAN, NAN}, r[3] = {NAN, NAN, NAN};
