@@ -8,6 +8,7 @@
 #include "holo/io/hologram_ply.h"
 #include "holo/io/npy.h"
 #include "holo/pipeline/hologram.h"
+#include "holo/pipeline/sources.h"
 #include "holo/util/error.h"
 #include "holo/util/parallel.h"
 
@@ -29,6 +30,14 @@ void RunField(const FieldArgs& args) {
     int channel = ParseChannel(args.channel, "--channel");
     if (args.outPath.size() < 4 || args.outPath.substr(args.outPath.size() - 4) != ".npy")
         ThrowInput("--out {}: expected a .npy file", args.outPath);
+    {
+        WrpLayout grid = ChooseWrpLayout(options);
+        double bytes = EstimateFieldBytes(options) + (args.pointsPath == "builtin" ? EstimatePointBytes(options) : 0.0);
+        CheckMemoryNeed(bytes, fmt::format("slm.width x slm.height = {} x {} with hologram.wrp_distance = {} (a {} x {} "
+                                           "WRP grid)",
+                                           options.slm.width, options.slm.height, options.hologram.wrpDistance,
+                                           grid.grid.width, grid.grid.height));
+    }
     HologramPoints points = args.pointsPath == "builtin" ? BuiltinPoints(options, options.render.seed)
                                                          : ReadHologramPly(args.pointsPath, options.hologram.wrpDistance);
     SharedPropagator().Configure(AsmSettings::From(options.propagate, options.render.threads));

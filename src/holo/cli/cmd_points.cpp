@@ -31,6 +31,7 @@ void RunPoints(const PointsArgs& args) {
     RunOptions options = LoadRunOptions(args.common, shortcuts);
     if (args.out.size() < 4 || args.out.substr(args.out.size() - 4) != ".ply")
         ThrowInput("--out {}: expected a .ply file", args.out);
+    CheckMemoryNeed(EstimatePointBytes(options), fmt::format("render.points = {}", options.render.points));
     ThreadLimit threads(options.render.threads);
     PointPipeline pipeline(options);
     PointStats stats;

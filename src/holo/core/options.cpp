@@ -5,6 +5,7 @@
 
 #include "holo/util/config.h"
 #include "holo/util/error.h"
+#include "holo/util/limits.h"
 
 namespace holo {
 namespace {
@@ -27,6 +28,26 @@ void RequireNonNegative(Config& config, std::string_view key, double value) {
         BadValue(config.Where(key), key, fmt::format("{}", value), "must be zero or positive");
 }
 
+// Embree asserts on coordinates near float's range; refuse them here, naming the key.
+void RequireSceneCoordinates(const std::string& where, std::string_view key, const std::array<double, 3>& v) {
+    for (double c : v)
+        if (!(std::abs(c) <= kMaxSceneCoordinate))
+            BadValue(where, key, fmt::format("[{}, {}, {}]", v[0], v[1], v[2]),
+                     fmt::format("coordinates must be within +-{:g} scene units", kMaxSceneCoordinate));
+}
+
+// The guard band grows with z_w (GuardBandPixels); a grid it cannot index is refused here.
+void CheckGuardBand(Config& config, const SlmSpec& slm, double wrpDistance) {
+    double guard = 0.0;
+    for (int c = 0; c < kChannels; ++c) guard = std::max(guard, wrpDistance * slm.TanThetaMax(c) / slm.pitch);
+    double width = slm.width + 2.0 * std::ceil(guard), height = slm.height + 2.0 * std::ceil(guard);
+    if (!(width <= double(kMaxGridSide) && height <= double(kMaxGridSide) && width * height <= double(kMaxGridPixels)))
+        BadValue(config.Where("hologram.wrp_distance"), "hologram.wrp_distance", fmt::format("{}", wrpDistance),
+                 fmt::format("its guard band of {:.4g} pixels a side makes a {:.4g} x {:.4g} WRP grid, more than {} a "
+                             "side or {} pixels",
+                             std::ceil(guard), width, height, kMaxGridSide, kMaxGridPixels));
+}
+
 std::string ResolvePath(const Config& config, const std::string& path) {
     if (path.empty() || std::filesystem::path(path).is_absolute()) return path;
     std::string base = config.BaseDirectory();
@@ -35,8 +56,13 @@ std::string ResolvePath(const Config& config, const std::string& path) {
 
 SlmSpec ParseSlm(Config& config) {
     SlmSpec slm = SlmPreset(config.GetString("slm.preset", "holoeye-luna"));
-    slm.width = int(config.GetInt("slm.width", slm.width));
-    slm.height = int(config.GetInt("slm.height", slm.height));
+    // Range-checked before the cast: 4294967424 would otherwise wrap to 128.
+    for (auto [key, side] : {std::pair{"slm.width", &slm.width}, std::pair{"slm.height", &slm.height}}) {
+        int64_t value = config.GetInt(key, *side);
+        if (value < 1 || value > kMaxGridSide)
+            BadValue(config.Where(key), key, fmt::format("{}", value), fmt::format("must be 1 to {}", kMaxGridSide));
+        *side = int(value);
+    }
     slm.pitch = config.GetDouble("slm.pitch", slm.pitch);
     auto lambdas = config.GetDoubles("slm.wavelengths", {slm.wavelengths.begin(), slm.wavelengths.end()});
     if (lambdas.size() != kChannels)
@@ -75,6 +101,8 @@ void SetScatterMethod(RenderOptions& render, const std::string& scatter, const s
 int GuardBandPixels(const SlmSpec& slm, double wrpDistance) {
     double guard = 0.0;
     for (int c = 0; c < kChannels; ++c) guard = std::max(guard, std::abs(wrpDistance) * slm.TanThetaMax(c) / slm.pitch);
+    // ParseRunOptions refuses a z_w whose band does not fit (CheckGuardBand).
+    HOLO_CHECK(guard <= double(kMaxGridSide));
     return int(std::ceil(guard - 1e-9));
 }
 
@@ -85,6 +113,7 @@ RunOptions ParseRunOptions(Config& config) {
     HologramOptions& h = o.hologram;
     h.wrpDistance = config.GetDouble("hologram.wrp_distance", h.wrpDistance);
     RequireNonNegative(config, "hologram.wrp_distance", h.wrpDistance);
+    CheckGuardBand(config, o.slm, h.wrpDistance);
     h.dMin = config.GetDouble("hologram.d_min", h.dMin);
     h.dMax = config.GetDouble("hologram.d_max", h.dMax);
     RequireNonNegative(config, "hologram.d_min", h.dMin);
@@ -114,7 +143,9 @@ RunOptions ParseRunOptions(Config& config) {
 
     RenderOptions& r = o.render;
     r.points = config.GetInt("render.points", r.points);
-    if (r.points < 0) BadValue(config.Where("render.points"), "render.points", fmt::format("{}", r.points), "must be zero or positive");
+    if (r.points < 0 || r.points > kMaxPointsPerFrame)
+        BadValue(config.Where("render.points"), "render.points", fmt::format("{}", r.points),
+                 fmt::format("must be 0 to {}", kMaxPointsPerFrame));
     int64_t frames = config.GetInt("render.frames", r.frames);
     if (frames < 1 || frames > 100000)
         BadValue(config.Where("render.frames"), "render.frames", fmt::format("{}", frames), "must be between 1 and 100000");
@@ -167,6 +198,8 @@ RunOptions ParseRunOptions(Config& config) {
     s.cameraPosition = Vec3(config, "scene.camera_position", s.cameraPosition);
     s.cameraTarget = Vec3(config, "scene.camera_target", s.cameraTarget);
     s.cameraUp = Vec3(config, "scene.camera_up", s.cameraUp);
+    RequireSceneCoordinates(config.Where("scene.camera_position"), "scene.camera_position", s.cameraPosition);
+    RequireSceneCoordinates(config.Where("scene.camera_target"), "scene.camera_target", s.cameraTarget);
     s.fovY = config.GetDouble("scene.fov_y", s.fovY);
     if (!(s.fovY > 0.0 && s.fovY < 180.0))
         BadValue(config.Where("scene.fov_y"), "scene.fov_y", fmt::format("{}", s.fovY), "must be between 0 and 180 degrees");
@@ -206,12 +239,19 @@ RunOptions ParseRunOptions(Config& config) {
                 else if (name == "color") vec(light.color);
                 else if (name == "intensity") {
                     auto d = v.value<double>();
-                    if (!d || !(*d >= 0.0)) BadValue(config.Source(), key + ".intensity", "?", "expected a number >= 0");
+                    if (!d || !(*d >= 0.0) || !(*d <= kMaxLightIntensity))
+                        BadValue(config.Source(), key + ".intensity", d ? fmt::format("{}", *d) : "?",
+                                 fmt::format("expected a number from 0 to {:g}", kMaxLightIntensity));
                     light.intensity = *d;
                 } else {
                     ThrowInput("{}: unknown key '{}.{}'", config.Source(), key, name);
                 }
             }
+            RequireSceneCoordinates(config.Source(), key + ".position", light.position);
+            for (int c = 0; c < 3; ++c)
+                if (!(std::abs(light.color[c]) * light.intensity <= kMaxLightIntensity))
+                    BadValue(config.Source(), key + ".color", fmt::format("{}", light.color[c]),
+                             fmt::format("colour x intensity must be at most {:g}", kMaxLightIntensity));
             s.lights.push_back(light);
         }
     }

@@ -2,10 +2,14 @@
 
 #include <unistd.h>
 
+#include <cstdlib>
 #include <memory>
+
+#include <fmt/format.h>
 
 #include "holo/core/builtin_points.h"
 #include "holo/io/hologram_ply.h"
+#include "holo/pipeline/hologram.h"
 #include "holo/project/pipeline.h"
 #include "holo/splat/occlusion.h"
 #include "holo/util/error.h"
@@ -51,15 +55,42 @@ PointSource MakePointSource(const RunOptions& options, const std::string& input)
     };
 }
 
-void CheckMemory(const RunOptions& options) {
-    std::size_t need = EstimateFrameBytes(options);
-    long pages = sysconf(_SC_PHYS_PAGES), pageSize = sysconf(_SC_PAGE_SIZE);
-    std::size_t have = pages > 0 && pageSize > 0 ? std::size_t(pages) * std::size_t(pageSize) : 0;
-    if (have && need > have * 8 / 10)
-        ThrowInput("render.points = {} at {} x {}: needs about {:.1f} GiB, this machine has {:.1f} GiB",
-                   options.render.points, options.slm.width, options.slm.height, double(need) / (1 << 30),
-                   double(have) / (1 << 30));
+void CheckMemoryNeed(double bytes, const std::string& what) {
+    double have = 0.0;
+    if (const char* limit = std::getenv("HOLO_MEMORY_BYTES"); limit && *limit) {
+        have = std::strtod(limit, nullptr);
+    } else {
+        long pages = sysconf(_SC_PHYS_PAGES), pageSize = sysconf(_SC_PAGE_SIZE);
+        if (pages > 0 && pageSize > 0) have = double(pages) * double(pageSize);
+    }
+    if (have > 0.0 && !(bytes <= 0.8 * have))
+        ThrowInput("{}: needs about {:.1f} GiB ({:.0f} bytes), this machine has {:.1f} GiB", what, bytes / (1 << 30),
+                   bytes, have / (1 << 30));
 }
 
+void CheckMemory(const RunOptions& options) {
+    CheckMemoryNeed(double(EstimateFrameBytes(options)),
+                    fmt::format("render.points = {} at {} x {}", options.render.points, options.slm.width,
+                                options.slm.height));
+}
+
+double EstimatePointBytes(const RunOptions& options) {
+    // Scene points, hologram points, shading and the PLY columns: ~200 bytes a point, as render.
+    return double(options.render.points) * 200.0;
+}
+
+double EstimateFieldBytes(const RunOptions& options) {
+    WrpLayout layout = ChooseWrpLayout(options);
+    double grid = double(layout.grid.width) * double(layout.grid.height);
+    // The WRP, the FFT's transfer function and work plane (complex64 each), and the output.
+    return grid * 8.0 * 3.0 + double(options.slm.width) * double(options.slm.height) * 8.0;
+}
+
+double EstimateReconstructBytes(const RunOptions& options, std::size_t frames, std::size_t focusPlanes) {
+    double slm = double(options.slm.width) * double(options.slm.height);
+    // Decoded phase frames (float), a 2x-padded complex grid with its transfer function per
+    // channel, and three float planes per focus distance (plus the display copy).
+    return slm * 4.0 * double(frames) + 3.0 * 4.0 * slm * 8.0 * 2.0 + double(focusPlanes + 1) * 3.0 * slm * 4.0;
+}
 
 }  // namespace holo

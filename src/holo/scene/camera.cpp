@@ -1,8 +1,10 @@
 #include "holo/scene/camera.h"
 
 #include <algorithm>
+#include <cmath>
 
 #include "holo/util/error.h"
+#include "holo/util/limits.h"
 
 namespace holo {
 
@@ -10,6 +12,11 @@ Camera LookAtCamera(Vec3 position, Vec3 target, Vec3 up, double fovYDegrees, dou
                     const char* where) {
     if (!IsFinite(position) || !IsFinite(target) || !IsFinite(up))
         ThrowInput("{}: camera position, target and up must be finite", where);
+    // Every camera (config, scene file, framing) passes here before Embree sees its rays.
+    for (const Vec3& v : {position, target})
+        if (!(std::max({std::abs(v.x), std::abs(v.y), std::abs(v.z)}) <= kMaxSceneCoordinate))
+            ThrowInput("{}: camera position and target ({}, {}, {}) must be within +-{:g} scene units", where, v.x, v.y,
+                       v.z, kMaxSceneCoordinate);
     if (!(fovYDegrees > 0.0 && fovYDegrees < 180.0))
         ThrowInput("{}: vertical field of view {} degrees is not between 0 and 180", where, fovYDegrees);
     Vec3 view = target - position;

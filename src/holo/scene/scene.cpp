@@ -6,6 +6,7 @@
 #include "holo/core/options.h"
 #include "holo/core/slm.h"
 #include "holo/util/error.h"
+#include "holo/util/limits.h"
 
 namespace holo {
 namespace {
@@ -154,6 +155,9 @@ void Scene::Validate() const {
     for (std::size_t i = 0; i < 3 * count; ++i)
         if (!std::isfinite(positions[i]))
             ThrowInput("{}: vertex {} has a non-finite coordinate ({})", source, i / 3, positions[i]);
+        else if (!(std::abs(positions[i]) <= kMaxSceneCoordinate))  // Embree asserts near float's range
+            ThrowInput("{}: vertex {} has a coordinate {} beyond +-{:g} scene units", source, i / 3, positions[i],
+                       kMaxSceneCoordinate);
     for (uint32_t i : indices)
         if (i >= count) ThrowInput("{}: triangle index {} is out of range ({} vertices)", source, i, count);
     for (uint32_t m : triangleMaterial) HOLO_CHECK(m < materials.size());
@@ -246,7 +250,21 @@ std::vector<Light> ResolveLights(const Scene& scene, const SceneOptions& options
         }
         return lights;
     }
-    if (!scene.lights.empty()) return scene.lights;
+    if (!scene.lights.empty()) {
+        for (std::size_t i = 0; i < scene.lights.size(); ++i) {
+            const Light& l = scene.lights[i];
+            if (l.type == Light::Type::Point &&
+                !(std::max({std::abs(l.position.x), std::abs(l.position.y), std::abs(l.position.z)}) <=
+                  kMaxSceneCoordinate))
+                ThrowInput("{}: light {} at ({}, {}, {}) is beyond +-{:g} scene units", scene.source, i, l.position.x,
+                           l.position.y, l.position.z, kMaxSceneCoordinate);
+            for (float c : l.intensity)
+                if (!(c >= 0.0f && c <= kMaxLightIntensity))
+                    ThrowInput("{}: light {} has intensity {}, expected 0 to {:g}", scene.source, i, c,
+                               kMaxLightIntensity);
+        }
+        return scene.lights;
+    }
     // Default: a point light at the camera, bright enough for irradiance 1 at the scene's
     // centre (at normal incidence).
     Light light;
