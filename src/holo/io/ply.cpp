@@ -349,6 +349,29 @@ PlyType PlyColumns::Type(std::string_view name) const {
 
 PlyHeader ReadPlyHeader(const std::string& path) { return ParseHeader(path, ReadFileBytes(path)); }
 
+void CheckPlyForImport(const std::string& path) {
+    std::vector<uint8_t> bytes = ReadFileBytes(path);
+    PlyHeader header = ParseHeader(path, bytes);
+    if (header.format == PlyFormat::Ascii) {
+        auto nul = std::find(bytes.begin(), bytes.end(), uint8_t(0));
+        if (nul != bytes.end())
+            ThrowInput("{}: ascii PLY file has a NUL byte at offset {}", path, std::size_t(nul - bytes.begin()));
+    }
+    // The last ascii value may lack its separator: one byte of slack.
+    uint64_t left = bytes.size() - header.dataOffset + (header.format == PlyFormat::Ascii ? 1 : 0);
+    for (const PlyElement& element : header.elements) {
+        uint64_t itemBytes = 0;
+        for (const PlyProperty& p : element.properties)
+            itemBytes += header.format == PlyFormat::Ascii ? 2 : Info(p.isList ? p.countType : p.type).size;
+        // An element without properties still costs the importer a loop iteration per item.
+        itemBytes = std::max<uint64_t>(itemBytes, 1);
+        if (element.count > left / itemBytes)
+            ThrowInput("{}: PLY element '{}' declares {} items, more than the {} bytes after the header can hold",
+                       path, element.name, element.count, bytes.size() - header.dataOffset);
+        left -= element.count * itemBytes;
+    }
+}
+
 PlyColumns ReadPlyElement(const std::string& path, std::string_view element,
                           std::span<const std::string> properties) {
     std::vector<uint8_t> bytes = ReadFileBytes(path);

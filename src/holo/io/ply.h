@@ -56,6 +56,14 @@ struct PlyColumns {
 // Parses the header only. Throws InputError naming the file and header line.
 PlyHeader ReadPlyHeader(const std::string& path);
 
+// The guard in front of assimp's PLY importer, which hangs on a header that never ends,
+// crashes on a NUL byte in an ascii file and allocates what a header claims: checks that the
+// header parses and ends within 1 MiB, that an ascii file holds no NUL byte, and that every
+// element's declared count fits in the bytes after the header (each ascii value takes at least
+// two bytes, each binary item at least its scalar and list-count sizes). Throws InputError
+// naming the file and the element.
+void CheckPlyForImport(const std::string& path);
+
 // Reads the given scalar properties (all scalar properties when `properties` is empty) of
 // `element`. A property not in the header, an element not in the file, a truncated body, a
 // malformed number or a list whose length runs past the data: InputError naming the file,

@@ -10,6 +10,7 @@
 #include <set>
 
 #include "holo/core/options.h"
+#include "holo/io/ply.h"
 #include "holo/scene/png_texture.h"
 #include "holo/util/error.h"
 
@@ -36,9 +37,20 @@ void CheckReadable(const std::string& path) {
     std::error_code ec;
     if (!fs::exists(path, ec)) ThrowInput("{}: no such scene file", path);
     if (fs::is_directory(path, ec)) ThrowInput("{}: is a directory, not a scene file", path);
+    // A pipe or a device (/dev/zero) has no size to bound the importer's reads by.
+    if (!fs::is_regular_file(path, ec)) ThrowInput("{}: not a regular file (a pipe or a device?)", path);
     std::ifstream in(path, std::ios::binary);
     if (!in) ThrowInput("{}: cannot open the scene file for reading", path);
-    if (in.peek() == std::char_traits<char>::eof()) ThrowInput("{}: the scene file is empty", path);
+    char magic[4] = {};
+    in.read(magic, sizeof magic);
+    if (in.gcount() == 0) ThrowInput("{}: the scene file is empty", path);
+    // assimp picks its PLY reader by extension, or by the "ply" signature when the extension is
+    // unknown to it; both get the guard (docs/robustness.md).
+    std::string ext = fs::path(path).extension().string();
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    if (ext == ".ply" || (in.gcount() >= 4 && std::string_view(magic, 3) == "ply" &&
+                          (magic[3] == '\n' || magic[3] == '\r')))
+        CheckPlyForImport(path);
 }
 
 #if HOLO_HAVE_ASSIMP
