@@ -1,7 +1,9 @@
 // `holo reconstruct DIR --focus Z[,Z...] [--pupil X,Y,R] --out FILE.png [--linear FILE.npy|.exr]`:
 // what a viewer focused at distance Z (metres from the SLM, "mm" suffix accepted) sees of the
 // phase maps in DIR (written by `holo render`), averaged over the time-multiplexed frames.
+#include <charconv>
 #include <filesystem>
+#include <memory>
 #include <regex>
 
 #include <fmt/core.h>
@@ -10,8 +12,11 @@
 #include "holo/encode/lut.h"
 #include "holo/encode/phase.h"
 #include "holo/io/exr.h"
+#include "holo/io/file.h"
 #include "holo/io/npy.h"
+#include "holo/io/output_dir.h"
 #include "holo/io/png.h"
+#include "holo/pipeline/sources.h"
 #include "holo/reconstruct/reconstruct.h"
 #include "holo/util/config.h"
 #include "holo/util/error.h"
@@ -67,7 +72,14 @@ std::array<std::vector<std::string>, kChannels> FindPhaseMaps(const std::string&
         std::string name = entry.path().filename().string();
         if (!std::regex_match(name, match, pattern)) continue;
         int channel = match[1] == "r" ? 0 : match[1] == "g" ? 1 : 2;
-        found[channel].emplace_back(std::stoi(match[2]), entry.path().string());
+        // A number beyond int is a file holo did not write (render.frames <= 100000).
+        int frame = 0;
+        std::string digits = match[2];
+        auto [end, error] = std::from_chars(digits.data(), digits.data() + digits.size(), frame);
+        if (error != std::errc() || end != digits.data() + digits.size())
+            ThrowInput("{}: frame number {} in the file name is out of range", entry.path().string(),
+                       Printable(digits));
+        found[channel].emplace_back(frame, entry.path().string());
     }
     std::array<std::vector<std::string>, kChannels> paths;
     for (int c = 0; c < kChannels; ++c) {
@@ -103,6 +115,17 @@ void RunReconstruct(const ReconstructArgs& args) {
         std::string ext = fs::path(args.linear).extension().string();
         if (ext != ".npy" && ext != ".exr") ThrowInput("--linear {}: expected a .npy or .exr file", args.linear);
     }
+    // Both outputs are checked before anything is computed or written (a folder that is missing,
+    // a path that is a folder), and every file goes through a staging folder beside it, moved
+    // into place only when all are written: a failure leaves no --out file without its --linear.
+    for (auto [flag, path] : {std::pair{"--out", &args.out}, std::pair{"--linear", &args.linear}}) {
+        if (path->empty()) continue;
+        fs::path parent = fs::path(*path).parent_path();
+        if (!parent.empty() && !fs::is_directory(parent)) ThrowInput("{} {}: no such directory", flag, *path);
+        if (fs::is_directory(*path)) ThrowInput("{} {}: is a directory", flag, *path);
+    }
+    if (!args.linear.empty() && fs::weakly_canonical(args.linear) == fs::weakly_canonical(args.out))
+        ThrowInput("--linear {}: the same file as --out", args.linear);
     ReconstructOptions reconstruct;
     reconstruct.padding = options.propagate.padding;
     for (const std::string& z : SplitCommas(args.focus)) reconstruct.focus.push_back(ParseLength(z, "--focus"));
@@ -124,6 +147,15 @@ void RunReconstruct(const ReconstructArgs& args) {
     }
 
     auto paths = FindPhaseMaps(args.directory);
+    {
+        std::size_t frameCount = 0;
+        for (const auto& channel : paths)
+            frameCount += args.frames > 0 ? std::min<size_t>(channel.size(), size_t(args.frames)) : channel.size();
+        CheckMemoryNeed(EstimateReconstructBytes(options, frameCount, reconstruct.focus.size()),
+                        fmt::format("{}: {} phase maps of {} x {} (slm.width x slm.height), {} --focus plane(s)",
+                                    args.directory, frameCount, options.slm.width, options.slm.height,
+                                    reconstruct.focus.size()));
+    }
     ChannelFrames frames;
     for (int c = 0; c < kChannels; ++c) {
         Lut lut = Lut::Load(options.encode.lutFiles[c]);
@@ -140,20 +172,35 @@ void RunReconstruct(const ReconstructArgs& args) {
         }
     }
     std::vector<RgbPlanes> images = ReconstructFocalStack(frames, options.slm, reconstruct);
+    auto folderOf = [](const std::string& path) {
+        fs::path parent = fs::path(path).parent_path();
+        return parent.empty() ? std::string(".") : parent.string();
+    };
+    StagedDirectory outDir(folderOf(args.out), false);
+    std::unique_ptr<StagedDirectory> linearDir;  // only when --linear goes to another folder
+    if (!args.linear.empty() && fs::weakly_canonical(folderOf(args.linear)) != fs::weakly_canonical(outDir.Directory()))
+        linearDir = std::make_unique<StagedDirectory>(folderOf(args.linear), false);
+    std::vector<std::string> written;
     for (size_t k = 0; k < images.size(); ++k) {
         RgbPlanes display = ScaleForDisplay(images[k]);
         std::string path = FocusOutputPath(args.out, reconstruct.focus[k], images.size());
         PngWriteOptions png;
         png.srgbChunk = true;
-        WritePng(path, ImageFromPlanes(display.channel, 8, Transfer::Srgb), png);
-        fmt::print("{}\n", path);
+        WritePng(outDir.File(fs::path(path).filename().string()), ImageFromPlanes(display.channel, 8, Transfer::Srgb),
+                 png);
+        written.push_back(path);
         if (!args.linear.empty()) {
             std::string linearPath = FocusOutputPath(args.linear, reconstruct.focus[k], images.size());
-            if (fs::path(linearPath).extension() == ".npy") WriteNpyPlanes(linearPath, images[k].channel);
-            else WriteExrRgb(linearPath, images[k].channel[0], images[k].channel[1], images[k].channel[2]);
-            fmt::print("{}\n", linearPath);
+            StagedDirectory& dir = linearDir ? *linearDir : outDir;
+            std::string staged = dir.File(fs::path(linearPath).filename().string());
+            if (fs::path(linearPath).extension() == ".npy") WriteNpyPlanes(staged, images[k].channel);
+            else WriteExrRgb(staged, images[k].channel[0], images[k].channel[1], images[k].channel[2]);
+            written.push_back(linearPath);
         }
     }
+    outDir.Commit();
+    if (linearDir) linearDir->Commit();
+    for (const std::string& path : written) fmt::print("{}\n", path);
 }
 
 }  // namespace

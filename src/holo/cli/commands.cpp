@@ -6,6 +6,7 @@
 #include <fmt/core.h>
 
 #include "holo/cli/cli.h"
+#include "holo/io/cleanup.h"
 #include "holo/util/error.h"
 
 namespace holo::cli {
@@ -23,6 +24,8 @@ std::string OneLine(std::string message) {
 }  // namespace
 
 int Main(int argc, char** argv) {
+    // Ctrl-C or a kill (SIGTERM) must not leave staging files behind (DESIGN.md contract).
+    InstallPartialCleanupOnSignals();
     CLI::App app{"holo: phase-only holograms for spatial light modulators, rendered from 3D scenes", "holo"};
     app.set_version_flag("--version", std::string("holo ") + HOLO_VERSION);
     app.require_subcommand(1);

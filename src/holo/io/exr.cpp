@@ -8,6 +8,7 @@
 #include <cstring>
 #include <numeric>
 
+#include "holo/io/cleanup.h"
 #include "holo/io/file.h"
 #include "holo/util/error.h"
 
@@ -184,7 +185,7 @@ void WriteExr(const std::string& path, std::span<const ExrChannel> channels, con
         HOLO_CHECK(c.plane->width == width && c.plane->height == height);
         HOLO_CHECK(!c.name.empty() && c.name.size() <= 31);
     }
-    if (width < 1 || height < 1) ThrowInput("{}: cannot write a {} x {} EXR image", path, width, height);
+    if (width < 1 || height < 1) ThrowInput("{}: cannot write a {} x {} EXR image", UserPath(path), width, height);
     std::vector<ExrChannel> sorted(channels.begin(), channels.end());
     std::sort(sorted.begin(), sorted.end(),
               [](const ExrChannel& a, const ExrChannel& b) { return a.name < b.name; });

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <random>
 
+#include "holo/io/cleanup.h"
 #include "holo/util/error.h"
 
 namespace holo {
@@ -31,28 +32,29 @@ std::string TempName(const std::filesystem::path& target) {
 AtomicFile::AtomicFile(std::string path) : path_(std::move(path)) {
     namespace fs = std::filesystem;
     fs::path target(path_);
-    if (target.filename().empty()) ThrowInput("{}: not a file name", path_);
+    if (target.filename().empty()) ThrowInput("{}: not a file name", UserPath(path_));
     std::error_code ec;
-    if (fs::is_directory(target, ec)) ThrowInput("{}: cannot write file: is a directory", path_);
+    if (fs::is_directory(target, ec)) ThrowInput("{}: cannot write file: is a directory", UserPath(path_));
     fs::path dir = target.parent_path();
     for (int attempt = 0; attempt < 100; ++attempt) {
         fs::path temp = dir / TempName(target);
         int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0666);
         if (fd < 0) {
             if (errno == EEXIST) continue;
-            ThrowInput("{}: cannot create file ({})", path_, Reason(errno));
+            ThrowInput("{}: cannot create file ({})", UserPath(path_), Reason(errno));
         }
         stream_ = ::fdopen(fd, "wb");
         if (!stream_) {
             int error = errno;
             ::close(fd);
             ::unlink(temp.c_str());
-            ThrowInput("{}: cannot create file ({})", path_, Reason(error));
+            ThrowInput("{}: cannot create file ({})", UserPath(path_), Reason(error));
         }
         tempPath_ = temp.string();
+        RegisterPartial(tempPath_, PartialKind::File);
         return;
     }
-    ThrowInput("{}: cannot create a temporary file beside it", path_);
+    ThrowInput("{}: cannot create a temporary file beside it", UserPath(path_));
 }
 
 AtomicFile::~AtomicFile() {
@@ -62,7 +64,10 @@ AtomicFile::~AtomicFile() {
 void AtomicFile::Discard() noexcept {
     if (stream_) std::fclose(stream_);
     stream_ = nullptr;
-    if (!tempPath_.empty()) ::unlink(tempPath_.c_str());
+    if (!tempPath_.empty()) {
+        ::unlink(tempPath_.c_str());
+        UnregisterPartial(tempPath_);
+    }
     tempPath_.clear();
 }
 
@@ -72,7 +77,7 @@ void AtomicFile::Write(const void* data, std::size_t size) {
     if (std::fwrite(data, 1, size, stream_) != size) {
         int error = errno;
         Discard();
-        ThrowInput("{}: write failed ({})", path_, Reason(error));
+        ThrowInput("{}: write failed ({})", UserPath(path_), Reason(error));
     }
 }
 
@@ -84,14 +89,15 @@ void AtomicFile::Commit() {
     stream_ = nullptr;
     if (failed) {
         Discard();
-        ThrowInput("{}: write failed ({})", path_, Reason(error));
+        ThrowInput("{}: write failed ({})", UserPath(path_), Reason(error));
     }
     if (std::rename(tempPath_.c_str(), path_.c_str()) != 0) {
         error = errno;
         Discard();
-        ThrowInput("{}: cannot rename the temporary file into place ({})", path_, Reason(error));
+        ThrowInput("{}: cannot rename the temporary file into place ({})", UserPath(path_), Reason(error));
     }
     committed_ = true;
+    UnregisterPartial(tempPath_);
     tempPath_.clear();
 }
 

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 
+#include "holo/io/cleanup.h"
 #include "holo/io/file.h"
 #include "holo/util/error.h"
 
@@ -154,7 +155,7 @@ void WritePng(const std::string& path, const Image& image, const PngWriteOptions
     HOLO_CHECK(options.compressionLevel >= 0 && options.compressionLevel <= 9);
     if (image.width < 1 || image.height < 1 || uint32_t(image.width) > kMaxDimension ||
         uint32_t(image.height) > kMaxDimension)
-        ThrowInput("{}: cannot write a {} x {} PNG", path, image.width, image.height);
+        ThrowInput("{}: cannot write a {} x {} PNG", UserPath(path), image.width, image.height);
 
     std::vector<png_bytep> rows(image.height);
     const std::size_t rowSamples = std::size_t(image.width) * image.channels;
@@ -166,7 +167,7 @@ void WritePng(const std::string& path, const Image& image, const PngWriteOptions
     AtomicFile file(path);
     PngStatus status;
     if (!Encode(file.Stream(), &image, &options, &rows, &status))
-        ThrowInput("{}: cannot write PNG ({})", path, status.message);
+        ThrowInput("{}: cannot write PNG ({})", UserPath(path), status.message);
     file.Commit();
 }
 
