@@ -370,6 +370,13 @@ void CheckPlyForImport(const std::string& path) {
                        path, element.name, element.count, bytes.size() - header.dataOffset);
         left -= element.count * itemBytes;
     }
+    // Then the whole body, with holo's reader: every value must parse as its type and every
+    // list length must fit its count type and the bytes left (a face claiming 2^31 indices in
+    // an ascii file made assimp loop for minutes). Nothing is stored.
+    if (header.elements.empty()) return;
+    BodyReader reader(path, bytes, header);
+    std::vector<int> none(header.elements.back().properties.size(), -1);
+    reader.Read(header.elements.size() - 1, none, [](int, uint64_t, double) {});
 }
 
 PlyColumns ReadPlyElement(const std::string& path, std::string_view element,

@@ -60,8 +60,9 @@ PlyHeader ReadPlyHeader(const std::string& path);
 // crashes on a NUL byte in an ascii file and allocates what a header claims: checks that the
 // header parses and ends within 1 MiB, that an ascii file holds no NUL byte, and that every
 // element's declared count fits in the bytes after the header (each ascii value takes at least
-// two bytes, each binary item at least its scalar and list-count sizes). Throws InputError
-// naming the file and the element.
+// two bytes, each binary item at least its scalar and list-count sizes), and that the body
+// reads with holo's own reader (values parse as their types, list lengths fit their count
+// types and the file). Throws InputError naming the file and the element.
 void CheckPlyForImport(const std::string& path);
 
 // Reads the given scalar properties (all scalar properties when `properties` is empty) of

@@ -49,6 +49,12 @@ TEST(Limits, PlySceneGuardRefusesWhatAssimpMishandles) {
     binary += std::string(399, 'x');  // 100 floats need 400 bytes
     testing::WriteText(dir.File("b.ply"), binary);
     ExpectInputError([&] { CheckPlyForImport(dir.File("b.ply")); }, {"b.ply", "'vertex'"});
+    // Found by the fuzzer: a face list claiming 2147483648 indices (for a uchar count) made
+    // assimp run for minutes.
+    std::string longList = body;
+    longList.replace(longList.find("3 0 1 2"), 7, "2147483648 0 2 3");
+    testing::WriteText(dir.File("l.ply"), longList);
+    ExpectInputError([&] { CheckPlyForImport(dir.File("l.ply")); }, {"l.ply", "'face'"});
     EXPECT_NO_THROW(CheckPlyForImport(DemoAssetsDirectory() + "/bunny.ply"));
 #if HOLO_HAVE_ASSIMP
     // Through the scene loader, also when the extension does not say PLY.
