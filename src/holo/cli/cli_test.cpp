@@ -216,3 +216,125 @@ TEST(Cli, RenderBadInputWritesNothing) {
 
 }  // namespace
 }  // namespace holo
+
+namespace holo {
+namespace {
+
+// Issue 16's reproductions through the real executable. `timeout` turns a regression into a
+// hang of at most a minute, reported as status 124.
+CommandRun HoloBounded(const std::string& arguments, const std::string& environment = "") {
+    return holo::testing::RunCommand(environment + " timeout 60 " + std::string(HOLO_BINARY) + " " + arguments);
+}
+
+void ExpectBoundedBadInput(const std::string& arguments, const std::string& mustName,
+                           const std::string& environment = "") {
+    SCOPED_TRACE(arguments);
+    CommandRun run = HoloBounded(arguments, environment);
+    EXPECT_EQ(run.status, 2) << run.out;
+    EXPECT_NE(run.out.find(mustName), std::string::npos) << run.out;
+    ASSERT_FALSE(run.out.empty());
+    EXPECT_EQ(run.out.find('\n'), run.out.size() - 1) << run.out;
+}
+
+TEST(CliHostile, HugeCoordinatesAreRefusedBeforeEmbree) {
+    ScopedTempDir dir;
+    std::string out = dir.File("p.ply");
+    ExpectBoundedBadInput("points " + kSmall + " --set 'scene.camera_position=[2e18,0,0]' --out " + out,
+                          "scene.camera_position");
+    WriteText(dir.File("far.obj"), "v 0 0 0\nv 1 0 0\nv 0 1e19 0\nf 1 2 3\n");
+    ExpectBoundedBadInput("points " + kSmall + " --scene " + dir.File("far.obj") + " --out " + out, "far.obj");
+    WriteText(dir.File("light.toml"), "[[scene.lights]]\nposition = [1e19, 0, 0]\n");
+    ExpectBoundedBadInput("points " + dir.File("light.toml") + " " + kSmall + " --out " + out,
+                          "scene.lights[0].position");
+    WriteText(dir.File("inf.toml"), "[[scene.lights]]\nintensity = inf\n");
+    ExpectBoundedBadInput("points " + dir.File("inf.toml") + " " + kSmall + " --out " + out,
+                          "scene.lights[0].intensity");
+    EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(CliHostile, MalformedPlyScenesNeitherHangNorCrash) {
+    ScopedTempDir dir;
+    std::string out = dir.File("p.ply");
+    WriteText(dir.File("h.ply"), "ply\nformat ascii 1.0\n");
+    ExpectBoundedBadInput("points " + kSmall + " --scene " + dir.File("h.ply") + " --out " + out, "h.ply");
+    std::string nul = "ply\nformat ascii 1.0\n";
+    nul.push_back('\0');
+    WriteText(dir.File("n.ply"), nul);
+    ExpectBoundedBadInput("points " + kSmall + " --scene " + dir.File("n.ply") + " --out " + out, "n.ply");
+    WriteText(dir.File("c.ply"), "ply\nformat ascii 1.0\nelement vertex 4000000000\nproperty float x\n"
+                                 "property float y\nproperty float z\nend_header\n0 0 0\n");
+    ExpectBoundedBadInput("points " + kSmall + " --scene " + dir.File("c.ply") + " --out " + out, "c.ply");
+    EXPECT_FALSE(fs::exists(out));
+}
+
+TEST(CliHostile, SizesAreRangeCheckedNamingTheKey) {
+    ScopedTempDir dir;
+    std::string out = dir.File("f.npy");
+    ExpectBoundedBadInput("info --set slm.width=4294967424", "slm.width");
+    ExpectBoundedBadInput("field --set hologram.wrp_distance=1e12 --points builtin --out " + out,
+                          "hologram.wrp_distance");
+    ExpectBoundedBadInput("render --input builtin --points 9223372036854775807 --out " + dir.File("run"),
+                          "render.points");
+    ExpectBoundedBadInput("points --points 1000000000000 --out " + dir.File("p.ply"), "render.points");
+    // Up-front memory checks for the commands that allocate by size, naming what sets it.
+    // (HOLO_MEMORY_BYTES stands in for a smaller machine.)
+    ExpectBoundedBadInput("field " + kSmall + " --set slm.width=2048 --set slm.height=2048 --points builtin --out " + out,
+                          "slm.width x slm.height", "HOLO_MEMORY_BYTES=100000000");
+    ExpectBoundedBadInput("points " + kSmall + " --points 1000000 --out " + dir.File("p.ply"), "render.points",
+                          "HOLO_MEMORY_BYTES=100000000");
+    EXPECT_TRUE(dir.Entries().empty());
+}
+
+TEST(CliHostile, ReconstructBadFrameNumberAndBadLinearWriteNothing) {
+    ScopedTempDir dir;
+    std::string run = dir.File("run");
+    ASSERT_EQ(Holo("render " + kSmall + " --input builtin --out " + run).status, 0);
+    // A frame number beyond int in a file name: was "holo: stoi", exit status 1.
+    fs::copy_file(fs::path(run) / "phase_r_000.png", fs::path(run) / "phase_r_99999999999.png");
+    ExpectBoundedBadInput("reconstruct " + run + " --focus 1mm --out " + dir.File("r.png"), "phase_r_99999999999.png");
+    fs::remove(fs::path(run) / "phase_r_99999999999.png");
+    // A --linear that cannot be written: checked before F.png is written.
+    ExpectBoundedBadInput("reconstruct " + run + " --focus 1mm --out " + dir.File("r.png") + " --linear " +
+                              dir.File("nodir/r.npy"),
+                          "nodir/r.npy");
+    fs::create_directory(dir.File("isdir.npy"));
+    ExpectBoundedBadInput("reconstruct " + run + " --focus 1mm --out " + dir.File("r.png") + " --linear " +
+                              dir.File("isdir.npy"),
+                          "isdir.npy");
+    ExpectBoundedBadInput("reconstruct " + run + " --focus 1mm --out " + dir.File("r.png"), "phase maps",
+                          "HOLO_MEMORY_BYTES=100000");
+    EXPECT_FALSE(fs::exists(dir.File("r.png")));
+    for (auto& entry : fs::directory_iterator(dir.Path()))
+        EXPECT_EQ(entry.path().filename().string().find(".holo-partial"), std::string::npos);
+}
+
+TEST(CliHostile, FailedRenderRemovesTheOutFolderItCreated) {
+    ScopedTempDir dir;
+    // A point in front of the WRP fails at frame time, after the output folder was made.
+    WriteOnePointPly(dir.File("front.ply"), 0, 0, 0.003);
+    ExpectBoundedBadInput("render " + kSmall + " --input " + dir.File("front.ply") + " --out " + dir.File("new/run"),
+                          "depth");
+    EXPECT_FALSE(fs::exists(dir.File("new")));
+}
+
+TEST(CliHostile, SignalLeavesNoStagingAndTheNextRunCleansStaleOnes) {
+    ScopedTempDir dir;
+    std::string out = dir.File("run");
+    // SIGTERM as soon as the staging folder exists; the run dies of the signal, nothing is left.
+    // holo is the background job itself, so that $! is its pid (not a subshell's).
+    std::string script = std::string(HOLO_BINARY) + " render " + kSmall + " --input builtin --frames 100000 --out " +
+                         out + " > /dev/null 2>&1 & pid=$!; for i in $(seq 600); do ls -a " + out +
+                         " 2>/dev/null | grep -q holo-partial && break; sleep 0.05; done; "
+                         "sleep 0.2; kill -TERM $pid; wait $pid; echo status=$?";
+    CommandRun killed = holo::testing::RunCommand("bash -c '" + script + "'");
+    EXPECT_NE(killed.out.find("status=143"), std::string::npos) << killed.out;  // 128 + SIGTERM
+    EXPECT_FALSE(fs::exists(out)) << "the folder the killed run created is left";
+    // SIGKILL cannot be caught: the next run into the folder removes the dead run's staging.
+    fs::create_directories(dir.File("run/.holo-partial-999999999"));
+    WriteText(dir.File("run/.holo-partial-999999999/phase_r_000.png"), "partial");
+    ASSERT_EQ(Holo("render " + kSmall + " --input builtin --out " + out).status, 0);
+    EXPECT_FALSE(fs::exists(dir.File("run/.holo-partial-999999999")));
+}
+
+}  // namespace
+}  // namespace holo
