@@ -10,6 +10,7 @@
 #include <filesystem>
 
 #include "holo/cli/cli.h"
+#include "holo/io/cleanup.h"
 #include "holo/pipeline/sources.h"
 #include "holo/eval/evaluation.h"
 #include "holo/io/file.h"
@@ -83,6 +84,11 @@ void RunEval(const EvalArgs& args) {
     const fs::path staging = fs::path(args.out) / fmt::format(".holo-eval-staging-{}", getpid());
     fs::remove_all(staging);
     fs::create_directories(staging);
+    RegisterPartial(staging.string(), PartialKind::Staging);  // removed on SIGINT / SIGTERM too
+    struct Unregister {
+        std::string path;
+        ~Unregister() { UnregisterPartial(path); }
+    } unregister{staging.string()};
     try {
         std::string command = "holo eval";
         if (!args.common.configPath.empty()) command += " " + args.common.configPath;

@@ -1,5 +1,6 @@
 #include "holo/io/cleanup.h"
 
+#include <dirent.h>
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/syscall.h>
@@ -7,6 +8,7 @@
 
 #include <array>
 #include <atomic>
+#include <cerrno>
 #include <cstring>
 #include <filesystem>
 
@@ -28,12 +30,13 @@ std::array<Slot, 512> gSlots;
 std::atomic<uint64_t> gOrder{0};
 std::array<uint64_t, 512> gSlotOrder{};
 
-// Empties a staging folder with raw system calls only (open, getdents64, unlinkat): a signal
-// handler may not use opendir or std::filesystem. Staging folders hold files, never folders.
-void EmptyFolder(const char* path) noexcept {
-    int fd = ::open(path, O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+// Empties a staging folder with raw system calls only (openat, getdents64, unlinkat): a signal
+// handler may not use opendir or std::filesystem. Subfolders (eval's tables/, images/) are
+// emptied and removed too, up to a depth of 8; each level reads into its own stack buffer.
+void EmptyFolderAt(int parent, const char* path, int depth) noexcept {
+    int fd = ::openat(parent, path, O_RDONLY | O_DIRECTORY | O_CLOEXEC | O_NOFOLLOW);
     if (fd < 0) return;
-    alignas(8) static char buffer[1 << 15];
+    alignas(8) char buffer[4096];
     for (int pass = 0; pass < 1000000; ++pass) {
         long n = ::syscall(SYS_getdents64, fd, buffer, sizeof buffer);
         if (n <= 0) break;
@@ -41,14 +44,23 @@ void EmptyFolder(const char* path) noexcept {
             // struct linux_dirent64: ino (8), off (8), reclen (2), type (1), name.
             unsigned short length;
             std::memcpy(&length, buffer + offset + 16, sizeof length);
+            const unsigned char type = static_cast<unsigned char>(buffer[offset + 18]);
             const char* name = buffer + offset + 19;
-            if (!(name[0] == '.' && (name[1] == 0 || (name[1] == '.' && name[2] == 0))))
-                ::unlinkat(fd, name, 0);
+            if (!(name[0] == '.' && (name[1] == 0 || (name[1] == '.' && name[2] == 0)))) {
+                if (type == DT_DIR) {
+                    if (depth < 8) EmptyFolderAt(fd, name, depth + 1);
+                    ::unlinkat(fd, name, AT_REMOVEDIR);
+                } else {
+                    ::unlinkat(fd, name, 0);
+                }
+            }
             offset += length;
         }
     }
     ::close(fd);
 }
+
+void EmptyFolder(const char* path) noexcept { EmptyFolderAt(AT_FDCWD, path, 0); }
 
 void RemoveAll() noexcept {
     for (Slot& slot : gSlots)
@@ -71,7 +83,9 @@ void RemoveAll() noexcept {
 }
 
 void OnSignal(int signal) {
+    const int savedErrno = errno;
     RemoveAll();
+    errno = savedErrno;
     // Die of the signal, as without the handler, so the parent sees it.
     ::signal(signal, SIG_DFL);
     ::raise(signal);

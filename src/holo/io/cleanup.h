@@ -10,8 +10,8 @@
 
 namespace holo {
 
-// File: unlinked. Staging: a folder of files only holo wrote, emptied and removed. Created: a
-// folder this run made for its outputs, removed only when empty.
+// File: unlinked. Staging: a folder only holo wrote into, emptied (subfolders too) and
+// removed. Created: a folder this run made for its outputs, removed only when empty.
 enum class PartialKind { File, Staging, Created };
 
 // Remembers `path` for removal on a signal (best effort: a fixed table of 512 entries, so that

@@ -72,6 +72,8 @@ TEST(Staging, SignalCleanupRemovesRegisteredPartials) {
     // More files than the registry has slots: the staging folder is emptied as a whole.
     for (int k = 0; k < 1000; ++k)
         testing::WriteText(dir.File(fmt::format("made/.holo-partial-1/f{}.png", k)), "x");
+    fs::create_directories(dir.File("made/.holo-partial-1/tables/deep"));  // eval stages subfolders
+    testing::WriteText(dir.File("made/.holo-partial-1/tables/deep/t.md"), "x");
     testing::WriteText(dir.File("loose.tmp"), "x");
     fs::create_directories(dir.File("kept"));
     testing::WriteText(dir.File("kept/user.txt"), "x");
