@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cstring>
@@ -17,6 +18,9 @@ namespace holo {
 namespace {
 
 std::string Reason(int error) { return std::strerror(error); }
+
+// What a pipe or socket may deliver (its size is unknown up front): 256 MiB.
+constexpr std::size_t kMaxStreamBytes = std::size_t(1) << 28;
 
 // A name no other writer (thread or process) picks: pid, a process-wide counter and a
 // random word; O_EXCL catches the rest.
@@ -136,6 +140,10 @@ std::vector<uint8_t> ReadFileBytes(const std::string& path, std::size_t maxBytes
     struct stat info {};
     if (::fstat(fd, &info) != 0) ThrowInput("{}: cannot read ({})", path, Reason(errno));
     if (S_ISDIR(info.st_mode)) ThrowInput("{}: is a directory", path);
+    // A device has no end to bound the read by (/dev/zero, /dev/urandom); a pipe may be
+    // legitimate (process substitution) but is capped well below the regular-file limit.
+    if (S_ISCHR(info.st_mode) || S_ISBLK(info.st_mode)) ThrowInput("{}: is a device, not a file", path);
+    if (!S_ISREG(info.st_mode)) maxBytes = std::min(maxBytes, kMaxStreamBytes);
     if (S_ISREG(info.st_mode) && uint64_t(info.st_size) > maxBytes)
         ThrowInput("{}: file too large ({} bytes, at most {})", path, uint64_t(info.st_size), maxBytes);
     std::vector<uint8_t> bytes;

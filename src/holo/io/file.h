@@ -58,7 +58,8 @@ void WriteFileAtomically(const std::string& path, const std::function<void(Atomi
 void CreateOutputDirectory(const std::string& directory);
 
 // The whole content of a file. Throws InputError "PATH: no such file", "PATH: is a
-// directory", "PATH: cannot read (reason)" or, past `maxBytes`, "PATH: file too large".
+// directory", "PATH: is a device, not a file", "PATH: cannot read (reason)" or, past
+// `maxBytes` (256 MiB at most for a pipe), "PATH: file too large".
 std::vector<uint8_t> ReadFileBytes(const std::string& path, std::size_t maxBytes = std::size_t(1) << 34);
 
 // Text from a file, made safe for a one-line message: control and non-ASCII bytes become

@@ -5,7 +5,11 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <sys/stat.h>
+
+#include <cstdio>
 #include <filesystem>
+#include <thread>
 
 #include "holo/io/cleanup.h"
 #include "holo/io/file.h"
@@ -87,6 +91,22 @@ TEST(Staging, SignalCleanupRemovesRegisteredPartials) {
     EXPECT_TRUE(fs::exists(dir.File("kept/user.txt")));  // a created folder is removed only when empty
     for (const char* p : {"kept", "made", "made/.holo-partial-1", "loose.tmp"})
         UnregisterPartial(dir.File(p));
+}
+
+TEST(BoundedReads, DevicesAreRefusedAndPipesCapped) {
+    // /dev/zero was read towards the 16 GiB limit.
+    ExpectInputError([] { ReadFileBytes("/dev/zero"); }, {"/dev/zero", "device"});
+    ExpectInputError([] { ReadPng("/dev/urandom"); }, {"/dev/urandom"});
+    ScopedTempDir dir;
+    std::string fifo = dir.File("pipe");
+    ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+    std::thread writer([&] {
+        std::FILE* out = std::fopen(fifo.c_str(), "wb");
+        std::fwrite("ply\n", 1, 4, out);
+        std::fclose(out);
+    });
+    EXPECT_EQ(ReadFileBytes(fifo).size(), 4u);
+    writer.join();
 }
 
 }  // namespace
