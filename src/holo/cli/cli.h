@@ -18,7 +18,11 @@ struct CommonArgs {
     std::vector<std::string> sets;      // --set table.key=value, in order
     int threads = 0;                    // 0: all cores
     bool stats = false;
+    std::string backend;                // --backend cpu|vulkan (render.backend); empty: the config's
 };
+
+// Adds --backend cpu|vulkan (render.backend) to a subcommand that renders.
+void AddBackendOption(CLI::App* command, CommonArgs& args);
 
 // Adds [CONFIG] --set --threads --stats to a subcommand.
 void AddCommonOptions(CLI::App* command, CommonArgs& args, bool withConfigPositional = true);

@@ -2,6 +2,8 @@
 // as a readable table or one JSON document (medians after a warm-up).
 #include <fmt/core.h>
 
+#include <optional>
+
 #include "holo/cli/cli.h"
 #include "holo/eval/paper_bench.h"
 #include "holo/eval/table.h"
@@ -99,7 +101,10 @@ void RunBench(const BenchArgs& args) {
     for (const char* s : {"total", "splat", "scatter", "shade", "propagate"})
         columns.push_back({std::string("paper_") + s, std::string("paper ") + s, -1});
     ResultTable table2("table2", "Table 2: per-stage time of one frame (median (SD), ms)", columns);
-    const std::vector<FrameStageTimes> frameTimes = BenchFrameStages(options, sweep, 1, frameRepetitions);
+    // The CPU backend's table always; with --backend vulkan the Vulkan one beside it.
+    RunOptions cpuOptions = options;
+    cpuOptions.render.backend = RenderBackend::Cpu;
+    const std::vector<FrameStageTimes> frameTimes = BenchFrameStages(cpuOptions, sweep, 1, frameRepetitions);
     for (const FrameStageTimes& f : frameTimes) {
         SetPath(root, fmt::format("render.{}.fragments", f.points), f.fragments);
         SetPath(root, fmt::format("render.{}.splat_fragments_per_second", f.points), f.splatFragmentsPerSecond);
@@ -160,6 +165,46 @@ void RunBench(const BenchArgs& args) {
         "{} runs after one warm-up; viewports:K views at render.gbuffer_scale = {}; paper: RTX 4090.",
         repetitions, options.render.gbufferScale);
     root["tables"]["table2"] = table2.ToJson();
+
+    // Table 2 on the Vulkan backend: host wall time per stage (splat: preparing, binning and
+    // uploading the disks; encode: waiting for the device and reading back) and the device's
+    // own time per stage from GPU timestamps.
+    std::optional<ResultTable> table2Vulkan;
+    if (options.render.backend == RenderBackend::Vulkan) {
+        const std::vector<FrameStageTimes> gpuTimes = BenchFrameStages(options, sweep, 1, frameRepetitions);
+        const std::string device = gpuTimes.empty() ? std::string() : gpuTimes.front().device;
+        root["device"] = device;
+        std::vector<std::string> gpuStages{"total",  "scatter",   "shade",  "project",    "occlusion",     "splat",
+                                           "propagate", "encode", "gpu_splat", "gpu_propagate", "gpu_encode", "gpu_total"};
+        std::vector<TableColumn> gpuColumns{{"n_p", "n_p", -1}};
+        for (const std::string& s : gpuStages) gpuColumns.push_back({s, s + " ms", -1});
+        for (const char* s : {"total", "splat", "propagate"})
+            gpuColumns.push_back({std::string("paper_") + s, std::string("paper ") + s, -1});
+        table2Vulkan.emplace("table2_vulkan",
+                             fmt::format("Table 2 on the Vulkan backend, {} (median (SD), ms)", device), gpuColumns);
+        for (const FrameStageTimes& f : gpuTimes) {
+            std::vector<TableCell> cells{f.points};
+            for (const std::string& s : gpuStages) {
+                auto it = f.stages.find(s);
+                if (it == f.stages.end()) {
+                    cells.push_back(std::monostate{});
+                    continue;
+                }
+                cells.push_back(cell(it->second));
+                SetPath(root, fmt::format("render_vulkan.{}.{}.milliseconds", f.points, s), it->second.medianMs);
+            }
+            for (const char* s : {"total", "splat", "propagate"}) {
+                StageTiming paper;
+                cells.push_back(PaperTable2(f.points, s, paper) ? TableCell(cell(paper)) : TableCell());
+            }
+            table2Vulkan->AddRow(cells);
+        }
+        table2Vulkan->caption = fmt::format(
+            "{} frames after one warm-up per n_p on {}; gpu_* from GPU timestamps, the rest host wall time. "
+            "{} x {} SLM.",
+            frameRepetitions, device, options.slm.width, options.slm.height);
+        root["tables"]["table2_vulkan"] = table2Vulkan->ToJson();
+    }
     root["tables"]["table5"] = table5.ToJson();
 
     if (args.json) {
@@ -169,8 +214,9 @@ void RunBench(const BenchArgs& args) {
     fmt::print("holo bench ({}): {}, {} threads, SIMD {}\n", mode, machine.cpu, ThreadLimit::Current(),
                ActiveSimdTarget());
     for (const std::string& line : table) fmt::print("{}\n", line);
-    fmt::print("\n### {}\n\n{}\n### {}\n\n{}", table2.Title(), table2.Markdown(), table5.Title(),
-               table5.Markdown());
+    fmt::print("\n### {}\n\n{}\n", table2.Title(), table2.Markdown());
+    if (table2Vulkan) fmt::print("### {}\n\n{}\n", table2Vulkan->Title(), table2Vulkan->Markdown());
+    fmt::print("### {}\n\n{}", table5.Title(), table5.Markdown());
 }
 
 }  // namespace
@@ -179,6 +225,7 @@ void AddBenchCommand(CLI::App& app) {
     auto* command = app.add_subcommand("bench", "timing tables on this machine (medians after warm-up)");
     static BenchArgs args;
     AddCommonOptions(command, args.common);
+    AddBackendOption(command, args.common);
     auto* quick = command->add_flag("--quick", args.quick, "small sweep (default)");
     command->add_flag("--full", args.full, "the paper's full sweep")->excludes(quick);
     command->add_flag("--json", args.json, "print one JSON document");

@@ -135,6 +135,7 @@ void AddEvalCommand(CLI::App& app) {
         "eval", "the paper's quality experiments in simulation (tables, plots, image grids)");
     static EvalArgs args;
     AddCommonOptions(command, args.common);
+    AddBackendOption(command, args.common);
     auto* quick = command->add_flag("--quick", args.quick,
                                     "miniature at 1/4 of the SLM, reduced grid, minutes (default)");
     command

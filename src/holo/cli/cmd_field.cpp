@@ -7,6 +7,7 @@
 #include "holo/core/builtin_points.h"
 #include "holo/io/hologram_ply.h"
 #include "holo/io/npy.h"
+#include "holo/pipeline/frame_backend.h"
 #include "holo/pipeline/hologram.h"
 #include "holo/util/error.h"
 #include "holo/util/parallel.h"
@@ -33,6 +34,32 @@ void RunField(const FieldArgs& args) {
                                                          : ReadHologramPly(args.pointsPath, options.hologram.wrpDistance);
     SharedPropagator().Configure(AsmSettings::From(options.propagate, options.render.threads));
     WrpLayout layout = ChooseWrpLayout(options);
+    if (options.render.backend != RenderBackend::Cpu) {
+        // Through the frame backend: every point goes to its own channel's plane, so the
+        // chosen channel's plane holds exactly the CPU path's points.
+        const std::array<Lut, kChannels> luts{Lut::Load(options.encode.lutFiles[0]), Lut::Load(options.encode.lutFiles[1]),
+                                              Lut::Load(options.encode.lutFiles[2])};
+        std::unique_ptr<FrameBackend> backend = MakeFrameBackend(options, layout, luts);
+        KernelStats kernel;
+        Stats stats;
+        std::array<std::vector<uint8_t>, kChannels> levels;
+        std::array<ComplexPlane, kChannels> fields;
+        {
+            ScopedTimer timer(&stats, "splat");
+            backend->Splat(points, nullptr, kernel);
+        }
+        if (!args.noPropagate) {
+            ScopedTimer timer(&stats, "propagate");
+            backend->Propagate();
+        }
+        {
+            ScopedTimer timer(&stats, "read-back");
+            backend->Encode(levels, &fields, stats);
+        }
+        WriteNpy(args.outPath, fields[channel]);
+        if (args.common.stats) fmt::print(stderr, "{}", stats.Table());
+        return;
+    }
     ComplexPlane wrp(layout.grid.width, layout.grid.height);
     KernelStats kernel;
     Stats stats;
@@ -61,6 +88,7 @@ void AddFieldCommand(CLI::App& app) {
     auto* command = app.add_subcommand("field", "complex SLM-plane field (or WRP) of a hologram-space point cloud");
     static FieldArgs args;
     AddCommonOptions(command, args.common);
+    AddBackendOption(command, args.common);
     command->add_option("--points", args.pointsPath, "PLY point cloud in hologram space (or 'builtin')")->required();
     command->add_option("--out", args.outPath, "output .npy (H x W complex64)")->required();
     command->add_option("--channel", args.channel, "r, g or b (default g)");

@@ -82,8 +82,13 @@ void AddCommonOptions(CLI::App* command, CommonArgs& args, bool withConfigPositi
     command->add_flag("--stats", args.stats, "print per-stage timers and counters");
 }
 
+void AddBackendOption(CLI::App* command, CommonArgs& args) {
+    command->add_option("--backend", args.backend, "where splat, propagation and encoding run: cpu | vulkan (render.backend)");
+}
+
 RunOptions LoadRunOptions(const CommonArgs& args, const std::vector<std::string>& shortcuts) {
     Config config = args.configPath.empty() ? Config() : Config::FromFile(args.configPath);
+    if (!args.backend.empty()) config.Set("render.backend=" + TomlQuote(args.backend));
     for (const std::string& s : shortcuts) config.Set(s);
     for (const std::string& s : args.sets) config.Set(s);
     if (args.threads > 0) config.Set(fmt::format("render.threads={}", args.threads));
@@ -94,6 +99,7 @@ RunOptions LoadRunOptions(const CommonArgs& args, const std::vector<std::string>
 
 void AddSourceOptions(CLI::App* command, SourceArgs& args) {
     AddCommonOptions(command, args.common);
+    AddBackendOption(command, args.common);
     command->add_option("--scene", args.scene, "scene file (glTF, OBJ, PLY, COLLADA); default: the demo scene");
     command->add_option("--points", args.points, "n_p, points per frame (render.points)");
     command->add_option("--frames", args.frames, "n_h, time-multiplexed frames (render.frames)");

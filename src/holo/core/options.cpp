@@ -155,6 +155,10 @@ RunOptions ParseRunOptions(Config& config) {
     int64_t threads = config.GetInt("render.threads", 0);
     if (threads < 0 || threads > 1024) BadValue(config.Where("render.threads"), "render.threads", fmt::format("{}", threads), "must be 0 (all cores) to 1024");
     r.threads = int(threads);
+    const std::string backend = config.GetString("render.backend", "cpu");
+    if (backend == "cpu") r.backend = RenderBackend::Cpu;
+    else if (backend == "vulkan") r.backend = RenderBackend::Vulkan;
+    else BadValue(config.Where("render.backend"), "render.backend", backend, "expected \"cpu\" or \"vulkan\"");
 
     SceneOptions& s = o.scene;
     s.file = ResolvePath(config, config.GetString("scene.file", ""));
@@ -254,6 +258,7 @@ std::string ToToml(const RunOptions& o) {
                      r.gbufferScale);
     t += fmt::format("channel_select = \"{}\"\n", r.channelSelect == ChannelSelect::Even ? "even" : "importance");
     t += fmt::format("visibility_weight = {}\n", r.visibilityWeight);
+    t += fmt::format("backend = \"{}\"\n", r.backend == RenderBackend::Vulkan ? "vulkan" : "cpu");
     const SceneOptions& s = o.scene;
     t += "\n[scene]\n";
     if (!s.file.empty()) t += fmt::format("file = {}\n", TomlQuote(s.file));

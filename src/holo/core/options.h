@@ -62,6 +62,8 @@ struct SceneOptions {
     bool cameraFromFile = true;  // scene.camera_from_file: use the file's camera when it has one
 };
 
+enum class RenderBackend { Cpu, Vulkan };
+
 struct RenderOptions {
     int64_t points = 100000;  // n_p per frame, all channels together
     int frames = 1;           // n_h
@@ -77,6 +79,8 @@ struct RenderOptions {
     // the aperture that sees a surface); off: the paper's weights.
     bool visibilityWeight = false;
     int threads = 0;  // 0: all cores
+    // render.backend: where splat, propagation and encoding run (docs/gpu.md).
+    RenderBackend backend = RenderBackend::Cpu;
     // Parsed from `scatter`: the method, and K of "viewports:K".
     ScatterMethod scatterMethod = ScatterMethod::Raycast;
     int viewportGrid = 0;

@@ -25,6 +25,7 @@ struct FrameStageTimes {
     double fragments = 0.0;  // disk pixels splatted per frame (median), all three channels
     // fragments over the median of (occlusion + splat) per frame: occlusion rays included
     double splatFragmentsPerSecond = 0.0;
+    std::string device;  // the GPU backend's device name; empty on the CPU backend
 };
 
 // One FrameRenderer with the scene point source of `options` per n_p: `warmup` frames untimed,

@@ -49,6 +49,13 @@ Json TimingsJson(const std::vector<Stats>& perFrame, int framesRendered) {
         for (const Stats& s : perFrame) values.push_back(s.milliseconds.count(stage) ? s.milliseconds.at(stage) : 0.0);
         median[stage] = values.empty() ? 0.0 : Median(values);
     }
+    // A GPU backend's device time per stage (docs/gpu.md), beside the host's wall times.
+    for (const char* stage : {"gpu_splat", "gpu_propagate", "gpu_encode", "gpu_total"}) {
+        std::vector<double> values;
+        for (const Stats& s : perFrame)
+            if (s.milliseconds.count(stage)) values.push_back(s.milliseconds.at(stage));
+        if (!values.empty()) median[stage] = Median(values);
+    }
     timings["milliseconds"] = median;
     Stats all;
     Json frames = Json::MakeArray();
@@ -66,6 +73,8 @@ Json TimingsJson(const std::vector<Stats>& perFrame, int framesRendered) {
     timings["counters"] = counters;
     timings["frames"] = frames;
     timings["frames_rendered"] = int64_t(framesRendered);
+    timings["backend"] = all.labels.count("device") ? "vulkan" : "cpu";
+    if (all.labels.count("device")) timings["device"] = all.labels.at("device");
     MachineInfo machine = DescribeMachine();
     timings["machine"]["cpu"] = machine.cpu;
     timings["machine"]["threads"] = ThreadLimit::Current();

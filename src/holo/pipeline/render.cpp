@@ -19,7 +19,15 @@ std::array<Lut, kChannels> LoadLuts(const RunOptions& options) {
 }  // namespace
 
 FrameRenderer::FrameRenderer(const RunOptions& options, PointSource source)
-    : options_(options), source_(std::move(source)), layout_(ChooseWrpLayout(options)), luts_(LoadLuts(options)) {}
+    : options_(options),
+      source_(std::move(source)),
+      layout_(ChooseWrpLayout(options)),
+      luts_(LoadLuts(options)),
+      backend_(MakeFrameBackend(options_, layout_, luts_)) {}
+
+FrameRenderer::~FrameRenderer() = default;
+FrameRenderer::FrameRenderer(FrameRenderer&&) noexcept = default;
+FrameRenderer& FrameRenderer::operator=(FrameRenderer&&) noexcept = default;
 
 FrameResult FrameRenderer::Render(int frame, bool keepFields) { return RenderImpl(frame, keepFields, false); }
 
@@ -39,65 +47,121 @@ FrameResult FrameRenderer::RenderImpl(int frame, bool keepFields, bool accumulat
     const HologramPoints& points = *input.points;
     const uint16_t* masks = input.segmentMasks;
 
+    std::array<ComplexPlane, kChannels>* hostWrps = backend_->HostWrps();
+    if (accumulate && !hostWrps)
+        ThrowInput("render.backend = \"vulkan\": progressive accumulation (the API's refine) runs on the CPU "
+                   "backend only so far; use render.backend = \"cpu\"");
     KernelStats kernel;
-    for (int c = 0; c < kChannels; ++c) {
-        ComplexPlane& wrp = wrps_[c];
-        if (wrp.width != layout_.grid.width || wrp.height != layout_.grid.height) {
-            wrp = ComplexPlane(layout_.grid.width, layout_.grid.height);
-            continue;
-        }
-        // Cleared by every core: one pass over 25 MB per channel at the holoeye-luna size.
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, wrp.size(), std::size_t(1) << 16),
-                          [&](const auto& r) {
-                              std::fill(wrp.data.begin() + std::ptrdiff_t(r.begin()),
-                                        wrp.data.begin() + std::ptrdiff_t(r.end()), Complex(0.0f, 0.0f));
-                          });
-    }
     {
         ScopedTimer timer(&stats, "splat");
-        SplatFrame(points, options_, layout_, wrps_, masks, &kernel);
+        backend_->Splat(points, masks, kernel);
     }
     if (accumulate) {
         // The WRP is linear in the points: add this batch to the sum, propagate a copy.
+        std::array<ComplexPlane, kChannels>& wrps = *hostWrps;
         for (int c = 0; c < kChannels; ++c) {
             ComplexPlane& sum = accumulation_[c];
-            if (sum.width != wrps_[c].width || sum.height != wrps_[c].height) {
-                sum = wrps_[c];
+            if (sum.width != wrps[c].width || sum.height != wrps[c].height) {
+                sum = wrps[c];
             } else {
-                for (std::size_t i = 0; i < sum.size(); ++i) sum.data[i] += wrps_[c].data[i];
-                std::copy(sum.data.begin(), sum.data.end(), wrps_[c].data.begin());
+                for (std::size_t i = 0; i < sum.size(); ++i) sum.data[i] += wrps[c].data[i];
+                std::copy(sum.data.begin(), sum.data.end(), wrps[c].data.begin());
             }
         }
         ++accumulated_;
     }
-    // The SLM fields are cut out of the propagated WRPs only when they are kept or the
-    // double-phase coder needs them; the phase coder reads the SLM window in place.
-    const bool cutFields = keepFields || options_.encode.doublePhase;
-    std::array<ComplexPlane, kChannels> slm;
     {
         ScopedTimer timer(&stats, "propagate");
-        for (int c = 0; c < kChannels; ++c) {
-            PropagateWrpToSlm(wrps_[c], c, options_);
-            if (cutFields) slm[c] = SlmWindow(wrps_[c], layout_);
-        }
+        backend_->Propagate();
     }
     {
         ScopedTimer timer(&stats, "encode");
-        for (int c = 0; c < kChannels; ++c) {
-            if (options_.encode.doublePhase) {
-                result.levels[c] = EncodeDoublePhase(slm[c], luts_[c]);
-                continue;
-            }
-            result.levels[c].resize(std::size_t(layout_.slmWidth) * std::size_t(layout_.slmHeight));
-            EncodePhaseWindow(wrps_[c], layout_.windowX, layout_.windowY, layout_.slmWidth, layout_.slmHeight,
-                              luts_[c], result.levels[c]);
-        }
+        backend_->Encode(result.levels, keepFields ? &result.fields : nullptr, stats);
     }
-    if (keepFields) result.fields = std::move(slm);
     stats.Count("points", int64_t(points.size()));
     stats.Count("fragments", int64_t(kernel.fragments));
     total.Stop();
     return result;
+}
+
+namespace {
+
+// The reference backend: oneTBB and SIMD on the host, planes in host memory.
+class CpuFrameBackend final : public FrameBackend {
+  public:
+    CpuFrameBackend(const RunOptions& options, const WrpLayout& layout, const std::array<Lut, kChannels>& luts)
+        : options_(options), layout_(layout), luts_(luts) {}
+
+    void Splat(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) override {
+        for (int c = 0; c < kChannels; ++c) {
+            ComplexPlane& wrp = wrps_[c];
+            if (wrp.width != layout_.grid.width || wrp.height != layout_.grid.height) {
+                wrp = ComplexPlane(layout_.grid.width, layout_.grid.height);
+                continue;
+            }
+            // Cleared by every core: one pass over 25 MB per channel at the holoeye-luna size.
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, wrp.size(), std::size_t(1) << 16),
+                              [&](const auto& r) {
+                                  std::fill(wrp.data.begin() + std::ptrdiff_t(r.begin()),
+                                            wrp.data.begin() + std::ptrdiff_t(r.end()), Complex(0.0f, 0.0f));
+                              });
+        }
+        SplatFrame(points, options_, layout_, wrps_, masks, &kernel);
+    }
+
+    void Propagate() override {
+        for (int c = 0; c < kChannels; ++c) PropagateWrpToSlm(wrps_[c], c, options_);
+    }
+
+    void Encode(std::array<std::vector<uint8_t>, kChannels>& levels, std::array<ComplexPlane, kChannels>* fields,
+                Stats&) override {
+        // The SLM fields are cut out of the propagated WRPs only when they are kept or the
+        // double-phase coder needs them; the phase coder reads the SLM window in place.
+        const bool cutFields = fields || options_.encode.doublePhase;
+        std::array<ComplexPlane, kChannels> slm;
+        if (cutFields)
+            for (int c = 0; c < kChannels; ++c) slm[c] = SlmWindow(wrps_[c], layout_);
+        for (int c = 0; c < kChannels; ++c) {
+            if (options_.encode.doublePhase) {
+                levels[c] = EncodeDoublePhase(slm[c], luts_[c]);
+                continue;
+            }
+            levels[c].resize(std::size_t(layout_.slmWidth) * std::size_t(layout_.slmHeight));
+            EncodePhaseWindow(wrps_[c], layout_.windowX, layout_.windowY, layout_.slmWidth, layout_.slmHeight,
+                              luts_[c], levels[c]);
+        }
+        if (fields) *fields = std::move(slm);
+    }
+
+    std::array<ComplexPlane, kChannels>* HostWrps() override { return &wrps_; }
+
+  private:
+    const RunOptions options_;
+    const WrpLayout layout_;
+    const std::array<Lut, kChannels> luts_;
+    std::array<ComplexPlane, kChannels> wrps_;  // reused across frames: no per-frame allocation
+};
+
+}  // namespace
+
+std::unique_ptr<FrameBackend> MakeCpuFrameBackend(const RunOptions& options, const WrpLayout& layout,
+                                                  const std::array<Lut, kChannels>& luts) {
+    return std::make_unique<CpuFrameBackend>(options, layout, luts);
+}
+
+#if !HOLO_HAVE_VULKAN
+std::string VulkanProblem() { return "this holo was built without the Vulkan backend (HOLO_VULKAN=OFF)"; }
+#endif
+
+std::unique_ptr<FrameBackend> MakeFrameBackend(const RunOptions& options, const WrpLayout& layout,
+                                               const std::array<Lut, kChannels>& luts) {
+    if (options.render.backend == RenderBackend::Cpu) return MakeCpuFrameBackend(options, layout, luts);
+#if HOLO_HAVE_VULKAN
+    return MakeVulkanFrameBackend(options, layout, luts);
+#else
+    ThrowInput("render.backend = \"vulkan\": this holo was built without the Vulkan backend (HOLO_VULKAN=OFF; "
+               "scripts/install-deps.sh --vulkan, then reconfigure)");
+#endif
 }
 
 PointSource FixedPoints(HologramPoints points) {

@@ -6,12 +6,14 @@
 
 #include <array>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <vector>
 
 #include "holo/core/options.h"
 #include "holo/core/points.h"
 #include "holo/encode/lut.h"
+#include "holo/pipeline/frame_backend.h"
 #include "holo/pipeline/hologram.h"
 #include "holo/util/stats.h"
 
@@ -35,7 +37,11 @@ struct FrameResult {
 
 class FrameRenderer {
   public:
+    // Throws InputError naming render.backend when that backend cannot run here.
     FrameRenderer(const RunOptions& options, PointSource source);
+    ~FrameRenderer();
+    FrameRenderer(FrameRenderer&&) noexcept;
+    FrameRenderer& operator=(FrameRenderer&&) noexcept;
     // Renders frame f; keepFields keeps the complex SLM fields (for --save-field).
     FrameResult Render(int frame, bool keepFields);
     // Progressive refinement: adds frame f's points to the accumulated WRPs and returns the
@@ -51,9 +57,9 @@ class FrameRenderer {
     PointSource source_;
     WrpLayout layout_;
     std::array<Lut, kChannels> luts_;
+    std::unique_ptr<FrameBackend> backend_;  // splat, propagate, encode (render.backend)
     FrameResult RenderImpl(int frame, bool keepFields, bool accumulate);
 
-    std::array<ComplexPlane, kChannels> wrps_;  // reused across frames: no per-frame allocation
     std::array<ComplexPlane, kChannels> accumulation_;  // sum of the WRPs of Accumulate() calls
     int accumulated_ = 0;
 };

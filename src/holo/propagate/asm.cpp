@@ -151,6 +151,32 @@ ComplexPlane CropWindow(const ComplexPlane& grid, int x0, int y0, int width, int
     return out;
 }
 
+void BuildTransferFunction(const TransferSpec& spec, Complex* values) {
+    double du = 1.0 / (spec.nx * spec.pitch), dv = 1.0 / (spec.ny * spec.pitch);
+    bool limited = spec.bandLimit == BandLimit::Matsushima;
+    double uLimit =
+        limited ? BandLimitFrequency(spec.wavelength, spec.z, du) : std::numeric_limits<double>::infinity();
+    double vLimit =
+        limited ? BandLimitFrequency(spec.wavelength, spec.z, dv) : std::numeric_limits<double>::infinity();
+    const Pupil* pupil = spec.pupil ? &*spec.pupil : nullptr;
+    // The inverse FFT is unnormalised: fold 1/(nx ny) in here.
+    double norm = 1.0 / (double(spec.nx) * double(spec.ny));
+    std::vector<double> fx(spec.nx);
+    for (int kx = 0; kx < spec.nx; ++kx) fx[kx] = BinFrequency(kx, spec.nx, spec.pitch);
+    tbb::parallel_for(tbb::blocked_range<int>(0, spec.ny, 8), [&](const tbb::blocked_range<int>& rows) {
+        for (int ky = rows.begin(); ky != rows.end(); ++ky) {
+            // Rows count downward while y counts upward: the row frequency is -fy.
+            double fy = -BinFrequency(ky, spec.ny, spec.pitch);
+            Complex* row = values + std::size_t(ky) * spec.nx;
+            for (int kx = 0; kx < spec.nx; ++kx) {
+                std::complex<double> h =
+                    norm * TransferValue(fx[kx], fy, spec.wavelength, spec.z, spec.pitch, uLimit, vLimit, pupil);
+                row[kx] = Complex(float(h.real()), float(h.imag()));
+            }
+        }
+    });
+}
+
 // ---- AsmPropagator ----
 
 // A cached transfer function: interleaved complex float on the FFT grid's layout (row ky,
@@ -238,31 +264,7 @@ std::shared_ptr<const AsmPropagator::Transfer> AsmPropagator::GetTransfer(const 
     // Build outside the lock (two threads may build the same key; the first stored wins).
     auto transfer = std::make_shared<Transfer>();
     transfer->values.resize(std::size_t(spec.nx) * std::size_t(spec.ny));
-    double du = 1.0 / (spec.nx * spec.pitch), dv = 1.0 / (spec.ny * spec.pitch);
-    bool limited = spec.bandLimit == BandLimit::Matsushima;
-    double uLimit =
-        limited ? BandLimitFrequency(spec.wavelength, spec.z, du) : std::numeric_limits<double>::infinity();
-    double vLimit =
-        limited ? BandLimitFrequency(spec.wavelength, spec.z, dv) : std::numeric_limits<double>::infinity();
-    const Pupil* pupil = spec.pupil ? &*spec.pupil : nullptr;
-    // The inverse FFT is unnormalised: fold 1/(nx ny) in here.
-    double norm = 1.0 / (double(spec.nx) * double(spec.ny));
-    std::vector<double> fx(spec.nx);
-    for (int kx = 0; kx < spec.nx; ++kx) fx[kx] = BinFrequency(kx, spec.nx, spec.pitch);
-    arena_->execute([&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, spec.ny, 8), [&](const tbb::blocked_range<int>& rows) {
-            for (int ky = rows.begin(); ky != rows.end(); ++ky) {
-                // Rows count downward while y counts upward: the row frequency is -fy.
-                double fy = -BinFrequency(ky, spec.ny, spec.pitch);
-                Complex* row = &transfer->values[std::size_t(ky) * spec.nx];
-                for (int kx = 0; kx < spec.nx; ++kx) {
-                    std::complex<double> h = norm * TransferValue(fx[kx], fy, spec.wavelength, spec.z,
-                                                                  spec.pitch, uLimit, vLimit, pupil);
-                    row[kx] = Complex(float(h.real()), float(h.imag()));
-                }
-            }
-        });
-    });
+    arena_->execute([&] { BuildTransferFunction(spec, transfer->values.data()); });
 
     std::vector<TransferEntry> evicted;  // freed after the lock is released
     std::lock_guard<std::mutex> guard(mutex_);

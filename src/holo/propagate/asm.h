@@ -81,6 +81,12 @@ double BandLimitFrequency(double wavelength, double z, double frequencySpacing);
 std::complex<double> TransferValue(double fx, double fy, double wavelength, double z, double pitch,
                                    double uLimit, double vLimit, const Pupil* pupil);
 
+// The cached transfer function of `spec`: TransferValue on every bin of the nx x ny grid
+// (row ky, column kx, FFTW's order; the row frequency is -fy since rows count downward), the
+// inverse transform's 1/(nx ny) folded in, rounded to float. Used by AsmPropagator and by the
+// Vulkan backend, which uploads it once.
+void BuildTransferFunction(const TransferSpec& spec, Complex* values);
+
 // Guard band of Padding::Guard, in pixels: ceil(|z| tan(theta_max) / p) with
 // sin(theta_max) = lambda / (2p): how far the widest plane wave the grid carries moves sideways.
 int GuardPixels(double wavelength, double z, double pitch);

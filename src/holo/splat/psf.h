@@ -31,6 +31,8 @@
 #endif
 #endif
 
+#include "holo/splat/fragment_math.h"
+
 // Per-row helpers are forced inline: called once per disk row from code compiled for AVX-512
 // etc. (tile.cpp), an out-of-line copy would be compiled for baseline x86-64, where for
 // instance std::round is a libm call (measured: 30% slower).
@@ -64,43 +66,15 @@ inline constexpr double kAmplitudeSeriesTolerance = 1e-6;
 // ---------------------------------------------------------------------------------------
 // Sine and cosine of 2 pi t for t in [-1/2, 1/2] (turns, already reduced).
 
-// Accurate: minimax polynomials (Remez, fitted for holo in long double, rounded to float)
-//   sin(2 pi t) = t P(t^2), degree 9, max error 5.9e-6 (6.2e-6 evaluated in float);
-//   cos(2 pi t) = Q(t^2),   degree 10, max error 7.8e-7 (1.3e-6 evaluated in float).
-// So the phase error is below 1e-5 rad, a hundred times inside DESIGN.md's 1e-3 rad.
-inline constexpr float kSinTurnsPoly[5] = {6.283055782e+00f, -4.133121490e+01f, 8.136681366e+01f,
-                                           -7.447800446e+01f, 3.278140259e+01f};
-inline constexpr float kCosTurnsPoly[6] = {9.999992251e-01f,  -1.973898315e+01f, 6.492872620e+01f,
-                                           -8.527239990e+01f, 5.879404068e+01f,  -2.107678223e+01f};
-
-HOLO_HOST_DEVICE inline void SinCosTurnsAccurate(float t, float& sine, float& cosine) {
-    const float t2 = t * t;
-    float s = kSinTurnsPoly[4];
-    for (int n = 3; n >= 0; --n) s = std::fma(s, t2, kSinTurnsPoly[n]);
-    float c = kCosTurnsPoly[5];
-    for (int n = 4; n >= 0; --n) c = std::fma(c, t2, kCosTurnsPoly[n]);
-    sine = s * t;
-    cosine = c;
-}
-
-// Fast: the paper's parabolic sine (section 3.4), sin x ~ 4 v (1 - |v|) with
-// v = ((x / pi + 1) mod 2) - 1, and its cosine counterpart with x / pi - 1/2. With x = 2 pi t
-// and t already in [-1/2, 1/2), v = 2 t; the cosine's shifted parabola is, on the same v,
-// cos ~ -4 h (1 - |h|), h = |v| - 1/2 (the same piecewise parabola: 1 - 4 v^2 for |v| <= 1/2,
-// 4 (1 - |v|)^2 - 1 beyond).
-HOLO_HOST_DEVICE inline void SinCosTurnsFast(float t, float& sine, float& cosine) {
-    const float v = 2.0f * t;
-    const float h = std::fabs(v) - 0.5f;
-    sine = 4.0f * v * (1.0f - std::fabs(v));
-    cosine = -4.0f * h * (1.0f - std::fabs(h));
-}
+// SinCosTurnsAccurate, SinCosTurnsFast and their coefficients: fragment_math.h, which the
+// Vulkan shaders include too.
 
 // ---------------------------------------------------------------------------------------
 // Segments.
 
 // cot(s pi / 8), s = 0..8, the segment boundaries as slopes; exact 0 and +-1 where they are.
-inline constexpr double kSegmentCot[9] = {HUGE_VAL, 2.4142135623730950488,   1.0,  0.41421356237309504880,
-                                          0.0,      -0.41421356237309504880, -1.0, -2.4142135623730950488,
+inline constexpr double kSegmentCot[9] = {HUGE_VAL, kCotEighthPi,        kCotQuarterPi, kCotThreeEighthsPi,
+                                          0.0,      -kCotThreeEighthsPi, -kCotQuarterPi, -kCotEighthPi,
                                           -HUGE_VAL};
 
 // Segment of a hologram-space offset (dx right, dyUp up, any unit) from a point's centre,

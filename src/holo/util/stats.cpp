@@ -7,6 +7,7 @@ namespace holo {
 void Stats::Merge(const Stats& other) {
     for (auto& [k, v] : other.milliseconds) milliseconds[k] += v;
     for (auto& [k, v] : other.counters) counters[k] += v;
+    for (auto& [k, v] : other.labels) labels[k] = v;
 }
 
 std::string Stats::Table() const {
@@ -16,6 +17,7 @@ std::string Stats::Table() const {
         out += "counter                      count\n";
         for (auto& [k, v] : counters) out += fmt::format("  {:<20}{:>12}\n", k, v);
     }
+    for (auto& [k, v] : labels) out += fmt::format("  {:<20}{}\n", k, v);
     return out;
 }
 

@@ -13,6 +13,7 @@ namespace holo {
 struct Stats {
     std::map<std::string, double> milliseconds;  // stage -> accumulated ms
     std::map<std::string, int64_t> counters;     // name -> count
+    std::map<std::string, std::string> labels;   // name -> text (e.g. "device": the GPU's name)
 
     void AddTime(const std::string& stage, double ms) { milliseconds[stage] += ms; }
     void Count(const std::string& name, int64_t n) { counters[name] += n; }

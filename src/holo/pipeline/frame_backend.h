@@ -1,0 +1,56 @@
+// The seam between the frame renderer and where its per-pixel stages run (render.backend,
+// docs/gpu.md): the CPU and Vulkan frames run the same sequence of stages, splat ->
+// propagate -> encode, through this one small interface. The frame renderer times each call
+// (host wall time); a GPU backend adds its device time per stage (gpu_splat, ...).
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "holo/core/options.h"
+#include "holo/core/points.h"
+#include "holo/encode/lut.h"
+#include "holo/pipeline/hologram.h"
+#include "holo/util/stats.h"
+
+namespace holo {
+
+class FrameBackend {
+  public:
+    virtual ~FrameBackend() = default;
+    // The three channels' WRPs, cleared, with every point added to its channel's (paper
+    // Eq. 6), occluded segments dropped. segmentMasks: per point, or nullptr (all visible).
+    virtual void Splat(const HologramPoints& points, const uint16_t* segmentMasks, KernelStats& kernel) = 0;
+    // Each WRP propagated by -z_w to the SLM plane (band-limited ASM, DESIGN.md "Propagation").
+    virtual void Propagate() = 0;
+    // The SLM windows encoded to 8-bit levels (W x H per channel); the complex SLM fields too
+    // when `fields` is given. Adds the backend's own figures (device times) to stats.
+    virtual void Encode(std::array<std::vector<uint8_t>, kChannels>& levels,
+                        std::array<ComplexPlane, kChannels>* fields, Stats& stats) = 0;
+    // The WRPs on the host after Splat (CPU backend only: progressive accumulation); nullptr
+    // where the planes live on a device.
+    virtual std::array<ComplexPlane, kChannels>* HostWrps() { return nullptr; }
+};
+
+// The backend that options.render.backend names. Throws InputError naming render.backend when
+// it cannot run here (a build without HOLO_VULKAN, no Vulkan device).
+std::unique_ptr<FrameBackend> MakeFrameBackend(const RunOptions& options, const WrpLayout& layout,
+                                               const std::array<Lut, kChannels>& luts);
+
+std::unique_ptr<FrameBackend> MakeCpuFrameBackend(const RunOptions& options, const WrpLayout& layout,
+                                                  const std::array<Lut, kChannels>& luts);
+
+// Why render.backend = "vulkan" cannot run here ("" when it can): no HOLO_VULKAN build, no
+// loader, no usable device. Makes the shared Vulkan device on first use.
+std::string VulkanProblem();
+
+#if HOLO_HAVE_VULKAN
+// gpu/vulkan_frame.cpp.
+std::unique_ptr<FrameBackend> MakeVulkanFrameBackend(const RunOptions& options, const WrpLayout& layout,
+                                                     const std::array<Lut, kChannels>& luts);
+#endif
+
+}  // namespace holo
