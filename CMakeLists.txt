@@ -21,6 +21,12 @@ if(HOLO_BUILD_VIEWER AND NOT HOLO_VIEWER_FOUND)
   message(FATAL_ERROR "HOLO_BUILD_VIEWER=ON needs libglfw3-dev, libimgui-dev and libepoxy-dev (scripts/install-deps.sh)")
 endif()
 
+# render.backend = "vulkan" (docs/gpu.md); without it the key says so (exit 2) and the rest builds.
+option(HOLO_VULKAN "Build the Vulkan backend (Vulkan loader, glslangValidator, VkFFT)" ${HOLO_VULKAN_FOUND})
+if(HOLO_VULKAN AND NOT HOLO_VULKAN_FOUND)
+  message(FATAL_ERROR "HOLO_VULKAN=ON needs libvulkan-dev, glslang-tools, glslang-dev, spirv-tools and libvkfft-dev 1.3 (scripts/install-deps.sh --vulkan)")
+endif()
+
 # One binary for any x86-64: no -march=native. Hot loops use Highway's runtime dispatch
 # (SSE4, AVX2, AVX-512 chosen at run time).
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
@@ -37,6 +43,9 @@ if(NOT HOLO_BUILD_VIEWER)
   # The window code needs GLFW, ImGui and GL; the viewer's state and worker do not.
   list(FILTER HOLO_SOURCES EXCLUDE REGEX "/view/(gl|window|slm_window)\\.cpp$")
 endif()
+if(NOT HOLO_VULKAN)
+  list(FILTER HOLO_SOURCES EXCLUDE REGEX "/gpu/vulkan_[^/]*\\.cpp$")
+endif()
 add_library(holo_core STATIC ${HOLO_SOURCES})
 target_include_directories(holo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(holo_core PUBLIC HOLO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
@@ -50,6 +59,37 @@ endif()
 if(HOLO_HAVE_ASSIMP)
   target_link_libraries(holo_core PUBLIC assimp::assimp)
   target_compile_definitions(holo_core PUBLIC HOLO_HAVE_ASSIMP=1)
+endif()
+if(HOLO_VULKAN)
+  # Shaders to SPIR-V at build time, embedded as generated headers (holo/gpu/shaders/NAME.spv.h,
+  # an array kNAMESpirv). Vulkan 1.2 SPIR-V: glslang 12's vulkan1.3 output uses LocalSizeId,
+  # which would need maintenance4.
+  file(GLOB HOLO_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.comp)
+  set(HOLO_SHADER_HEADERS)
+  foreach(shader ${HOLO_SHADERS})
+    get_filename_component(name ${shader} NAME_WE)
+    set(header ${CMAKE_BINARY_DIR}/generated/holo/gpu/shaders/${name}.spv.h)
+    string(SUBSTRING ${name} 0 1 first)
+    string(TOUPPER ${first} first)
+    string(SUBSTRING ${name} 1 -1 rest)
+    add_custom_command(OUTPUT ${header}
+      COMMAND ${HOLO_GLSLANG_VALIDATOR} --quiet --target-env vulkan1.2 -I${CMAKE_CURRENT_SOURCE_DIR}/src
+              --vn k${first}${rest}Spirv -o ${header} ${shader}
+      DEPENDS ${shader} ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/splat/fragment_math.h
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_disk.h
+      COMMENT "glslangValidator ${name}.comp"
+      VERBATIM)
+    list(APPEND HOLO_SHADER_HEADERS ${header})
+  endforeach()
+  add_custom_target(holo_shaders DEPENDS ${HOLO_SHADER_HEADERS})
+  # Vulkan's create-info structs are written {sType} with the rest zeroed, the API's idiom.
+  file(GLOB HOLO_VULKAN_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/vulkan_*.cpp)
+  set_source_files_properties(${HOLO_VULKAN_SOURCES} PROPERTIES COMPILE_OPTIONS -Wno-missing-field-initializers)
+  add_dependencies(holo_core holo_shaders)
+  target_include_directories(holo_core PRIVATE ${CMAKE_BINARY_DIR}/generated)
+  target_include_directories(holo_core SYSTEM PRIVATE ${HOLO_VKFFT_INCLUDE_DIR})
+  target_link_libraries(holo_core PUBLIC Vulkan::Vulkan -Wl,--start-group ${HOLO_GLSLANG_LIBRARIES} -Wl,--end-group)
+  target_compile_definitions(holo_core PUBLIC HOLO_HAVE_VULKAN=1)
 endif()
 if(HOLO_BUILD_VIEWER)
   target_link_libraries(holo_core PUBLIC PkgConfig::IMGUI PkgConfig::GLFW3 PkgConfig::EPOXY ${CMAKE_DL_LIBS})

@@ -43,3 +43,28 @@ if(GLFW3_FOUND AND IMGUI_FOUND AND EPOXY_FOUND)
   endif()
 endif()
 message(STATUS "holo: viewer libraries GLFW ${GLFW3_VERSION}, Dear ImGui ${IMGUI_VERSION}, libepoxy ${EPOXY_VERSION} found=${HOLO_VIEWER_FOUND}")
+
+# The Vulkan backend (docs/gpu.md): the loader and headers, glslangValidator for the shaders
+# (compiled at build time), VkFFT 1.3 (header-only; bookworm-backports) and the glslang static
+# libraries VkFFT's run-time shader compiler links against. Their pkg-config file omits SPIRV
+# and SPIRV-Tools, so the link group is spelled out.
+find_package(Vulkan QUIET)
+find_program(HOLO_GLSLANG_VALIDATOR glslangValidator)
+find_path(HOLO_VKFFT_INCLUDE_DIR vkFFT.h)
+set(HOLO_GLSLANG_LIBRARIES)
+set(HOLO_GLSLANG_FOUND TRUE)
+foreach(lib SPIRV SPIRV-Tools-opt SPIRV-Tools glslang MachineIndependent OSDependent GenericCodeGen OGLCompiler
+            glslang-default-resource-limits)
+  find_library(HOLO_GLSLANG_LIB_${lib} NAMES ${lib})
+  if(HOLO_GLSLANG_LIB_${lib})
+    list(APPEND HOLO_GLSLANG_LIBRARIES ${HOLO_GLSLANG_LIB_${lib}})
+  else()
+    set(HOLO_GLSLANG_FOUND FALSE)
+  endif()
+endforeach()
+set(HOLO_VULKAN_FOUND FALSE)
+if(Vulkan_FOUND AND HOLO_GLSLANG_VALIDATOR AND HOLO_VKFFT_INCLUDE_DIR AND HOLO_GLSLANG_FOUND)
+  set(HOLO_VULKAN_FOUND TRUE)
+endif()
+message(STATUS "holo: Vulkan backend dependencies found=${HOLO_VULKAN_FOUND} (loader ${Vulkan_FOUND}, "
+               "glslangValidator '${HOLO_GLSLANG_VALIDATOR}', VkFFT '${HOLO_VKFFT_INCLUDE_DIR}', glslang libs ${HOLO_GLSLANG_FOUND})")

@@ -1,0 +1,110 @@
+// The process's Vulkan device for the GPU backend (docs/gpu.md): instance, the chosen
+// physical device and its compute queue, a command pool, the compute pipelines built from the
+// SPIR-V compiled at build time (shaders/*.comp), and buffer helpers. Made once, on first use,
+// and shared by every frame backend, like the CPU's SharedPropagator; backends own their
+// buffers and free them.
+#pragma once
+
+#include <vulkan/vulkan.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <mutex>
+#include <string>
+
+namespace holo {
+
+// A buffer and its own memory. `mapped` is set for host-visible memory (mapped for life).
+struct VulkanBuffer {
+    VkBuffer buffer = VK_NULL_HANDLE;
+    VkDeviceMemory memory = VK_NULL_HANDLE;
+    VkDeviceSize size = 0;
+    void* mapped = nullptr;
+    bool hostVisible = false;
+};
+
+// Where a buffer should live.
+enum class MemoryUse {
+    Device,    // device-local: the WRPs, the transfer functions
+    Upload,    // host-visible, written by the host each frame; device-local too where the GPU has it
+    Readback,  // host-visible and preferably cached, read by the host each frame
+};
+
+// One compute pipeline: its descriptor-set layout (storage buffers 0..bindings-1), layout
+// with a push-constant range, and the pipeline.
+struct ComputeKernel {
+    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+    VkPipelineLayout layout = VK_NULL_HANDLE;
+    VkPipeline pipeline = VK_NULL_HANDLE;
+    int bindings = 0;
+};
+
+class VulkanContext {
+  public:
+    // The shared context; throws InputError naming render.backend when no usable device exists
+    // (no loader or ICD, no compute queue, no shaderFloat64). The reason is kept: later calls
+    // throw the same message without retrying.
+    static VulkanContext& Shared();
+    ~VulkanContext();
+    VulkanContext(const VulkanContext&) = delete;
+    VulkanContext& operator=(const VulkanContext&) = delete;
+
+    VkInstance Instance() const { return instance_; }
+    VkPhysicalDevice PhysicalDevice() const { return physical_; }
+    VkDevice Device() const { return device_; }
+    VkQueue Queue() const { return queue_; }
+    uint32_t QueueFamily() const { return queueFamily_; }
+    VkCommandPool CommandPool() const { return commandPool_; }
+    const std::string& DeviceName() const { return deviceName_; }
+    float TimestampPeriodNs() const { return timestampPeriod_; }
+    bool HasTimestamps() const { return timestampBits_ > 0; }
+    // Guards the queue and the command pool: several frame backends may exist at once.
+    std::mutex& QueueMutex() { return queueMutex_; }
+
+    VulkanBuffer CreateBuffer(VkDeviceSize size, VkBufferUsageFlags usage, MemoryUse use);
+    void DestroyBuffer(VulkanBuffer& buffer);
+
+    const ComputeKernel& SplatKernel() const { return splat_; }
+    const ComputeKernel& MultiplyKernel() const { return multiply_; }
+    const ComputeKernel& EncodeKernel() const { return encode_; }
+
+    // Records and submits `record` on a one-off command buffer and waits (set-up copies).
+    template <class Record>
+    void SubmitAndWait(Record&& record);
+
+  private:
+    VulkanContext();
+    void Release();
+    ComputeKernel MakeKernel(const uint32_t* code, std::size_t bytes, int bindings, uint32_t pushBytes);
+    void DestroyKernel(ComputeKernel& kernel);
+    uint32_t MemoryType(uint32_t allowed, MemoryUse use) const;
+    VkCommandBuffer BeginOneOff();
+    void EndOneOff(VkCommandBuffer commands);
+
+    VkInstance instance_ = VK_NULL_HANDLE;
+    VkPhysicalDevice physical_ = VK_NULL_HANDLE;
+    VkDevice device_ = VK_NULL_HANDLE;
+    VkQueue queue_ = VK_NULL_HANDLE;
+    uint32_t queueFamily_ = 0;
+    VkCommandPool commandPool_ = VK_NULL_HANDLE;
+    VkPhysicalDeviceMemoryProperties memory_{};
+    std::string deviceName_;
+    float timestampPeriod_ = 1.0f;
+    uint32_t timestampBits_ = 0;
+    std::mutex queueMutex_;
+    ComputeKernel splat_, multiply_, encode_;
+};
+
+template <class Record>
+void VulkanContext::SubmitAndWait(Record&& record) {
+    std::lock_guard<std::mutex> guard(queueMutex_);
+    VkCommandBuffer commands = BeginOneOff();
+    record(commands);
+    EndOneOff(commands);
+}
+
+// Throws std::runtime_error naming `what` when a Vulkan call fails (a broken invariant or a
+// lost device, not bad input).
+void CheckVulkan(VkResult result, const char* what);
+
+}  // namespace holo

@@ -1,0 +1,31 @@
+// VkFFT behind a small interface (its header-only library is large: one translation unit
+// compiles it). Batched 2D complex float transforms in place on one buffer of `batches`
+// planes of nx x ny, x fastest: the WRP layout. Forward is exp(-j ...) and the inverse is
+// unnormalised, as FFTW's (propagate/fft.h), so the CPU's transfer functions apply unchanged.
+#pragma once
+
+#include <vulkan/vulkan.h>
+
+#include <memory>
+
+namespace holo {
+
+class VulkanContext;
+
+class VulkanFft {
+  public:
+    // Plans (VkFFT generates and compiles its shaders here: slow on lavapipe, once).
+    VulkanFft(VulkanContext& context, int nx, int ny, int batches, VkBuffer* buffer, VkDeviceSize bytes);
+    ~VulkanFft();
+    VulkanFft(const VulkanFft&) = delete;
+    VulkanFft& operator=(const VulkanFft&) = delete;
+
+    // Appends the forward (inverse = false) or inverse transform to `commands`.
+    void Record(VkCommandBuffer commands, bool inverse);
+
+  private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace holo
