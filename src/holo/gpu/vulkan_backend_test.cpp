@@ -209,6 +209,25 @@ TEST(VulkanCli, RenderDemoBothWays) {
     }
 }
 
+// `holo field` (the built-in point cloud, channel g) both ways, propagated and not: within
+// 1e-4 (measured 1.3e-6 on the SLM, 1.8e-6 on the WRP at 160 x 90).
+TEST(VulkanCli, FieldBothWays) {
+    HOLO_REQUIRE_VULKAN();
+    const std::filesystem::path root = testing::TestTempRoot() / "vulkan_field";
+    std::filesystem::create_directories(root);
+    for (const char* propagate : {"", " --no-propagate"}) {
+        for (const char* backend : {"cpu", "vulkan"}) {
+            const testing::CommandRun run = testing::RunHolo(fmt::format(
+                "field --points builtin --set slm.width=160 --set slm.height=90 --backend {}{} --out {}", backend,
+                propagate, (root / fmt::format("{}.npy", backend)).string()));
+            ASSERT_EQ(run.status, 0) << run.out;
+        }
+        const double error = RelativeL2(ReadNpyComplexPlane((root / "vulkan.npy").string()),
+                                        ReadNpyComplexPlane((root / "cpu.npy").string()));
+        EXPECT_LT(error, 1e-4) << propagate;
+    }
+}
+
 // Bad input: an unknown backend names the key; exit status 2, one line.
 TEST(VulkanCli, UnknownBackendIsAnInputError) {
     const testing::CommandRun run = testing::RunHolo("render --backend metal --out /nonexistent/x");
