@@ -111,7 +111,8 @@ class VulkanAgainstCpu : public ::testing::TestWithParam<Variant> {};
 // (llvmpipe, Mesa 25.0.7, LLVM 15): at most 3.2e-6 on the WRP and 5.0e-6 on the SLM over
 // the variants: the same float formulas summed in the same order; what differs is FMA
 // contraction and the column offset (exact in double here, stepped in float by the CPU's
-// vector loop). Levels: tolerance 99% within one step, measured 100%.
+// vector loop). Levels: tolerance 99% within one step, measured 100%. double_phase: the
+// fields are read back and coded on the host (docs/gpu.md).
 TEST_P(VulkanAgainstCpu, FieldsAndLevels) {
     HOLO_REQUIRE_VULKAN();
     const RunOptions options = Options(96, 64, GetParam().sets);
@@ -149,7 +150,8 @@ TEST_P(VulkanAgainstCpu, FieldsAndLevels) {
 INSTANTIATE_TEST_SUITE_P(Vulkan, VulkanAgainstCpu,
                          ::testing::Values(Variant{"accurate", {}}, Variant{"fast", {"hologram.trig=\"fast\""}},
                                            Variant{"inverse_r", {"hologram.inverse_r=true"}},
-                                           Variant{"radius_half", {"hologram.radius_scale=0.5"}}),
+                                           Variant{"radius_half", {"hologram.radius_scale=0.5"}},
+                                           Variant{"double_phase", {"encode.double_phase=true"}}),
                          [](const auto& info) { return std::string(info.param.name); });
 
 // The frame renderer on the demo scene through both backends: the same points (the scene

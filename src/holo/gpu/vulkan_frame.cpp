@@ -107,6 +107,11 @@ class VulkanFrameBackend final : public FrameBackend {
         tileCount_ = tilesX_ * ((height_ + kTile - 1) / kTile);
         slmPixels_ = std::size_t(layout.slmWidth) * std::size_t(layout.slmHeight);
         words_ = uint32_t((slmPixels_ + 3) / 4);
+        // One workgroup per tile and channel: Vulkan guarantees 65535 workgroups along x.
+        if (tileCount_ > 65535 || kChannels * planePixels_ >= (std::size_t(1) << 31))
+            ThrowInput("render.backend = \"vulkan\": the WRP grid {} x {} is too large for the Vulkan backend "
+                       "(at most 65535 tiles of {} x {} pixels)",
+                       width_, height_, kTile, kTile);
         try {
             Create();
         } catch (...) {
