@@ -146,7 +146,14 @@ RunOptions ParseRunOptions(Config& config) {
     else if (amplitude == "paper") h.amplitude = AmplitudeRule::Paper;
     else BadValue(config.Where("hologram.amplitude"), "hologram.amplitude", amplitude, "expected \"energy\" or \"paper\"");
 
-    std::string padding = config.GetString("propagate.padding", PaddingName(o.propagate.padding));
+    // The Vulkan backend propagates on the WRP grid itself ("guard", "2x"); "linear"'s larger
+    // grid and refined transfer function are CPU-only so far (docs/gpu.md): there the default
+    // is "guard", and asking for "linear" is refused.
+    const bool vulkan = config.GetString("render.backend", "cpu") == "vulkan";
+    std::string padding = config.GetString("propagate.padding", vulkan ? "guard" : PaddingName(o.propagate.padding));
+    if (vulkan && padding == "linear")
+        BadValue(config.Where("propagate.padding"), "propagate.padding", padding,
+                 "render.backend = \"vulkan\" propagates on the WRP grid: use \"guard\" or \"2x\"");
     if (padding == "linear") o.propagate.padding = Padding::Linear;
     else if (padding == "guard") o.propagate.padding = Padding::Guard;
     else if (padding == "2x") o.propagate.padding = Padding::Double;
@@ -212,6 +219,10 @@ RunOptions ParseRunOptions(Config& config) {
     int64_t threads = config.GetInt("render.threads", 0);
     if (threads < 0 || threads > 1024) BadValue(config.Where("render.threads"), "render.threads", fmt::format("{}", threads), "must be 0 (all cores) to 1024");
     r.threads = int(threads);
+    const std::string backend = config.GetString("render.backend", "cpu");
+    if (backend == "cpu") r.backend = RenderBackend::Cpu;
+    else if (backend == "vulkan") r.backend = RenderBackend::Vulkan;
+    else BadValue(config.Where("render.backend"), "render.backend", backend, "expected \"cpu\" or \"vulkan\"");
 
     SceneOptions& s = o.scene;
     s.file = ResolvePath(config, config.GetString("scene.file", ""));
@@ -323,6 +334,7 @@ std::string ToToml(const RunOptions& o) {
                      r.gbufferScale);
     t += fmt::format("channel_select = \"{}\"\n", r.channelSelect == ChannelSelect::Even ? "even" : "importance");
     t += fmt::format("visibility_weight = {}\n", r.visibilityWeight);
+    t += fmt::format("backend = \"{}\"\n", r.backend == RenderBackend::Vulkan ? "vulkan" : "cpu");
     const SceneOptions& s = o.scene;
     t += "\n[scene]\n";
     if (!s.file.empty()) t += fmt::format("file = {}\n", TomlQuote(s.file));
