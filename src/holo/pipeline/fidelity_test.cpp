@@ -13,7 +13,9 @@
 #include "holo/encode/lut.h"
 #include "holo/encode/phase.h"
 #include "holo/pipeline/hologram.h"
+#include "holo/pipeline/frame_backend.h"
 #include "holo/pipeline/render.h"
+#include "holo/pipeline/sources.h"
 #include "holo/project/pipeline.h"
 #include "holo/reconstruct/reconstruct.h"
 #include "holo/scene/test_scenes.h"
@@ -188,6 +190,26 @@ TEST(Fidelity, GreySceneReconstructsGrey) {
     const double ratio = *std::max_element(means, means + 3) / *std::min_element(means, means + 3);
     RecordProperty("grey_max_over_min", std::to_string(ratio));
     EXPECT_LT(ratio, 1.05) << means[0] << " " << means[1] << " " << means[2];
+}
+
+// The colour balance a backend that keeps its planes on a device reports (EstimateWrpEnergy,
+// the points' incoherent sum) against the CPU's sum of |U|^2 over the WRPs, on the demo
+// scene's points with their occlusion masks: within 3% per channel (measured 0.9% worst).
+TEST(Fidelity, EstimatedWrpEnergyMatchesThePlanes) {
+    const RunOptions options = Options({"slm.width=320", "slm.height=180", "render.points=20000"});
+    const PointSource source = MakePointSource(options, "");
+    FrameRenderer renderer(options, source);
+    const FrameResult result = renderer.Render(0, false);
+    Stats stats;
+    const SplatInput input = source(0, stats);
+    const std::array<double, kChannels> estimate = EstimateWrpEnergy(*input.points, input.segmentMasks, options);
+    double worst = 0.0;
+    for (int c = 0; c < kChannels; ++c) {
+        ASSERT_GT(result.energy[c], 0.0);
+        worst = std::max(worst, std::abs(estimate[c] / result.energy[c] - 1.0));
+        EXPECT_NEAR(estimate[c] / result.energy[c], 1.0, 0.03) << c;
+    }
+    RecordProperty("estimate_worst", std::to_string(worst));
 }
 
 }  // namespace
