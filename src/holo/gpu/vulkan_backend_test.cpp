@@ -23,11 +23,20 @@
 namespace holo {
 namespace {
 
+// Under AddressSanitizer (scripts/sanitize.sh) the driver's own allocations (lavapipe, LLVM,
+// glslang inside VkFFT) are reported as leaks that cannot be suppressed by name (no frame
+// pointers), and its JIT runs many times slower: the Vulkan tests run in the Release pass of
+// scripts/test.sh, and say so here.
+#if defined(__SANITIZE_ADDRESS__)
+#define HOLO_REQUIRE_VULKAN() \
+    GTEST_SKIP() << "Vulkan tests run in the Release build (scripts/test.sh), not under AddressSanitizer"
+#else
 #define HOLO_REQUIRE_VULKAN()                                                   \
     do {                                                                        \
         const std::string problem = VulkanProblem();                            \
         if (!problem.empty()) GTEST_SKIP() << "no Vulkan backend: " << problem; \
     } while (0)
+#endif
 
 RunOptions Options(int width, int height, const std::vector<std::string>& sets = {}) {
     Config config;
