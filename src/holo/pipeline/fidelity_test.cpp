@@ -147,7 +147,7 @@ PointSource SceneSource(std::shared_ptr<PointPipeline> pipeline) {
 // The demo scene lit by one red point light, no ambient term: every point's radiance is red,
 // so green and blue get no points; their holograms encode a flat phase, and at the hologram's
 // channel powers they reconstruct black: green and blue means 0 (under 1% of red). With equal
-// powers they came out as bright as red (measured green / red 1.14, blue / red 1.15).
+// powers they come out about as bright as red (the fault: 1.14 times red as first reported).
 TEST(Fidelity, RedOnlySceneReconstructsRedOnly) {
     const RunOptions options =
         Options({"slm.width=320", "slm.height=180", "render.points=6000", "render.occlusion=false",
@@ -171,7 +171,7 @@ TEST(Fidelity, RedOnlySceneReconstructsRedOnly) {
 }
 
 // A grey scene (two grey walls, white light) reconstructs grey: channel means within 5% of
-// each other at the hologram's powers (measured: largest / smallest 1.02).
+// each other at the hologram's powers (measured: largest / smallest 1.027).
 TEST(Fidelity, GreySceneReconstructsGrey) {
     Scene scene;
     scene.source = "grey walls";

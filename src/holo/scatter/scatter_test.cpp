@@ -283,8 +283,9 @@ TEST(ScatterViewports, ViewsFillTheCircleOfConfusionEvenly) {
 // The surface baseline's weights make it unbiased in image space: E[w 1(in image)] is the
 // fraction of the image the surfaces cover, whatever their distance or slant. A facing wall
 // and a floor slanted at 60 degrees, each covering the whole image: the mean of w over the
-// samples that land in the image is 1 (measured 1.000 and 0.998; 4% tolerance, the
-// slanted floor's weights vary by 30x). Unweighted, far and grazing parts got more samples
+// samples that land in the image is 1: measured 1.035 and 1.016 (about 3200 of the 400000
+// samples land in the image, a standard error of 1.8%; tolerance 6%, 3.3 of them).
+// Unweighted, far and grazing parts got more samples
 // per image area and came out brighter.
 TEST(ScatterSurface, WeightsGiveUniformImageDensity) {
     for (double slant : {0.0, 60.0}) {
@@ -309,7 +310,7 @@ TEST(ScatterSurface, WeightsGiveUniformImageDensity) {
         double sum = 0.0;
         for (std::size_t i = 0; i < points.size(); ++i)
             if (std::abs(points.ndcX[i]) <= 1.0f && std::abs(points.ndcY[i]) <= 1.0f) sum += points.weight[i];
-        EXPECT_NEAR(sum / n, 1.0, 0.04) << "slant " << slant;
+        EXPECT_NEAR(sum / n, 1.0, 0.06) << "slant " << slant;
         RecordProperty(fmt::format("image_weight_{}", int(slant)), std::to_string(sum / n));
     }
 }

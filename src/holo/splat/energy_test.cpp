@@ -5,6 +5,7 @@
 // the double-precision reference agree on it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <string>
@@ -48,11 +49,12 @@ double PointEnergy(double wavelength, double depth, double radiusScale, Amplitud
 
 // Item 6 of the fidelity work: two points of equal radiance at d' = 1 mm and 8 mm, in each
 // channel, at r = 1 and r = 1/4, with and without 1/R, put energies within 2% of each other
-// on the WRP. Measured: every energy within 1.2e-6 of a^2 (float rounding of the per-pixel
-// amplitude), so the ratios are 1 to 3e-6. The paper's constant amplitude gives ratios of
-// 63.5 to 64.4 (the disk's pixel count, (8 / 1)^2 up to the lattice).
+// on the WRP. Measured: every energy within 2e-6 of a^2 (float rounding of the per-pixel
+// amplitude), so the ratios are 1 to 4e-6. The paper's constant amplitude gives ratios of
+// 61.5 to 64.9 (the disk's pixel count, (8 / 1)^2 up to the lattice).
 TEST(SplatEnergy, IndependentOfDepthChannelRadiusScaleAndInverseR) {
     const double a2 = 0.75 * 0.75;
+    double worstEnergy = 0.0, paperLow = 1e9, paperHigh = 0.0;
     for (double lambda : kWavelengths)
         for (double r : {1.0, 0.25})
             for (bool inverseR : {false, true}) {
@@ -61,14 +63,18 @@ TEST(SplatEnergy, IndependentOfDepthChannelRadiusScaleAndInverseR) {
                 const double near = PointEnergy(lambda, 1e-3, r, AmplitudeRule::Energy, inverseR);
                 const double far = PointEnergy(lambda, 8e-3, r, AmplitudeRule::Energy, inverseR);
                 EXPECT_NEAR(far / near, 1.0, 0.02) << where;
+                worstEnergy = std::max({worstEnergy, std::abs(near / a2 - 1.0), std::abs(far / a2 - 1.0)});
                 EXPECT_NEAR(near / a2, 1.0, 1e-4) << where;
                 EXPECT_NEAR(far / a2, 1.0, 1e-4) << where;
                 if (!inverseR) {
                     const double paperNear = PointEnergy(lambda, 1e-3, r, AmplitudeRule::Paper, false);
                     const double paperFar = PointEnergy(lambda, 8e-3, r, AmplitudeRule::Paper, false);
                     EXPECT_GT(paperFar / paperNear, 50.0) << where;
+                    paperLow = std::min(paperLow, paperFar / paperNear), paperHigh = std::max(paperHigh, paperFar / paperNear);
                 }
             }
+    RecordProperty("worst_energy_error", std::to_string(worstEnergy));
+    RecordProperty("paper_ratio", std::to_string(paperLow) + " to " + std::to_string(paperHigh));
 }
 
 // The double-precision reference implements the rule with its own pixel count: the same

@@ -103,7 +103,7 @@ TEST(Occlusion, EachChannelAndRadiusScaleTestsItsOwnCone) {
     // L = 0.055: red's cone at r = 1 (0.0711) reaches past it in segments 0, 1, 14 and 15
     // (angles within 39 degrees of +x), green's (0.0579) and blue's (0.0501) never do; at
     // r = 1/4 no cone does (red 0.0178). Before, every channel used the red cone at any r, so
-    // blue and r = 1/4 points lost those segments in about 40% of the frames.
+    // blue and r = 1/4 points lost those segments whenever a jitter reached past the edge.
     const SlmSpec slm;  // holoeye-luna: 4.5 um, 638 / 520 / 450 nm
     const double edge = 0.055;
     Scene scene;
