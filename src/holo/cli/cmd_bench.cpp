@@ -96,48 +96,70 @@ void RunBench(const BenchArgs& args) {
     auto cell = [](const StageTiming& t) { return fmt::format("{:.2f} ({:.2f})", t.medianMs, t.sdMs); };
     std::vector<std::string> stages{"total",     "scatter", "shade",     "project",
                                     "occlusion", "splat",   "propagate", "encode"};
-    std::vector<TableColumn> columns{{"n_p", "n_p", -1}};
-    for (const std::string& s : stages) columns.push_back({s, s + " ms", -1});
-    for (const char* s : {"total", "splat", "scatter", "shade", "propagate"})
-        columns.push_back({std::string("paper_") + s, std::string("paper ") + s, -1});
-    ResultTable table2("table2", "Table 2: per-stage time of one frame (median (SD), ms)", columns);
-    // The CPU backend's table always; with --backend vulkan the Vulkan one beside it.
+    // Table 2 twice: the run's recording planes (hologram.wrp, default "auto") under render.*,
+    // and the paper's single far plane under render_paper.*, with fragments and the layout.
+    auto makeTable2 = [&](const std::string& name, const std::string& title, const std::string& prefix,
+                          const RunOptions& runOptions, bool withPaper) {
+        std::vector<TableColumn> columns{{"n_p", "n_p", -1}};
+        for (const std::string& s : stages) columns.push_back({s, s + " ms", -1});
+        columns.push_back({"fragments", "fragments", -1});
+        columns.push_back({"planes", "recording planes", -1});
+        if (withPaper)
+            for (const char* s : {"total", "splat", "scatter", "shade", "propagate"})
+                columns.push_back({std::string("paper_") + s, std::string("paper ") + s, -1});
+        ResultTable t(name, title, columns);
+        const std::vector<FrameStageTimes> frameTimes = BenchFrameStages(runOptions, sweep, 1, frameRepetitions);
+        for (const FrameStageTimes& f : frameTimes) {
+            SetPath(root, fmt::format("{}.{}.fragments", prefix, f.points), f.fragments);
+            SetPath(root, fmt::format("{}.{}.splat_fragments_per_second", prefix, f.points), f.splatFragmentsPerSecond);
+            SetPath(root, fmt::format("{}.{}.planes", prefix, f.points), f.planes);
+            std::vector<TableCell> cells{f.points};
+            for (const std::string& s : stages) {
+                auto it = f.stages.find(s);
+                if (it == f.stages.end()) {
+                    cells.push_back(std::monostate{});
+                    continue;
+                }
+                cells.push_back(cell(it->second));
+                SetPath(root, fmt::format("{}.{}.{}.milliseconds", prefix, f.points, s), it->second.medianMs);
+                SetPath(root, fmt::format("{}.{}.{}.sd_milliseconds", prefix, f.points, s), it->second.sdMs);
+            }
+            cells.push_back(fmt::format("{:.3g}", f.fragments));
+            cells.push_back(f.planes);
+            if (withPaper)
+                for (const char* s : {"total", "splat", "scatter", "shade", "propagate"}) {
+                    StageTiming paper;
+                    cells.push_back(PaperTable2(f.points, s, paper) ? TableCell(cell(paper)) : TableCell());
+                }
+            t.AddRow(cells);
+        }
+        t.caption = fmt::format(
+            "{} frames after one warm-up per n_p; the paper's columns: RTX 4090 (its 'WRP computation' is "
+            "splat here). {} x {} SLM.",
+            frameRepetitions, options.slm.width, options.slm.height);
+        return std::pair{t, frameTimes};
+    };
+    // The CPU backend's tables always; with --backend vulkan the Vulkan one beside them.
     RunOptions cpuOptions = options;
     cpuOptions.render.backend = RenderBackend::Cpu;
-    const std::vector<FrameStageTimes> frameTimes = BenchFrameStages(cpuOptions, sweep, 1, frameRepetitions);
-    for (const FrameStageTimes& f : frameTimes) {
-        SetPath(root, fmt::format("render.{}.fragments", f.points), f.fragments);
-        SetPath(root, fmt::format("render.{}.splat_fragments_per_second", f.points), f.splatFragmentsPerSecond);
+    RunOptions paperOptions = cpuOptions;
+    paperOptions.hologram.wrp = WrpMode::Paper;
+    auto [table2, frameTimes] = makeTable2(
+        "table2", fmt::format("Table 2: per-stage time of one frame, hologram.wrp = {} (median (SD), ms)",
+                              cpuOptions.hologram.wrp == WrpMode::Auto ? "\"auto\"" : "as configured"),
+        "render", cpuOptions, true);
+    auto [table2Paper, paperTimes] = makeTable2(
+        "table2_paper", "Table 2 on the paper's single far plane, hologram.wrp = \"paper\" (median (SD), ms)",
+        "render_paper", paperOptions, false);
+    for (const FrameStageTimes& f : frameTimes)
         row(fmt::format("splat + occlusion, demo scene, n_p {}", f.points),
-            fmt::format("{:.3g} fragments/s  ({:.3g} fragments)", f.splatFragmentsPerSecond, f.fragments));
+            fmt::format("{:.3g} fragments/s  ({:.3g} fragments, {})", f.splatFragmentsPerSecond, f.fragments, f.planes));
+    // The splat stage's throughput on the largest frame of the paper's sweep, occlusion rays
+    // included (its disks are the largest: the kernel's own rate).
+    if (!paperTimes.empty()) {
+        root["splat"]["fragments_per_second"] = paperTimes.back().splatFragmentsPerSecond;
+        root["splat"]["points"] = paperTimes.back().points;
     }
-    // The splat stage's throughput on the largest frame of the sweep, occlusion rays included.
-    if (!frameTimes.empty()) {
-        root["splat"]["fragments_per_second"] = frameTimes.back().splatFragmentsPerSecond;
-        root["splat"]["points"] = frameTimes.back().points;
-    }
-    for (const FrameStageTimes& f : frameTimes) {
-        std::vector<TableCell> cells{f.points};
-        for (const std::string& s : stages) {
-            auto it = f.stages.find(s);
-            if (it == f.stages.end()) {
-                cells.push_back(std::monostate{});
-                continue;
-            }
-            cells.push_back(cell(it->second));
-            SetPath(root, fmt::format("render.{}.{}.milliseconds", f.points, s), it->second.medianMs);
-            SetPath(root, fmt::format("render.{}.{}.sd_milliseconds", f.points, s), it->second.sdMs);
-        }
-        for (const char* s : {"total", "splat", "scatter", "shade", "propagate"}) {
-            StageTiming paper;
-            cells.push_back(PaperTable2(f.points, s, paper) ? TableCell(cell(paper)) : TableCell());
-        }
-        table2.AddRow(cells);
-    }
-    table2.caption = fmt::format(
-        "{} frames after one warm-up per n_p; the paper's columns: RTX 4090 (its 'WRP computation' is "
-        "splat here). {} x {} SLM.",
-        frameRepetitions, options.slm.width, options.slm.height);
 
     // Table 5: scattering time per method over n_p.
     std::vector<std::string> methods{"viewports:2", "viewports:3", "viewports:4", "viewports:5", "raycast"};
@@ -165,6 +187,7 @@ void RunBench(const BenchArgs& args) {
         "{} runs after one warm-up; viewports:K views at render.gbuffer_scale = {}; paper: RTX 4090.",
         repetitions, options.render.gbufferScale);
     root["tables"]["table2"] = table2.ToJson();
+    root["tables"]["table2_paper"] = table2Paper.ToJson();
 
     // Table 2 on the Vulkan backend: host wall time per stage (splat: preparing, binning and
     // uploading the disks; encode: waiting for the device and reading back) and the device's
@@ -215,6 +238,7 @@ void RunBench(const BenchArgs& args) {
                ActiveSimdTarget());
     for (const std::string& line : table) fmt::print("{}\n", line);
     fmt::print("\n### {}\n\n{}\n", table2.Title(), table2.Markdown());
+    fmt::print("### {}\n\n{}\n", table2Paper.Title(), table2Paper.Markdown());
     if (table2Vulkan) fmt::print("### {}\n\n{}\n", table2Vulkan->Title(), table2Vulkan->Markdown());
     fmt::print("### {}\n\n{}", table5.Title(), table5.Markdown());
 }

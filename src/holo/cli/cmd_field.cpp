@@ -9,6 +9,7 @@
 #include "holo/io/npy.h"
 #include "holo/pipeline/frame_backend.h"
 #include "holo/pipeline/hologram.h"
+#include "holo/pipeline/recording_planes.h"
 #include "holo/pipeline/sources.h"
 #include "holo/util/error.h"
 #include "holo/util/parallel.h"
@@ -69,24 +70,30 @@ void RunField(const FieldArgs& args) {
         if (args.common.stats) fmt::print(stderr, "{}", stats.Table());
         return;
     }
-    ComplexPlane wrp(layout.grid.width, layout.grid.height);
     KernelStats kernel;
     Stats stats;
-    {
+    ComplexPlane out;
+    RecordingPlanes planes = PaperPlanes();
+    if (args.noPropagate) {
+        // DESIGN.md: --no-propagate is the field on the paper's plane z = z_w, whatever
+        // hologram.wrp records the propagated result on.
+        ComplexPlane wrp(layout.grid.width, layout.grid.height);
         ScopedTimer timer(&stats, "splat");
         SplatChannel(points, channel, options, layout, wrp, nullptr, &kernel);
-    }
-    ComplexPlane out;
-    if (args.noPropagate) {
         out = SlmWindow(wrp, layout);
     } else {
-        ScopedTimer timer(&stats, "propagate");
-        out = WrpToSlm(wrp, channel, options, layout);
+        {
+            ScopedTimer timer(&stats, "plan");
+            planes = ChooseRecordingPlanes(options, points, DefaultFrameCosts(options));
+        }
+        ScopedTimer timer(&stats, "splat+propagate");
+        out = ChannelSlmField(points, channel, options, planes, &kernel);
     }
     WriteNpy(args.outPath, out);
     if (args.common.stats) {
         stats.Count("points", int64_t(kernel.points));
         stats.Count("fragments", int64_t(kernel.fragments));
+        stats.Count("recording_planes", planes.Count());
         fmt::print(stderr, "{}", stats.Table());
     }
 }

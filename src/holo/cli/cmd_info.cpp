@@ -4,7 +4,9 @@
 
 #include "holo/cli/cli.h"
 #include "holo/core/slm.h"
+#include "holo/core/builtin_points.h"
 #include "holo/pipeline/hologram.h"
+#include "holo/pipeline/recording_planes.h"
 
 namespace holo::cli {
 
@@ -40,6 +42,23 @@ void RunInfo(const CommonArgs& args, bool json) {
         fmt::print("propagation grid  {} x {} pixels (propagate.padding = \"linear\": WRP + SLM - 1, FFT size)\n",
                    fft.gridWidth, fft.gridHeight);
     }
+    // hologram.wrp (docs/propagation.md "Recording planes").
+    const FrameCosts costs = DefaultFrameCosts(o);
+    if (h.wrp == WrpMode::Auto) {
+        const HologramPoints sample = BuiltinPoints(o, o.render.seed);
+        fmt::print("recording planes  \"auto\": chosen at a run's first frame from its points' depths; for the\n"
+                   "                  built-in points ({}) it is {}\n",
+                   sample.size(), DescribePlanes(ChooseRecordingPlanes(o, sample, costs)));
+    } else if (h.wrp == WrpMode::Paper) {
+        fmt::print("recording planes  \"paper\": {}\n", DescribePlanes(PaperPlanes()));
+    } else if (h.wrpCount == 0 || !h.wrpDepths.empty()) {
+        fmt::print("recording planes  {}\n", DescribePlanes(ChooseRecordingPlanes(o, HologramPoints{}, costs)));
+    } else {
+        fmt::print("recording planes  {}, at the fewest-fragment depths of a run's first frame\n", h.wrpCount);
+    }
+    fmt::print("frame cost model  {:.3g} ns a fragment, {:.1f} ms a plane and channel, {:.1f} ms an inverse "
+               "transform\n",
+               costs.fragment * 1e9, costs.plane * 1e3, costs.inverse * 1e3);
     (void)json;
 }
 

@@ -10,6 +10,7 @@
 #include "holo/pipeline/sources.h"
 #include "holo/io/output_dir.h"
 #include "holo/pipeline/hologram_files.h"
+#include "holo/pipeline/recording_planes.h"
 #include "holo/pipeline/render.h"
 #include "holo/util/parallel.h"
 #include "holo/util/progress.h"
@@ -53,7 +54,9 @@ void RunRender(const RenderArgs& args) {
         progress.Advance();
     }
     progress.Done();
-    WriteRunFiles(out, TimingsJson(perFrame, options.render.frames), options, energy);
+    // holo.toml names the recording planes the first frame chose, so that it repeats the bytes.
+    const RunOptions saved = renderer.Planes() ? WithPlanes(options, *renderer.Planes()) : options;
+    WriteRunFiles(out, TimingsJson(perFrame, options.render.frames), saved, energy);
     out.Commit();
     if (args.source.common.stats) fmt::print(stderr, "{}", all.Table());
     fmt::print("{}: {} frame(s), {} x {} phase maps per channel\n", args.out, options.render.frames, width, height);

@@ -115,6 +115,47 @@ int GuardBandPixels(const SlmSpec& slm, double wrpDistance) {
     return int(std::ceil(guard - 1e-9));
 }
 
+// hologram.wrp = "paper" | "auto" | K, and hologram.wrp_depths = [d'...] (K of them, strictly
+// increasing, within [0, z_w]: a plane at z_w - d' between the SLM and the paper's WRP).
+static void ParseRecordingPlanes(Config& config, HologramOptions& h, bool vulkan) {
+    const std::string key = "hologram.wrp";
+    const toml::node* node = config.Has(key) ? config.GetNode(key) : nullptr;
+    if (!node) {
+        h.wrp = vulkan ? WrpMode::Paper : WrpMode::Auto;
+    } else if (const auto* text = node->as_string()) {
+        const std::string value = text->get();
+        if (value == "paper") h.wrp = WrpMode::Paper;
+        else if (value == "auto") h.wrp = vulkan ? WrpMode::Paper : WrpMode::Auto;
+        else BadValue(config.Where(key), key, value, "expected \"paper\", \"auto\" or a count of planes 0 to 16");
+    } else if (const auto* count = node->as_integer()) {
+        const int64_t k = count->get();
+        if (k < 0 || k > kMaxRecordingPlanes)
+            BadValue(config.Where(key), key, fmt::format("{}", k), "expected a count of planes 0 to 16, \"paper\" or \"auto\"");
+        if (vulkan && k != 1)
+            BadValue(config.Where(key), key, fmt::format("{}", k),
+                     "render.backend = \"vulkan\" records on one plane so far: use \"paper\" or 1");
+        h.wrp = WrpMode::Count;
+        h.wrpCount = int(k);
+    } else {
+        BadValue(config.Where(key), key, "(not a string or integer)", "expected \"paper\", \"auto\" or a count of planes 0 to 16");
+    }
+    const std::string depthsKey = "hologram.wrp_depths";
+    if (!config.Has(depthsKey)) return;
+    h.wrpDepths = config.GetDoubles(depthsKey, {});
+    if (h.wrp != WrpMode::Count || int(h.wrpDepths.size()) != h.wrpCount || h.wrpCount == 0)
+        BadValue(config.Where(depthsKey), depthsKey, fmt::format("{} depths", h.wrpDepths.size()),
+                 "needs hologram.wrp = K with K >= 1 and K depths");
+    for (std::size_t k = 0; k < h.wrpDepths.size(); ++k) {
+        const double d = h.wrpDepths[k];
+        if (!std::isfinite(d) || d < 0.0 || d > h.wrpDistance || (k > 0 && !(d > h.wrpDepths[k - 1])))
+            BadValue(config.Where(depthsKey), depthsKey, fmt::format("{}", d),
+                     "expected increasing depths d' in [0, hologram.wrp_distance] (metres)");
+        if (vulkan && d != 0.0)
+            BadValue(config.Where(depthsKey), depthsKey, fmt::format("{}", d),
+                     "render.backend = \"vulkan\" records on the paper's plane (d' = 0) so far");
+    }
+}
+
 RunOptions ParseRunOptions(Config& config) {
     RunOptions o;
     o.slm = ParseSlm(config);
@@ -145,6 +186,8 @@ RunOptions ParseRunOptions(Config& config) {
     if (amplitude == "energy") h.amplitude = AmplitudeRule::Energy;
     else if (amplitude == "paper") h.amplitude = AmplitudeRule::Paper;
     else BadValue(config.Where("hologram.amplitude"), "hologram.amplitude", amplitude, "expected \"energy\" or \"paper\"");
+
+    ParseRecordingPlanes(config, h, config.GetString("render.backend", "cpu") == "vulkan");
 
     // The Vulkan backend propagates on the WRP grid itself ("guard", "2x"); "linear"'s larger
     // grid and refined transfer function are CPU-only so far (docs/gpu.md): there the default
@@ -316,6 +359,12 @@ std::string ToToml(const RunOptions& o) {
                      h.dMin, h.dMax, h.radiusScale);
     t += fmt::format("trig = \"{}\"\ninverse_r = {}\n", h.trig == TrigMode::Fast ? "fast" : "accurate", h.inverseR);
     t += fmt::format("amplitude = \"{}\"\n", h.amplitude == AmplitudeRule::Paper ? "paper" : "energy");
+    if (h.wrp == WrpMode::Count) {
+        t += fmt::format("wrp = {}\n", h.wrpCount);
+        if (!h.wrpDepths.empty()) t += fmt::format("wrp_depths = [{:.17g}]\n", fmt::join(h.wrpDepths, ", "));
+    } else {
+        t += fmt::format("wrp = \"{}\"\n", h.wrp == WrpMode::Paper ? "paper" : "auto");
+    }
     t += "\n[propagate]\n";
     t += fmt::format("padding = \"{}\"\n", PaddingName(o.propagate.padding));
     if (!o.propagate.cacheDir.empty()) t += fmt::format("cache_dir = {}\n", TomlQuote(o.propagate.cacheDir));

@@ -28,6 +28,13 @@ enum class AmplitudeRule { Energy, Paper };
 // set asks for (channel_power.json), or every channel at full power.
 enum class ChannelPower { Hologram, Equal };
 
+// hologram.wrp (docs/propagation.md "Recording planes"): the paper's one plane at z_w; the
+// count and depths that the cost model finds fastest for the first frame's points; or a count K
+// (0: straight onto the SLM plane), at hologram.wrp_depths when given, else where the cost
+// model puts K planes.
+enum class WrpMode { Paper, Auto, Count };
+inline constexpr int kMaxRecordingPlanes = 16;
+
 struct HologramOptions {
     double wrpDistance = 0.01;  // z_w, metres from the SLM
     double dMin = 0.0;          // remapped depth range behind the WRP, metres
@@ -36,6 +43,9 @@ struct HologramOptions {
     TrigMode trig = TrigMode::Accurate;
     bool inverseR = false;      // multiply each point's wave by 1/R
     AmplitudeRule amplitude = AmplitudeRule::Energy;
+    WrpMode wrp = WrpMode::Auto;
+    int wrpCount = 1;                // WrpMode::Count: K in 0..kMaxRecordingPlanes
+    std::vector<double> wrpDepths;   // WrpMode::Count, optional: the K planes' depths d' (metres)
 };
 
 struct PropagateOptions {

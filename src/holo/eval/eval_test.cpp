@@ -100,7 +100,13 @@ TEST(EvalReference, PinholeLayersAndOffAxisRegion) {
 TEST(EvalTrends, QuickEvaluationShowsThePaperTrends) {
     holo::testing::ScopedTempDir dir;
     EvalOptions e = SmallEval();
-    EvalResults results = RunEvaluation(DemoOptions(), e, dir.Path().string(), [](const std::string&) {});
+    // The paper's trends on the paper's layout (one far recording plane). With hologram.wrp =
+    // "auto" at this miniature (measured 2026-12-16) both arms of Figure 5 score better than on
+    // the paper's plane, the even split more so: SSIM 0.130 vs 0.142, FLIP 0.858 vs 0.842,
+    // coloured PSNR 8.80 vs 10.80 dB (importance vs even).
+    RunOptions paperLayout = DemoOptions();
+    paperLayout.hologram.wrp = WrpMode::Paper;
+    EvalResults results = RunEvaluation(paperLayout, e, dir.Path().string(), [](const std::string&) {});
 
     const ResultTable* t1 = results.Find("table1");
     ASSERT_NE(t1, nullptr);

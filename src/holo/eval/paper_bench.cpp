@@ -38,10 +38,12 @@ std::vector<FrameStageTimes> BenchFrameStages(const RunOptions& options, const s
         for (int w = 0; w < warmup; ++w) renderer.Render(frame++, false);
         std::map<std::string, std::vector<double>> samples;
         std::vector<double> fragments, splatWithOcclusion;
-        std::string device;
+        std::string device, planes;
         for (int r = 0; r < repetitions; ++r) {
             FrameResult result = renderer.Render(frame++, false);
             if (auto it = result.stats.labels.find("device"); it != result.stats.labels.end()) device = it->second;
+            if (auto it = result.stats.labels.find("recording_planes"); it != result.stats.labels.end())
+                planes = it->second;
             for (auto& [stage, ms] : result.stats.milliseconds) samples[stage].push_back(ms);
             auto count = result.stats.counters.find("fragments");
             fragments.push_back(count == result.stats.counters.end() ? 0.0 : double(count->second));
@@ -54,6 +56,7 @@ std::vector<FrameStageTimes> BenchFrameStages(const RunOptions& options, const s
         FrameStageTimes times;
         times.points = n;
         times.device = device;
+        times.planes = planes;
         for (auto& [stage, values] : samples) times.stages[stage] = Summarise(values);
         if (repetitions > 0) {
             times.fragments = Median(fragments);

@@ -26,6 +26,7 @@ struct FrameStageTimes {
     // fragments over the median of (occlusion + splat) per frame: occlusion rays included
     double splatFragmentsPerSecond = 0.0;
     std::string device;  // the GPU backend's device name; empty on the CPU backend
+    std::string planes;  // the recording planes the renderer chose (DescribePlanes)
 };
 
 // One FrameRenderer with the scene point source of `options` per n_p: `warmup` frames untimed,

@@ -170,7 +170,7 @@ INSTANTIATE_TEST_SUITE_P(Vulkan, VulkanAgainstCpu,
 // two frames and three channels), the levels within one step for 99% (measured 100%).
 TEST(VulkanFrame, DemoSceneThroughTheRenderer) {
     HOLO_REQUIRE_VULKAN();
-    RunOptions options = Options(160, 90, {"render.points=4000"});
+    RunOptions options = Options(160, 90, {"render.points=4000", "hologram.wrp=\"paper\""});
     FrameRenderer cpu(options, MakePointSource(options, ""));
     options.render.backend = RenderBackend::Vulkan;
     FrameRenderer gpu(options, MakePointSource(options, ""));
@@ -196,7 +196,7 @@ TEST(VulkanCli, RenderDemoBothWays) {
     HOLO_REQUIRE_VULKAN();
     const std::filesystem::path root = testing::TestTempRoot() / "vulkan_render";
     std::filesystem::remove_all(root);
-    const std::string common = "render --set slm.width=320 --set slm.height=180 --set propagate.padding=guard --points 20000 --save-field";
+    const std::string common = "render --set slm.width=320 --set slm.height=180 --set propagate.padding=guard --set hologram.wrp=paper --points 20000 --save-field";
     for (const char* backend : {"cpu", "vulkan"}) {
         const testing::CommandRun run =
             testing::RunHolo(fmt::format("{} --backend {} --out {}", common, backend, (root / backend).string()));
@@ -231,7 +231,7 @@ TEST(VulkanCli, FieldBothWays) {
     for (const char* propagate : {"", " --no-propagate"}) {
         for (const char* backend : {"cpu", "vulkan"}) {
             const testing::CommandRun run = testing::RunHolo(fmt::format(
-                "field --points builtin --set slm.width=160 --set slm.height=90 --set propagate.padding=guard --backend {}{} --out {}", backend,
+                "field --points builtin --set slm.width=160 --set slm.height=90 --set propagate.padding=guard --set hologram.wrp=paper --backend {}{} --out {}", backend,
                 propagate, (root / fmt::format("{}.npy", backend)).string()));
             ASSERT_EQ(run.status, 0) << run.out;
         }

@@ -3,6 +3,7 @@
 #include <dirent.h>
 #include <fcntl.h>
 #include <signal.h>
+#include <time.h>
 #include <sys/syscall.h>
 #include <unistd.h>
 
@@ -76,8 +77,15 @@ void RemoveAll() noexcept {
                 best = int(i);
         if (best < 0) break;
         Slot& slot = gSlots[std::size_t(best)];
-        if (slot.kind == int(PartialKind::Staging)) EmptyFolder(slot.path);
-        ::rmdir(slot.path);
+        // Other threads may still be writing into a staging folder while a signal handler runs
+        // here (the writers of one frame's files work in parallel): empty and retry while a
+        // file appeared in between, for up to about 50 ms.
+        for (int attempt = 0; attempt < 100; ++attempt) {
+            if (slot.kind == int(PartialKind::Staging)) EmptyFolder(slot.path);
+            if (::rmdir(slot.path) == 0 || errno != ENOTEMPTY) break;
+            const timespec pause{0, 500000};
+            ::nanosleep(&pause, nullptr);
+        }
         slot.state.store(kFree, std::memory_order_release);
     }
 }

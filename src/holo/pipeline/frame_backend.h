@@ -14,6 +14,7 @@
 #include "holo/core/points.h"
 #include "holo/encode/lut.h"
 #include "holo/pipeline/hologram.h"
+#include "holo/pipeline/recording_planes.h"
 #include "holo/util/stats.h"
 
 namespace holo {
@@ -35,9 +36,13 @@ class FrameBackend {
     // the default is EstimateWrpEnergy's incoherent sum over the points.
     virtual std::array<double, kChannels> WrpEnergy(const HologramPoints& points, const uint16_t* segmentMasks,
                                                     const RunOptions& options);
-    // The WRPs on the host after Splat (CPU backend only: progressive accumulation); nullptr
-    // where the planes live on a device.
-    virtual std::array<ComplexPlane, kChannels>* HostWrps() { return nullptr; }
+    // The recording planes the next frames use (hologram.wrp, recording_planes.h), chosen by
+    // the frame renderer from the first frame's points. The default takes the paper's plane
+    // only (a backend that records elsewhere overrides it) and refuses the rest.
+    virtual void UsePlanes(const RecordingPlanes& planes);
+    // The recording planes on the host after Splat, planes[k * kChannels + c] (CPU backend
+    // only: progressive accumulation); nullptr where the planes live on a device.
+    virtual std::vector<ComplexPlane>* HostPlanes() { return nullptr; }
 };
 
 // Per channel, the sum over its points of each disk's energy: a^2 under hologram.amplitude =

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <array>
+#include <span>
+#include <vector>
 
 #include "holo/core/options.h"
 #include "holo/core/points.h"
@@ -13,6 +15,8 @@
 #include "holo/util/stats.h"
 
 namespace holo {
+
+struct RecordingPlanes;
 
 // The WRP grid: the SLM grid plus a guard band of GuardBandPixels on each side, grown to an
 // FFT-friendly size (2^a 3^b 5^c 7^d) whose difference to the SLM size is even, so that the
@@ -43,9 +47,32 @@ void SplatFrame(const HologramPoints& points, const RunOptions& options, const W
 // Propagates the WRP (in place) by -z_w to the SLM plane; the SLM field is then the grid's SLM
 // window (SlmWindow, or EncodePhaseWindow in place). With Padding::Linear the propagation runs on
 // a larger zero-padded grid and only the SLM window is written back; the guard band is left as
-// it was.
+// it was. planeDepth: a recording plane at z_w - planeDepth instead (RecordingPlanes).
 void PropagateWrpToSlm(ComplexPlane& wrp, int channel, const RunOptions& options,
-                       AsmPropagator& propagator = SharedPropagator());
+                       AsmPropagator& propagator = SharedPropagator(), double planeDepth = 0.0);
+
+// Recording planes (hologram.wrp, recording_planes.h): every point onto its plane's WRP of its
+// channel, planes[k * kChannels + c] (all sized as `grid`), in one pass over the points.
+void SplatPlanes(const HologramPoints& points, const RunOptions& options, const PlaneGeometry& grid,
+                 const std::vector<double>& planeDepths, std::vector<ComplexPlane>& planes,
+                 const uint16_t* segmentMasks = nullptr, KernelStats* kernelStats = nullptr);
+
+// One channel's planes (planes[k], recorded at z_w - planeDepths[k], each sized as the WRP
+// layout's grid) propagated to the SLM plane and summed: one forward transform per plane, the
+// products with each plane's transfer function added in the frequency domain, one inverse
+// transform. The sum lands in planes[0]'s SLM window, as PropagateWrpToSlm leaves it; the other
+// planes are overwritten (their spectra).
+void PropagatePlanesToSlm(std::span<ComplexPlane* const> planes, const std::vector<double>& planeDepths, int channel,
+                          const RunOptions& options, AsmPropagator& propagator = SharedPropagator());
+
+// The SLM field of the points of one channel recorded on `planes` (K = 0: splatted straight
+// onto the SLM grid), as holo field and the library compute it. Counts into kernelStats.
+ComplexPlane ChannelSlmField(const HologramPoints& points, int channel, const RunOptions& options,
+                             const RecordingPlanes& planes, KernelStats* kernelStats = nullptr,
+                             AsmPropagator& propagator = SharedPropagator());
+
+// The layout of splatting straight onto the SLM plane (hologram.wrp = 0): the SLM grid, no guard.
+WrpLayout SlmOnlyLayout(const RunOptions& options);
 
 // Propagates the WRP (in place) by -z_w to the SLM plane and returns the SLM window.
 ComplexPlane WrpToSlm(ComplexPlane& wrp, int channel, const RunOptions& options, const WrpLayout& layout,

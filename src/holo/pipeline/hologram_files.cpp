@@ -47,7 +47,7 @@ void WritePhaseFrame(StagedDirectory& out, int frame, const std::array<std::vect
 Json TimingsJson(const std::vector<Stats>& perFrame, int framesRendered) {
     Json timings = Json::MakeObject();
     Json median = Json::MakeObject();
-    for (const char* stage : {"scatter", "shade", "occlusion", "splat", "propagate", "encode", "total", "write"}) {
+    for (const char* stage : {"scatter", "shade", "occlusion", "plan", "splat", "propagate", "encode", "total", "write"}) {
         std::vector<double> values;
         for (const Stats& s : perFrame) values.push_back(s.milliseconds.count(stage) ? s.milliseconds.at(stage) : 0.0);
         median[stage] = values.empty() ? 0.0 : Median(values);
@@ -78,6 +78,8 @@ Json TimingsJson(const std::vector<Stats>& perFrame, int framesRendered) {
     timings["frames_rendered"] = int64_t(framesRendered);
     timings["backend"] = all.labels.count("device") ? "vulkan" : "cpu";
     if (all.labels.count("device")) timings["device"] = all.labels.at("device");
+    // hologram.wrp's layout (recording_planes.h), chosen at the first frame.
+    if (all.labels.count("recording_planes")) timings["recording_planes"] = all.labels.at("recording_planes");
     MachineInfo machine = DescribeMachine();
     timings["machine"]["cpu"] = machine.cpu;
     timings["machine"]["threads"] = ThreadLimit::Current();

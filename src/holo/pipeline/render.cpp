@@ -50,7 +50,12 @@ FrameResult FrameRenderer::RenderImpl(int frame, bool keepFields, bool accumulat
     const HologramPoints& points = *input.points;
     const uint16_t* masks = input.segmentMasks;
 
-    std::array<ComplexPlane, kChannels>* hostWrps = backend_->HostWrps();
+    if (!planes_) {
+        ScopedTimer timer(&stats, "plan");
+        planes_ = ChooseRecordingPlanes(options_, points, DefaultFrameCosts(options_));
+        backend_->UsePlanes(*planes_);
+    }
+    std::vector<ComplexPlane>* hostWrps = backend_->HostPlanes();
     if (accumulate && !hostWrps)
         ThrowInput("render.backend = \"vulkan\": progressive accumulation (the API's refine) runs on the CPU "
                    "backend only so far; use render.backend = \"cpu\"");
@@ -61,8 +66,9 @@ FrameResult FrameRenderer::RenderImpl(int frame, bool keepFields, bool accumulat
     }
     if (accumulate) {
         // The WRP is linear in the points: add this batch to the sum, propagate a copy.
-        std::array<ComplexPlane, kChannels>& wrps = *hostWrps;
-        for (int c = 0; c < kChannels; ++c) {
+        std::vector<ComplexPlane>& wrps = *hostWrps;
+        accumulation_.resize(wrps.size());
+        for (std::size_t c = 0; c < wrps.size(); ++c) {
             ComplexPlane& sum = accumulation_[c];
             if (sum.width != wrps[c].width || sum.height != wrps[c].height) {
                 sum = wrps[c];
@@ -84,6 +90,8 @@ FrameResult FrameRenderer::RenderImpl(int frame, bool keepFields, bool accumulat
     }
     stats.Count("points", int64_t(points.size()));
     stats.Count("fragments", int64_t(kernel.fragments));
+    stats.Count("recording_planes", planes_->Count());
+    stats.labels["recording_planes"] = DescribePlanes(*planes_);
     total.Stop();
     return result;
 }
@@ -94,27 +102,41 @@ namespace {
 class CpuFrameBackend final : public FrameBackend {
   public:
     CpuFrameBackend(const RunOptions& options, const WrpLayout& layout, const std::array<Lut, kChannels>& luts)
-        : options_(options), layout_(layout), luts_(luts) {}
+        : options_(options), wrpLayout_(layout), layout_(layout), luts_(luts) {
+        UsePlanes(PaperPlanes());  // until the frame renderer chooses
+    }
+
+    void UsePlanes(const RecordingPlanes& planes) override {
+        planes_ = planes;
+        layout_ = planes.onSlm ? SlmOnlyLayout(options_) : wrpLayout_;
+        wrps_.clear();
+        wrps_.resize(planes.depths.size() * kChannels);
+    }
 
     void Splat(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) override {
-        for (int c = 0; c < kChannels; ++c) {
-            ComplexPlane& wrp = wrps_[c];
+        for (ComplexPlane& wrp : wrps_) {
             if (wrp.width != layout_.grid.width || wrp.height != layout_.grid.height) {
                 wrp = ComplexPlane(layout_.grid.width, layout_.grid.height);
                 continue;
             }
-            // Cleared by every core: one pass over 25 MB per channel at the holoeye-luna size.
+            // Cleared by every core: one pass over 25 MB per plane at the holoeye-luna size.
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, wrp.size(), std::size_t(1) << 16),
                               [&](const auto& r) {
                                   std::fill(wrp.data.begin() + std::ptrdiff_t(r.begin()),
                                             wrp.data.begin() + std::ptrdiff_t(r.end()), Complex(0.0f, 0.0f));
                               });
         }
-        SplatFrame(points, options_, layout_, wrps_, masks, &kernel);
+        SplatPlanes(points, options_, layout_.grid, planes_.depths, wrps_, masks, &kernel);
     }
 
     void Propagate() override {
-        for (int c = 0; c < kChannels; ++c) PropagateWrpToSlm(wrps_[c], c, options_);
+        if (planes_.onSlm) return;  // recorded on the SLM plane itself
+        const std::size_t count = planes_.depths.size();
+        for (int c = 0; c < kChannels; ++c) {
+            std::vector<ComplexPlane*> channel;
+            for (std::size_t k = 0; k < count; ++k) channel.push_back(&wrps_[k * kChannels + std::size_t(c)]);
+            PropagatePlanesToSlm(channel, planes_.depths, c, options_);
+        }
     }
 
     void Encode(std::array<std::vector<uint8_t>, kChannels>& levels, std::array<ComplexPlane, kChannels>* fields,
@@ -137,19 +159,25 @@ class CpuFrameBackend final : public FrameBackend {
         if (fields) *fields = std::move(slm);
     }
 
-    std::array<double, kChannels> WrpEnergy(const HologramPoints&, const uint16_t*, const RunOptions&) override {
+    std::array<double, kChannels> WrpEnergy(const HologramPoints& points, const uint16_t* masks,
+                                            const RunOptions& options) override {
+        // Straight onto the SLM the plane keeps only what falls on the SLM, where the planes
+        // keep every disk whole: the points' own energies then, as the other layouts record.
+        if (planes_.onSlm) return EstimateWrpEnergy(points, masks, options);
         std::array<double, kChannels> energy{};
-        for (int c = 0; c < kChannels; ++c) energy[c] = PlaneEnergy(wrps_[c]);
+        for (std::size_t n = 0; n < wrps_.size(); ++n) energy[n % kChannels] += PlaneEnergy(wrps_[n]);
         return energy;
     }
 
-    std::array<ComplexPlane, kChannels>* HostWrps() override { return &wrps_; }
+    std::vector<ComplexPlane>* HostPlanes() override { return &wrps_; }
 
   private:
     const RunOptions options_;
-    const WrpLayout layout_;
+    const WrpLayout wrpLayout_;  // the WRP grid with its guard band
+    WrpLayout layout_;           // the grid the planes use: wrpLayout_, or the SLM's for K = 0
     const std::array<Lut, kChannels> luts_;
-    std::array<ComplexPlane, kChannels> wrps_;  // reused across frames: no per-frame allocation
+    RecordingPlanes planes_;
+    std::vector<ComplexPlane> wrps_;  // planes_ x channels, reused across frames
 };
 
 }  // namespace
@@ -172,6 +200,12 @@ std::unique_ptr<FrameBackend> MakeFrameBackend(const RunOptions& options, const 
     ThrowInput("render.backend = \"vulkan\": this holo was built without the Vulkan backend (HOLO_VULKAN=OFF; "
                "scripts/install-deps.sh --vulkan, then reconfigure)");
 #endif
+}
+
+void FrameBackend::UsePlanes(const RecordingPlanes& planes) {
+    if (planes != PaperPlanes())
+        ThrowInput("hologram.wrp: this backend records on the paper's plane only so far ({} asked)",
+                   DescribePlanes(planes));
 }
 
 std::array<double, kChannels> FrameBackend::WrpEnergy(const HologramPoints& points, const uint16_t* segmentMasks,

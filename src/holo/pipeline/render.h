@@ -59,6 +59,8 @@ class FrameRenderer {
     void ResetAccumulation();
     int AccumulatedFrames() const { return accumulated_; }
     const WrpLayout& Layout() const { return layout_; }
+    // The recording planes of this renderer's frames: empty until the first frame chose them.
+    const std::optional<RecordingPlanes>& Planes() const { return planes_; }
     const RunOptions& Options() const { return options_; }
 
   private:
@@ -69,8 +71,9 @@ class FrameRenderer {
     std::unique_ptr<FrameBackend> backend_;  // splat, propagate, encode (render.backend)
     FrameResult RenderImpl(int frame, bool keepFields, bool accumulate);
 
-    std::array<ComplexPlane, kChannels> accumulation_;  // sum of the WRPs of Accumulate() calls
+    std::vector<ComplexPlane> accumulation_;  // sum of the recording planes of Accumulate() calls
     int accumulated_ = 0;
+    std::optional<RecordingPlanes> planes_;  // chosen from the first frame's points, then kept
 };
 
 // A source that returns the same hologram-space points every frame.

@@ -370,6 +370,19 @@ void AsmPropagator::BuildRefinedTransfer(const TransferSpec& spec, Complex* valu
     for (std::size_t i = 0; i < n; ++i) values[i] *= norm;
 }
 
+template <class Chunk>
+void AsmPropagator::ForChunks(std::size_t n, Chunk&& chunk) {
+    constexpr std::size_t kGrain = std::size_t(1) << 15;
+    if (threads_ == 1 || n < 2 * kGrain) {
+        chunk(std::size_t(0), n);
+        return;
+    }
+    arena_->execute([&] {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain),
+                          [&](const tbb::blocked_range<std::size_t>& r) { chunk(r.begin(), r.end()); });
+    });
+}
+
 void AsmPropagator::Multiply(Complex* out, const Complex* in, const Complex* transfer, std::size_t n) {
     auto* o = reinterpret_cast<float*>(out);
     auto* i = reinterpret_cast<const float*>(in);
@@ -380,15 +393,7 @@ void AsmPropagator::Multiply(Complex* out, const Complex* in, const Complex* tra
         else
             MultiplyKernel(o + 2 * begin, i + 2 * begin, t + 2 * begin, end - begin);
     };
-    constexpr std::size_t kGrain = std::size_t(1) << 15;
-    if (threads_ == 1 || n < 2 * kGrain) {
-        chunk(0, n);
-        return;
-    }
-    arena_->execute([&] {
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, kGrain),
-                          [&](const tbb::blocked_range<std::size_t>& r) { chunk(r.begin(), r.end()); });
-    });
+    ForChunks(n, chunk);
 }
 
 void AsmPropagator::Forward(ComplexPlane& field) {
@@ -434,6 +439,39 @@ ComplexPlane AsmPropagator::Propagate(const ComplexPlane& in, double wavelength,
     EmbedWindow(in, grid, layout.inX, layout.inY);
     PropagateInPlace(grid, wavelength, z, pitch, pupil, bandLimit, SamplingFor(padding));
     return CropWindow(grid, layout.outX, layout.outY, outWidth, outHeight);
+}
+
+void AsmPropagator::AccumulateSpectrum(const ComplexPlane& spectrum, ComplexPlane& sum, double wavelength,
+                                       double z, double pitch, TransferSampling sampling, bool first) {
+    CheckPhysics(wavelength, z, pitch, nullptr);
+    HOLO_CHECK(spectrum.width >= 1 && spectrum.height >= 1 && &sum != &spectrum);
+    TransferSpec spec{wavelength, z, pitch, spectrum.width, spectrum.height, std::nullopt, BandLimit::Matsushima,
+                      sampling};
+    auto transfer = GetTransfer(spec);
+    if (first) {
+        if (sum.width != spectrum.width || sum.height != spectrum.height)
+            sum = ComplexPlane(spectrum.width, spectrum.height);
+        Multiply(sum.data.data(), spectrum.data.data(), transfer->values.data(), spectrum.size());
+        return;
+    }
+    HOLO_CHECK(sum.width == spectrum.width && sum.height == spectrum.height);
+    auto* o = reinterpret_cast<float*>(sum.data.data());
+    auto* in = reinterpret_cast<const float*>(spectrum.data.data());
+    auto* t = reinterpret_cast<const float*>(transfer->values.data());
+    auto chunk = [&](std::size_t begin, std::size_t end) {
+        for (std::size_t n = 2 * begin; n < 2 * end; n += 2) {
+            const float re = in[n] * t[n] - in[n + 1] * t[n + 1], im = in[n] * t[n + 1] + in[n + 1] * t[n];
+            o[n] += re;
+            o[n + 1] += im;
+        }
+    };
+    ForChunks(spectrum.size(), chunk);
+}
+
+void AsmPropagator::Backward(ComplexPlane& spectrum) {
+    GetPlans(spectrum.width, spectrum.height)->Backward(spectrum.data.data());
+    std::lock_guard<std::mutex> guard(mutex_);
+    ++stats_.propagations;
 }
 
 AsmPropagator& SharedPropagator() {

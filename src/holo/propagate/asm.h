@@ -148,7 +148,9 @@ struct AsmStats {
 struct AsmSettings {
     std::string cacheDir;  // FFTW wisdom directory, resolved by ResolveCacheDirectory
     int threads = 0;       // FFTW threads and the multiply's TBB concurrency; 0: all cores
-    std::size_t transferCacheBytes = std::size_t(512) << 20;  // least recently used go first
+    // Least recently used go first. 2 GiB: hologram.wrp's planes need one transfer function per
+    // plane and channel (84 MB each at 1920 x 1080 with the linear padding).
+    std::size_t transferCacheBytes = std::size_t(2048) << 20;
 
     static AsmSettings From(const PropagateOptions& options, int threads) {
         return AsmSettings{options.cacheDir, threads};
@@ -192,6 +194,14 @@ class AsmPropagator {
                       BandLimit bandLimit = BandLimit::Matsushima,
                       TransferSampling sampling = TransferSampling::Grid);
 
+    // Several fields to one plane (recording planes, docs/propagation.md "Recording planes"):
+    // sum = H(z) spectrum when `first` (sum resized to the spectrum's grid), else sum += H(z)
+    // spectrum; Backward() then turns the summed spectrum into the field in place. One inverse
+    // transform for any number of planes.
+    void AccumulateSpectrum(const ComplexPlane& spectrum, ComplexPlane& sum, double wavelength, double z,
+                            double pitch, TransferSampling sampling, bool first);
+    void Backward(ComplexPlane& spectrum);
+
     AsmStats Stats() const;
     void ClearCache();  // drops plans and transfer functions (the wisdom stays)
     std::string CacheDirectory() const;
@@ -206,6 +216,9 @@ class AsmPropagator {
     void BuildRefinedTransfer(const TransferSpec& spec, Complex* values);
     std::shared_ptr<const FftPlanPair> GetPlans(int nx, int ny);
     void Multiply(Complex* out, const Complex* in, const Complex* transfer, std::size_t n);
+    // chunk(begin, end) over [0, n) in blocks, on the propagator's arena when threaded.
+    template <class Chunk>
+    void ForChunks(std::size_t n, Chunk&& chunk);
 
     int threads_ = 1;
     std::size_t transferCacheBytes_ = 0;

@@ -197,7 +197,8 @@ void AddPointField(const HologramPoints& points, int channel, const PointFieldSe
                       [&](const tbb::blocked_range<std::size_t>& range) {
                           for (std::size_t n = range.begin(); n != range.end(); ++n) {
                               const uint32_t i = selected[n];
-                              disks[n] = PrepareDisk(optics, grid, points.x[i], points.y[i], points.depth[i],
+                              disks[n] = PrepareDisk(optics, grid, points.x[i], points.y[i],
+                                                     points.depth[i] - settings.planeDepth,
                                                      points.amplitude[i], points.phase[i],
                                                      segmentMasks ? segmentMasks[i] : kAllSegments);
                           }
@@ -206,13 +207,16 @@ void AddPointField(const HologramPoints& points, int channel, const PointFieldSe
     SplatPrepared(disks, std::vector<uint8_t>(disks.size(), 0), settings, grid, planes, stats);
 }
 
-void AddPointFields(const HologramPoints& points, const std::array<PointFieldSettings, kChannels>& settings,
-                    const PlaneGeometry& grid, std::array<ComplexPlane*, kChannels> planes,
-                    const uint16_t* segmentMasks, KernelStats* stats) {
+void AddPointFieldsOnPlanes(const HologramPoints& points, const std::array<PointFieldSettings, kChannels>& settings,
+                            const PlaneGeometry& grid, std::span<const double> planeDepths, const uint8_t* planeOf,
+                            std::span<ComplexPlane* const> planes, const uint16_t* segmentMasks, KernelStats* stats) {
+    const std::size_t planeCount = planeDepths.size();
+    HOLO_CHECK(planeCount >= 1 && planes.size() == planeCount * kChannels && planeCount * kChannels <= 255);
+    HOLO_CHECK(planeCount == 1 || planeOf != nullptr);
     std::array<DiskOptics, kChannels> optics;
     for (int c = 0; c < kChannels; ++c) {
         optics[c] = MakeDiskOptics(settings[c]);
-        ValidateGrid(settings[c], grid, *planes[c]);
+        for (std::size_t k = 0; k < planeCount; ++k) ValidateGrid(settings[c], grid, *planes[k * kChannels + c]);
         HOLO_CHECK_MSG(settings[c].trig == settings[0].trig && settings[c].inverseR == settings[0].inverseR &&
                            settings[c].amplitude == settings[0].amplitude &&
                            settings[c].tile.width == settings[0].tile.width &&
@@ -227,14 +231,22 @@ void AddPointFields(const HologramPoints& points, const std::array<PointFieldSet
                       [&](const tbb::blocked_range<std::size_t>& range) {
                           for (std::size_t i = range.begin(); i != range.end(); ++i) {
                               const int c = points.channel[i];
-                              HOLO_CHECK(c >= 0 && c < kChannels);
-                              target[i] = uint8_t(c);
-                              disks[i] = PrepareDisk(optics[c], grid, points.x[i], points.y[i], points.depth[i],
-                                                     points.amplitude[i], points.phase[i],
-                                                     segmentMasks ? segmentMasks[i] : kAllSegments);
+                              const std::size_t k = planeOf ? planeOf[i] : 0;
+                              HOLO_CHECK(c >= 0 && c < kChannels && k < planeCount);
+                              target[i] = uint8_t(k * kChannels + std::size_t(c));
+                              disks[i] = PrepareDisk(optics[c], grid, points.x[i], points.y[i],
+                                                     points.depth[i] - planeDepths[k], points.amplitude[i],
+                                                     points.phase[i], segmentMasks ? segmentMasks[i] : kAllSegments);
                           }
                       });
     SplatPrepared(disks, target, settings[0], grid, planes, stats);
+}
+
+void AddPointFields(const HologramPoints& points, const std::array<PointFieldSettings, kChannels>& settings,
+                    const PlaneGeometry& grid, std::array<ComplexPlane*, kChannels> planes,
+                    const uint16_t* segmentMasks, KernelStats* stats) {
+    const double depth[1] = {settings[0].planeDepth};
+    AddPointFieldsOnPlanes(points, settings, grid, depth, nullptr, planes, segmentMasks, stats);
 }
 
 void AddPointFieldReference(const HologramPoints& points, int channel, const PointFieldSettings& settings,
@@ -255,11 +267,15 @@ void AddPointFieldReference(const HologramPoints& points, int channel, const Poi
     std::vector<std::complex<double>> sum(std::size_t(grid.width) * grid.height);
     uint64_t fragments = 0, touched = 0;
     for (uint32_t index : selected) {
-        const double x = points.x[index], y = points.y[index], depth = points.depth[index];
-        const double phi = points.phase[index];
+        const double x = points.x[index], y = points.y[index];
+        // Signed distance to the recording plane: a point beyond it (< 0) converges onto it,
+        // pi + phi - k R, and its segments are seen turned by pi.
+        const double signedDepth = points.depth[index] - settings.planeDepth;
+        const double depth = std::abs(signedDepth), sign = signedDepth < 0.0 ? -1.0 : 1.0;
+        const double phi = signedDepth < 0.0 ? points.phase[index] + kPi : points.phase[index];
         const uint16_t mask = segmentMasks ? segmentMasks[index] : kAllSegments;
         double rhoMax = DiskRadius(settings.radiusScale, depth, tanThetaMax);  // Eq. 5
-        const double base = std::fmod(k * depth + phi, kTwoPi);                // (k d' + phi) mod 2 pi
+        const double base = std::fmod(sign * k * depth + phi, kTwoPi);         // (+-k d' + phi) mod 2 pi
         double a = points.amplitude[index];
         if (settings.amplitude == AmplitudeRule::Energy) {
             // DESIGN.md "Colour and amplitude": energy a^2 whatever the disk, by direct count of
@@ -301,14 +317,15 @@ void AddPointFieldReference(const HologramPoints& points, int channel, const Poi
                 const double rho2 = dx * dx + dy * dy;
                 if (rho2 > rhoMax * rhoMax) continue;
                 if (mask != kAllSegments) {
-                    double angle = std::atan2(dy, dx);
+                    double angle = std::atan2(dy, dx) + (sign < 0.0 ? kPi : 0.0);
+                    if (angle >= kTwoPi) angle -= kTwoPi;
                     if (angle < 0.0) angle += kTwoPi;
                     const int segment = std::min(kDiskSegments - 1, int(angle / segmentAngle));
                     if (!((mask >> segment) & 1)) continue;
                 }
                 // Eq. 6 without cancellation: k R = k d' + k rho^2 / (R + d').
                 const double radius = std::sqrt(rho2 + depth * depth);
-                const double phase = base + k * rho2 / (radius + depth);
+                const double phase = base + sign * k * rho2 / (radius + depth);
                 const double amplitude = settings.inverseR ? a / std::max(radius, 0.5 * p) : a;
                 double c, s;
                 if (settings.trig == TrigMode::Fast) {

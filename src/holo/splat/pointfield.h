@@ -1,8 +1,10 @@
-// The point field on the WRP (paper Eq. 6, DESIGN.md "Units and coordinates"): point i at
-// lateral (x_i, y_i) and remapped depth d'_i >= 0 behind the WRP adds
-//     a_i exp(j (k R + phi_i)) [/ R],   R = sqrt(rho^2 + d'_i^2),
-// to every WRP pixel within rho <= rho_max = r d'_i tan(theta_max) (Eq. 5) whose angular
-// segment (paper 3.4) is visible.
+// The point field on a recording plane (paper Eq. 6, DESIGN.md "Units and coordinates" and
+// "Propagation"): point i at lateral (x_i, y_i) and remapped depth d'_i >= 0 behind the paper's
+// WRP, at signed distance s_i = d'_i - planeDepth from the recording plane, adds
+//     a_i exp(j (k R + phi_i)) [/ R]        (s_i >= 0, diverging),
+//     a_i exp(j (pi + phi_i - k R)) [/ R]   (s_i < 0, converging),   R = sqrt(rho^2 + s_i^2),
+// to every plane pixel within rho <= rho_max = r |s_i| tan(theta_max) (Eq. 5) whose angular
+// segment (paper 3.4) is visible (a converging disk's segments turned by pi).
 //
 // AddPointField is the fast path: points prepared (psf.h), binned into tiles in index order,
 // tiles accumulated in parallel (oneTBB) by the runtime-dispatched SIMD kernel (tile.h), then
@@ -12,6 +14,7 @@
 
 #include <array>
 #include <cstdint>
+#include <span>
 
 #include "holo/core/options.h"
 #include "holo/core/slm.h"
@@ -33,6 +36,10 @@ struct PointFieldSettings {
     // (a on every pixel of the disk); runs take hologram.amplitude (default "energy": the
     // disk's energy is a^2, a pixel-less disk gives it to the nearest pixel) via FieldSettings.
     AmplitudeRule amplitude = AmplitudeRule::Paper;
+    // The recording plane, as a depth in the points' own coordinate (DESIGN.md "Propagation"):
+    // the plane z = z_w - planeDepth. 0 is the paper's WRP at z_w. A point of depth d' meets the
+    // plane at signed distance d' - planeDepth: diverging when >= 0, converging when < 0.
+    double planeDepth = 0.0;
     // Performance knobs, not physics: tile size, and whether the phase series may replace
     // the exact sqrt/divide form where it is within kPhaseSeriesTolerance.
     TileShape tile{};
@@ -65,6 +72,15 @@ void AddPointField(const HologramPoints& points, int channel, const PointFieldSe
 void AddPointFields(const HologramPoints& points, const std::array<PointFieldSettings, kChannels>& settings,
                     const PlaneGeometry& grid, std::array<ComplexPlane*, kChannels> planes,
                     const uint16_t* segmentMasks = nullptr, KernelStats* stats = nullptr);
+
+// Several recording planes (hologram.wrp, docs/propagation.md "Recording planes"): point i goes
+// to planes[planeOf[i] * kChannels + channel[i]], at signed distance depth[i] -
+// planeDepths[planeOf[i]] from its plane (the settings' planeDepth is not used). All planes
+// share `grid`. The same bytes as one AddPointFields call per plane on that plane's points.
+void AddPointFieldsOnPlanes(const HologramPoints& points, const std::array<PointFieldSettings, kChannels>& settings,
+                            const PlaneGeometry& grid, std::span<const double> planeDepths, const uint8_t* planeOf,
+                            std::span<ComplexPlane* const> planes, const uint16_t* segmentMasks = nullptr,
+                            KernelStats* stats = nullptr);
 
 // Double-precision scalar reference: per point, per pixel of its bounding box, the formula
 // above evaluated directly (atan2 for the segment, std::sin/std::cos or the paper's parabolas

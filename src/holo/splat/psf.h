@@ -275,12 +275,28 @@ HOLO_HOST_DEVICE inline double PhaseSeries(int terms, double turnsScale, double 
     return g[0];
 }
 
-// Prepares point (x, y, depth) in metres (hologram space), amplitude a and phase phi (rad).
-// The grid's pitch must be the optics' pitch. depth >= 0.
+// The segment mask as the recording plane sees it: a point beyond its plane (converging wave)
+// sends the light that leaves it towards polar angle phi through the plane offset at phi + pi,
+// so the plane's segment s carries the point's segment s + 8 (mod 16).
+HOLO_HOST_DEVICE inline uint16_t ConvergingSegmentMask(uint16_t mask) {
+    return uint16_t((mask >> (kDiskSegments / 2)) | (mask << (kDiskSegments / 2)));
+}
+
+// Prepares point (x, y) in metres (hologram space), amplitude a and phase phi (rad), at signed
+// distance `depth` from the recording plane (DESIGN.md "Propagation"): depth >= 0, the plane lies
+// between the point and the viewer and records a diverging wave a exp(j (k R + phi)); depth < 0,
+// the point lies beyond the plane (farther from the SLM) and the plane records the wave that
+// converges onto it, a exp(j (pi + phi - k R)). The factor exp(j pi) is the focus's phase
+// anomaly: a converging spherical wave comes out of its focus with its phase advanced by pi, so
+// both forms propagate to the same field on the SLM (tested in pointfield_test.cpp against
+// the paper's plane). The disk radius uses |depth|. The grid's pitch must be the optics' pitch.
 HOLO_HOST_DEVICE inline PreparedDisk PrepareDisk(const DiskOptics& optics, const PlaneGeometry& grid,
-                                                 double x, double y, double depth, float amplitude,
+                                                 double x, double y, double signedDepth, float amplitude,
                                                  float phase, uint16_t segmentMask = kAllSegments) {
     constexpr double kTwoPi = 6.283185307179586477;
+    const bool converging = signedDepth < 0.0;
+    const double depth = converging ? -signedDepth : signedDepth;
+    if (converging) segmentMask = ConvergingSegmentMask(segmentMask);
     PreparedDisk disk;
     disk.column = grid.ColumnOf(x);
     disk.row = grid.RowOf(y);
@@ -324,7 +340,15 @@ HOLO_HOST_DEVICE inline PreparedDisk PrepareDisk(const DiskOptics& optics, const
     // (k d' + phi) mod 2 pi, in turns, once per point in double (plus the series' constant).
     disk.seriesOffsetTurns =
         terms == kExactPhase ? 0.0 : PhaseSeries(terms, turnsScale, uMax, disk.radiusSquared, disk.phase);
-    const double base = depth / optics.wavelength + double(phase) / kTwoPi + disk.seriesOffsetTurns;
+    double base = depth / optics.wavelength + double(phase) / kTwoPi + disk.seriesOffsetTurns;
+    if (converging) {
+        // pi + phi - k R: every term of k R changes sign (series coefficients, the exact form's
+        // turns per pixel), the half turn is added once.
+        base = 0.5 + double(phase) / kTwoPi - depth / optics.wavelength - disk.seriesOffsetTurns;
+        disk.seriesOffsetTurns = -disk.seriesOffsetTurns;
+        disk.pitchTurns = -disk.pitchTurns;
+        for (double& c : disk.phase) c = -c;
+    }
     disk.baseTurns = base - std::floor(base);
     if (terms == kExactPhase) {
         disk.amplitude[0] = optics.inverseR ? double(amplitude) / optics.pitch : double(amplitude);
