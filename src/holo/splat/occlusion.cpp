@@ -19,12 +19,17 @@ OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera
                                    std::vector<uint16_t>& masks) {
     const std::size_t n = points.size();
     masks.assign(n, kAllSegments);
-    std::vector<uint8_t> occluded(n * kDiskSegments);
+    // Reused per thread across frames (128 MB at 4e6 points: fresh pages cost a fault each);
+    // through references, which the parallel lambda below captures.
+    static thread_local std::vector<uint8_t> occludedStore, selfStore;
+    std::vector<uint8_t>& occluded = occludedStore;
+    occluded.resize(n * kDiskSegments);
     const FrameRandom random{settings.seed, settings.frame};
     // Ray i is segment i % 16 of point i / 16. A segment whose aperture location lies behind
     // the point's surface gets a zero-length ray (never occluded by the scene) and is marked
     // culled through `selfOccluded`.
-    std::vector<uint8_t> selfOccluded(n * kDiskSegments, 0);
+    std::vector<uint8_t>& selfOccluded = selfStore;
+    selfOccluded.assign(n * kDiskSegments, 0);
     std::array<double, 3> cone = settings.coneRadius;
     for (double& c : cone)
         if (!(c > 0.0)) c = camera.lensRadius;

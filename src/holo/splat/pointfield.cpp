@@ -126,7 +126,9 @@ void SplatPrepared(const std::vector<PreparedDisk>& disks, const std::vector<uin
         binnedPoints += any;
     }
     for (std::size_t t = 0; t < tileCount; ++t) offsets[t + 1] += offsets[t];
-    std::vector<uint32_t> binned(offsets[tileCount]);
+    static thread_local std::vector<uint32_t> binnedStore;  // reused across calls, as the disks
+    std::vector<uint32_t>& binned = binnedStore;
+    binned.resize(offsets[tileCount]);
     {
         std::vector<uint32_t> cursor(offsets.begin(), offsets.end() - 1);
         for (std::size_t n = 0; n < disks.size(); ++n)
@@ -192,7 +194,9 @@ void AddPointField(const HologramPoints& points, int channel, const PointFieldSe
     if (selected.empty() || grid.width == 0 || grid.height == 0) return;
 
     // Prepare: per point constants in double, independent of each other.
-    std::vector<PreparedDisk> disks(selected.size());
+    static thread_local std::vector<PreparedDisk> diskStore;  // reused, as in AddPointFieldsOnPlanes
+    std::vector<PreparedDisk>& disks = diskStore;
+    disks.resize(selected.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, selected.size(), 1024),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                           for (std::size_t n = range.begin(); n != range.end(); ++n) {
@@ -225,8 +229,15 @@ void AddPointFieldsOnPlanes(const HologramPoints& points, const std::array<Point
     }
     const std::vector<uint32_t> all = SelectPoints(points, -1);
     if (all.empty() || grid.width == 0 || grid.height == 0) return;
-    std::vector<PreparedDisk> disks(all.size());
-    std::vector<uint8_t> target(all.size());
+    // Kept per thread across calls: at 4e6 points the disks are 600 MB, and faulting in fresh
+    // pages every frame cost more than preparing them.
+    // (References: a thread_local named inside the parallel lambdas would be each worker's own.)
+    static thread_local std::vector<PreparedDisk> diskStore;
+    static thread_local std::vector<uint8_t> targetStore;
+    std::vector<PreparedDisk>& disks = diskStore;
+    std::vector<uint8_t>& target = targetStore;
+    disks.resize(all.size());
+    target.resize(all.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, all.size(), 1024),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                           for (std::size_t i = range.begin(); i != range.end(); ++i) {
