@@ -2,6 +2,7 @@
 // as a readable table or one JSON document (medians after a warm-up).
 #include <fmt/core.h>
 
+#include <cmath>
 #include <optional>
 
 #include "holo/cli/cli.h"
@@ -9,9 +10,11 @@
 #include "holo/eval/table.h"
 #include "holo/pipeline/benchmarks.h"
 #include "holo/pipeline/hologram.h"
+#include "holo/pipeline/recording_planes.h"
 #include "holo/project/bench.h"
 #include "holo/propagate/asm.h"
 #include "holo/splat/tile.h"
+#include "holo/util/error.h"
 #include "holo/util/json.h"
 #include "holo/util/parallel.h"
 
@@ -24,6 +27,7 @@ struct BenchArgs {
     bool quick = false;
     bool full = false;
     bool json = false;
+    bool saveCosts = false;
 };
 
 void RunBench(const BenchArgs& args) {
@@ -61,8 +65,10 @@ void RunBench(const BenchArgs& args) {
 
     // Point-field kernel: one channel, points uniform over the SLM, depths uniform in [d_min, d_max].
     const int64_t fieldPoints = args.full ? 100000 : 10000;
+    double accurateRate = 0.0;
     for (TrigMode trig : {TrigMode::Accurate, TrigMode::Fast}) {
         PointFieldFigures f = BenchPointField(options, fieldPoints, trig, repetitions);
+        if (trig == TrigMode::Accurate) accurateRate = f.fragmentsPerSecond;
         std::string key = trig == TrigMode::Accurate ? "point_field" : "point_field_fast";
         root[key]["fragments_per_second"] = f.fragmentsPerSecond;
         root[key]["milliseconds"] = f.medianMs;
@@ -78,6 +84,25 @@ void RunBench(const BenchArgs& args) {
     root["asm"]["grid"] = fmt::format("{} x {}", layout.grid.width, layout.grid.height);
     row(fmt::format("ASM propagation ({} x {})", layout.grid.width, layout.grid.height),
         fmt::format("{:.2f} ms", asmTime.medianMs));
+
+    // The recording-plane cost model's unit costs (recording_planes.h), from the accurate kernel's
+    // rate and the propagation (forward FFT, product, inverse FFT) of the WRP grid.
+    {
+        UnitCosts unit;
+        if (accurateRate > 0.0) unit.fragment = 1.0 / accurateRate;
+        const double n = double(layout.grid.width) * layout.grid.height;
+        const double fftSeconds = 0.5 * (asmTime.medianMs * 1e-3 - unit.pass * n);
+        if (fftSeconds > 0.0) unit.fft = fftSeconds / (n * std::log2(n));
+        unit.measured = true;
+        root["frame_costs"]["fragment_seconds"] = unit.fragment;
+        root["frame_costs"]["fft_seconds_per_n_log2_n"] = unit.fft;
+        if (args.saveCosts) {
+            if (!SaveUnitCosts(options, unit)) ThrowInput("--save-costs: no cache directory (propagate.cache_dir, $HOLO_CACHE_DIR or $HOME)");
+            root["frame_costs"]["saved"] = true;
+        }
+        row("frame costs: fragment, FFT per n log2 n",
+            fmt::format("{:.3g} ns, {:.3g} ns{}", unit.fragment * 1e9, unit.fft * 1e9, args.saveCosts ? " (saved)" : ""));
+    }
 
     // Scene stages: points per second of each scatterer, shadow rays per second.
     PointsBenchSpec pointsSpec;
@@ -253,6 +278,9 @@ void AddBenchCommand(CLI::App& app) {
     auto* quick = command->add_flag("--quick", args.quick, "small sweep (default)");
     command->add_flag("--full", args.full, "the paper's full sweep")->excludes(quick);
     command->add_flag("--json", args.json, "print one JSON document");
+    command->add_flag("--save-costs", args.saveCosts,
+                      "keep the measured fragment and FFT costs beside the FFT wisdom (frame_costs.json), for "
+                      "hologram.wrp = \"auto\"");
     command->callback([] { RunBench(args); });
 }
 

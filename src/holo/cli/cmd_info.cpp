@@ -57,8 +57,9 @@ void RunInfo(const CommonArgs& args, bool json) {
         fmt::print("recording planes  {}, at the fewest-fragment depths of a run's first frame\n", h.wrpCount);
     }
     fmt::print("frame cost model  {:.3g} ns a fragment, {:.1f} ms a plane and channel, {:.1f} ms an inverse "
-               "transform\n",
-               costs.fragment * 1e9, costs.plane * 1e3, costs.inverse * 1e3);
+               "transform ({})\n",
+               costs.fragment * 1e9, costs.plane * 1e3, costs.inverse * 1e3,
+               MachineUnitCosts(o).measured ? "measured by holo bench --save-costs" : "built-in figures");
     (void)json;
 }
 

@@ -3,13 +3,16 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <cmath>
 #include <limits>
 
 #include "holo/core/slm.h"
 #include "holo/pipeline/hologram.h"
 #include "holo/propagate/asm.h"
+#include "holo/io/file.h"
 #include "holo/util/error.h"
+#include "holo/util/json.h"
 
 namespace holo {
 
@@ -41,12 +44,54 @@ double NLogN(double n) { return n * std::log2(std::max(n, 2.0)); }
 
 }  // namespace
 
-FrameCosts DefaultFrameCosts(const RunOptions& options) {
-    // Measured on the 2-core development machine (docs/propagation.md "Recording planes",
-    // holo render --stats with hologram.wrp = 0..3 at 1e5 points): a fragment 1 / 6e9 s, a point's
-    // preparation and binning 0.3 us, a complex-float FFT 0.17 ns per n log2 n (42 ms on the
-    // linear padding's 4200 x 2500 grid), a clear, copy or product 0.3 ns per value.
-    constexpr double kFragment = 1.0 / 6e9, kPoint = 0.3e-6, kFft = 0.17e-9, kPass = 0.3e-9;
+namespace {
+std::string CostsPath(const RunOptions& options) {
+    const std::string dir = ResolveCacheDirectory(options.propagate.cacheDir);
+    return dir.empty() ? std::string() : (std::filesystem::path(dir) / "frame_costs.json").string();
+}
+}  // namespace
+
+UnitCosts MachineUnitCosts(const RunOptions& options) {
+    UnitCosts unit;
+    const std::string path = CostsPath(options);
+    std::error_code ec;
+    if (path.empty() || !std::filesystem::exists(path, ec)) return unit;
+    try {
+        const std::vector<uint8_t> bytes = ReadFileBytes(path, std::size_t(1) << 16);
+        const Json doc = Json::Parse(std::string(bytes.begin(), bytes.end()), path);
+        UnitCosts read;
+        for (auto [key, value] : {std::pair{"fragment_seconds", &read.fragment}, std::pair{"point_seconds", &read.point},
+                                  std::pair{"fft_seconds_per_n_log2_n", &read.fft},
+                                  std::pair{"pass_seconds_per_value", &read.pass}}) {
+            const Json* v = doc.Find(key);
+            if (!v || !v->IsNumber() || !(v->AsDouble() > 0.0) || !std::isfinite(v->AsDouble())) return unit;
+            *value = v->AsDouble();
+        }
+        read.measured = true;
+        return read;
+    } catch (const InputError&) {
+        return unit;  // costs only steer the layout: a damaged file is not an error
+    }
+}
+
+bool SaveUnitCosts(const RunOptions& options, const UnitCosts& costs) {
+    const std::string path = CostsPath(options);
+    if (path.empty()) return false;
+    std::error_code ec;
+    std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
+    Json doc = Json::MakeObject();
+    doc["format"] = "holo frame costs";
+    doc["fragment_seconds"] = costs.fragment;
+    doc["point_seconds"] = costs.point;
+    doc["fft_seconds_per_n_log2_n"] = costs.fft;
+    doc["pass_seconds_per_value"] = costs.pass;
+    WriteFileAtomically(path, [&](AtomicFile& file) { file.Write(doc.Dump() + "\n"); });
+    return true;
+}
+
+FrameCosts DefaultFrameCosts(const RunOptions& options) { return FrameCostsFrom(options, MachineUnitCosts(options)); }
+
+FrameCosts FrameCostsFrom(const RunOptions& options, const UnitCosts& unit) {
     const WrpLayout layout = ChooseWrpLayout(options);
     const double wrp = double(layout.grid.width) * layout.grid.height;
     double fft = wrp;
@@ -59,13 +104,13 @@ FrameCosts DefaultFrameCosts(const RunOptions& options) {
     }
     const double slm = double(options.slm.width) * options.slm.height;
     FrameCosts costs;
-    costs.fragment = kFragment;
-    costs.point = kPoint;
+    costs.fragment = unit.fragment;
+    costs.point = unit.point;
     // Clear the plane, embed it in the transform's grid (linear padding), forward transform,
     // product with H added into the sum.
-    costs.plane = kPass * wrp + (fft > wrp ? kPass * fft : 0.0) + kFft * NLogN(fft) + 2.0 * kPass * fft;
-    costs.inverse = kFft * NLogN(fft) + kPass * slm;
-    costs.slmPlane = kPass * slm;
+    costs.plane = unit.pass * wrp + (fft > wrp ? unit.pass * fft : 0.0) + unit.fft * NLogN(fft) + 2.0 * unit.pass * fft;
+    costs.inverse = unit.fft * NLogN(fft) + unit.pass * slm;
+    costs.slmPlane = unit.pass * slm;
     const double transferBytes = fft * double(sizeof(Complex)) * kChannels;
     costs.maxPlanes = std::clamp(int(double(AsmSettings{}.transferCacheBytes) / transferBytes), 1, kMaxRecordingPlanes);
     return costs;

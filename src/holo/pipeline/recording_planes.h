@@ -53,9 +53,29 @@ struct FrameCosts {
     int maxPlanes = kMaxRecordingPlanes;
 };
 
-// Costs measured on the 2-core development machine (docs/propagation.md "Recording planes"),
-// scaled to the run's grids (transforms as n log n, clears and products as n).
+// The unit costs the frame cost is built from: seconds per fragment, per point, per n log2 n of
+// one complex FFT, per value passed (a clear, copy or product). The defaults were measured on
+// the 2-core development machine (holo render --stats with hologram.wrp = 0..3 at 1e5 points:
+// 42 ms an FFT on the linear padding's 4200 x 2500 grid).
+struct UnitCosts {
+    double fragment = 1.0 / 6e9;
+    double point = 0.3e-6;
+    double fft = 0.17e-9;
+    double pass = 0.3e-9;
+    bool measured = false;  // read from frame_costs.json (holo bench), not the built-in figures
+};
+
+// The machine's unit costs: `<cache>/frame_costs.json` beside the FFT wisdom when holo bench has
+// measured them there (a file that does not parse is ignored), else the figures measured on the
+// 2-core development machine (docs/propagation.md "Recording planes").
+UnitCosts MachineUnitCosts(const RunOptions& options);
+// Writes `<cache>/frame_costs.json` (atomically); false when there is no cache directory.
+bool SaveUnitCosts(const RunOptions& options, const UnitCosts& costs);
+
+// The frame's costs from the machine's unit costs, scaled to the run's grids (transforms as
+// n log n, clears and products as n).
 FrameCosts DefaultFrameCosts(const RunOptions& options);
+FrameCosts FrameCostsFrom(const RunOptions& options, const UnitCosts& unit);
 
 // The expected fragments of `points` (all channels) recorded on `planes`: pi (r |d' - depth|
 // tan(theta_c) / p)^2 per point, at least one.

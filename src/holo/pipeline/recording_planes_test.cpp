@@ -8,7 +8,9 @@
 
 #include <cmath>
 #include <complex>
+#include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <random>
 
 #include <fmt/format.h>
@@ -123,6 +125,30 @@ TEST(RecordingPlaneKeys, ParseAndRoundTripThroughHoloToml) {
     EXPECT_EQ(ChooseRecordingPlanes(back, HologramPoints{}, FrameCosts{}), planes);
     Config slm = Config::FromString(ToToml(WithPlanes(Options({}), SlmPlane(0.01))));
     EXPECT_TRUE(ChooseRecordingPlanes(ParseRunOptions(slm), HologramPoints{}, FrameCosts{}).onSlm);
+}
+
+TEST(RecordingPlaneChoice, MeasuredCostsAreKeptBesideTheWisdomAndADamagedFileIsIgnored) {
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / "holo_frame_costs_test";
+    std::filesystem::remove_all(dir);
+    RunOptions options = Options({});
+    options.propagate.cacheDir = dir.string();
+    EXPECT_FALSE(MachineUnitCosts(options).measured);
+    UnitCosts unit;
+    unit.fragment = 2e-10;
+    unit.fft = 3e-10;
+    ASSERT_TRUE(SaveUnitCosts(options, unit));
+    const UnitCosts back = MachineUnitCosts(options);
+    EXPECT_TRUE(back.measured);
+    EXPECT_EQ(back.fragment, 2e-10);
+    EXPECT_EQ(back.fft, 3e-10);
+    EXPECT_GT(DefaultFrameCosts(options).plane, FrameCostsFrom(options, UnitCosts{}).plane);
+    for (const char* damaged : {"{\"fragment_seconds\": -1}", "not json", ""}) {
+        std::FILE* f = std::fopen((dir / "frame_costs.json").string().c_str(), "w");
+        std::fputs(damaged, f);
+        std::fclose(f);
+        EXPECT_FALSE(MachineUnitCosts(options).measured) << damaged;
+    }
+    std::filesystem::remove_all(dir);
 }
 
 double RelativeL2(const ComplexPlane& a, const ComplexPlane& b) {
