@@ -7,7 +7,22 @@
 #include <new>
 #include <vector>
 
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+
 namespace holo {
+
+inline constexpr std::size_t kHugePage = std::size_t(2) << 20;
+inline constexpr std::size_t kHugeAllocation = std::size_t(4) << 20;
+// madvise(MADV_HUGEPAGE) where the platform has it; a no-op otherwise.
+inline void AdviseHugePages(void* p, std::size_t bytes) {
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    ::madvise(p, bytes, MADV_HUGEPAGE);
+#else
+    (void)p, (void)bytes;
+#endif
+}
 
 template <typename T, std::size_t Alignment = 64>
 struct AlignedAllocator {
@@ -20,7 +35,18 @@ struct AlignedAllocator {
     template <typename U>
     AlignedAllocator(const AlignedAllocator<U, Alignment>&) {}
     T* allocate(std::size_t n) {
-        std::size_t bytes = (n * sizeof(T) + Alignment - 1) / Alignment * Alignment;
+        const std::size_t need = n * sizeof(T);
+        if (need >= kHugeAllocation) {
+            // Planes of megabytes (WRPs, FFT grids, transfer functions): 2 MiB pages where the
+            // kernel offers them on request, 512 times fewer page faults on first touch and TLB
+            // misses in the FFTs' strided passes. Advice only: without it they are 4 KiB pages.
+            const std::size_t bytes = (need + kHugePage - 1) / kHugePage * kHugePage;
+            void* p = std::aligned_alloc(kHugePage, bytes);
+            if (!p) throw std::bad_alloc();
+            AdviseHugePages(p, bytes);
+            return static_cast<T*>(p);
+        }
+        std::size_t bytes = (need + Alignment - 1) / Alignment * Alignment;
         void* p = std::aligned_alloc(Alignment, bytes == 0 ? Alignment : bytes);
         if (!p) throw std::bad_alloc();
         return static_cast<T*>(p);
