@@ -27,6 +27,17 @@ if(HOLO_VULKAN AND NOT HOLO_VULKAN_FOUND)
   message(FATAL_ERROR "HOLO_VULKAN=ON needs libvulkan-dev, glslang-tools, glslang-dev, spirv-tools and libvkfft-dev 1.3 (scripts/install-deps.sh --vulkan)")
 endif()
 
+# holo batch under mpirun (docs/batch.md): built when an MPI is found (Debian: libopenmpi-dev);
+# the serial batch always.
+# The C API through the C++ compiler (the project enables no C), without the C++ bindings.
+set(MPI_CXX_SKIP_MPICXX ON)
+find_package(MPI QUIET COMPONENTS CXX)
+option(HOLO_MPI "Build holo batch's MPI run" ${MPI_CXX_FOUND})
+if(HOLO_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "HOLO_MPI=ON needs an MPI (libopenmpi-dev, scripts/install-deps.sh --test)")
+endif()
+message(STATUS "holo: MPI ${MPI_CXX_VERSION} found=${MPI_CXX_FOUND}, holo batch under mpirun: ${HOLO_MPI}")
+
 # One binary for any x86-64: no -march=native. Hot loops use Highway's runtime dispatch
 # (SSE4, AVX2, AVX-512 chosen at run time).
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
@@ -91,6 +102,13 @@ if(HOLO_VULKAN)
   target_link_libraries(holo_core PUBLIC Vulkan::Vulkan -Wl,--start-group ${HOLO_GLSLANG_LIBRARIES} -Wl,--end-group)
   target_compile_definitions(holo_core PUBLIC HOLO_HAVE_VULKAN=1)
 endif()
+if(HOLO_MPI)
+  # Only the MPI run and its tests see mpi.h and HOLO_MPI; the rest of the library compiles
+  # the same with or without it.
+  set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/holo/batch/mpi_runner.cpp PROPERTIES
+    INCLUDE_DIRECTORIES "${MPI_CXX_INCLUDE_DIRS}" COMPILE_DEFINITIONS "HOLO_MPI=1")
+  target_link_libraries(holo_core PUBLIC ${MPI_CXX_LIBRARIES})
+endif()
 if(HOLO_BUILD_VIEWER)
   target_link_libraries(holo_core PUBLIC PkgConfig::IMGUI PkgConfig::GLFW3 PkgConfig::EPOXY ${CMAKE_DL_LIBS})
   target_compile_definitions(holo_core PUBLIC HOLO_HAVE_VIEWER=1)
@@ -106,6 +124,10 @@ if(HOLO_BUILD_TESTS)
   add_executable(holo_tests ${HOLO_TESTS})
   target_link_libraries(holo_tests PRIVATE holo_core GTest::gtest GTest::gtest_main GTest::gmock)
   target_compile_definitions(holo_tests PRIVATE HOLO_BINARY="$<TARGET_FILE:holo>")
+  if(HOLO_MPI)
+    set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/holo/batch/batch_test.cpp PROPERTIES
+      COMPILE_DEFINITIONS "HOLO_MPI=1")
+  endif()
   add_dependencies(holo_tests holo)
   include(GoogleTest)
   gtest_discover_tests(holo_tests DISCOVERY_TIMEOUT 60 PROPERTIES ENVIRONMENT "HOLO_CACHE_DIR=${CMAKE_BINARY_DIR}/test-cache")

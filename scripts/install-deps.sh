@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian packages holo needs, only those missing. Idempotent, non-interactive.
 # Usage: scripts/install-deps.sh [--test] [--vulkan]
-#   --test    adds what the test suite uses
+#   --test    adds what the test suite uses (OpenMPI included: holo batch under mpirun)
 #   --vulkan  adds the Vulkan backend's build (loader, glslang, SPIR-V tools, validation layers)
 #             and, from bookworm-backports, Mesa's lavapipe driver and VkFFT (docs/gpu.md)
 set -euo pipefail
@@ -31,6 +31,8 @@ packages=(
 if [[ $withTest -eq 1 ]]; then
   # xvfb, Mesa's software OpenGL and xauth (for xvfb-run): the viewer's window tests.
   packages+=(python3 python3-numpy assimp-testmodels xvfb xauth libgl1-mesa-dri)
+  # OpenMPI: holo batch's MPI run and its tests (mpirun -np 2 and 3 on loopback).
+  packages+=(libopenmpi-dev openmpi-bin)
 fi
 
 if [[ $withVulkan -eq 1 ]]; then

@@ -45,6 +45,13 @@ void AddSourceOptions(CLI::App* command, SourceArgs& args);
 // LoadRunOptions with the source flags as shortcuts (the same keys as their --set forms).
 RunOptions LoadSourceOptions(const SourceArgs& args);
 
+// Thrown by a command that has reported its own outcome and ends with `status` (holo batch: 1
+// when an item failed).
+struct ExitStatus {
+    int status;
+    explicit ExitStatus(int s) : status(s) {}
+};
+
 // Subcommand registration; each lives in its own cmd_*.cpp.
 void AddInfoCommand(CLI::App& app);
 void AddFieldCommand(CLI::App& app);
@@ -55,5 +62,6 @@ void AddEvalCommand(CLI::App& app);
 void AddBenchCommand(CLI::App& app);
 void AddViewCommand(CLI::App& app);  // and AddSlmCommand: cmd_view.cpp
 void AddSlmCommand(CLI::App& app);
+void AddBatchCommand(CLI::App& app);  // cmd_batch.cpp
 
 }  // namespace holo::cli

@@ -39,6 +39,7 @@ int Main(int argc, char** argv) {
     AddBenchCommand(app);
     AddViewCommand(app);
     AddSlmCommand(app);
+    AddBatchCommand(app);
     if (argc > 1 && argv[1][0] != '-') {
         std::string name = argv[1];
         bool known = false;
@@ -63,6 +64,8 @@ int Main(int argc, char** argv) {
     } catch (const CLI::ParseError& e) {
         fmt::print(stderr, "holo: {}\n", OneLine(e.what()));
         return 2;
+    } catch (const ExitStatus& e) {
+        return e.status;
     } catch (const InputError& e) {
         fmt::print(stderr, "holo: {}\n", OneLine(e.what()));
         return 2;

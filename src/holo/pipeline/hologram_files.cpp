@@ -22,7 +22,7 @@ std::string FrameFileName(const std::string& prefix, int channel, int frame, con
 }
 
 void WritePhaseFrame(StagedDirectory& out, int frame, const std::array<std::vector<uint8_t>, kChannels>& levels,
-                     int width, int height, const std::array<ComplexPlane, kChannels>* fields) {
+                     int width, int height, const std::array<ComplexPlane, kChannels>* fields, PhaseFileSet set) {
     PngWriteOptions png;
     png.adaptiveFilter = false;  // phase maps are noise-like: filters cost time, gain nothing
     png.compressionLevel = 1;
@@ -30,16 +30,16 @@ void WritePhaseFrame(StagedDirectory& out, int frame, const std::array<std::vect
     std::array<std::string, kChannels + 1> names;
     std::array<std::string, kChannels> fieldNames;
     for (int c = 0; c < kChannels; ++c) {
-        names[c] = out.File(FrameFileName("phase", c, frame, "png"));
+        if (set.perChannel) names[c] = out.File(FrameFileName("phase", c, frame, "png"));
         if (fields) fieldNames[c] = out.File(FrameFileName("field", c, frame, "npy"));
     }
-    names[kChannels] = out.File(FrameFileName("phase_rgb", -1, frame, "png"));
+    if (set.packed) names[kChannels] = out.File(FrameFileName("phase_rgb", -1, frame, "png"));
     tbb::parallel_for(0, kChannels + 1, [&](int c) {
         if (c == kChannels) {
-            WritePng(names[c], PackPhaseRgb(levels[0], levels[1], levels[2], width, height), png);
+            if (set.packed) WritePng(names[c], PackPhaseRgb(levels[0], levels[1], levels[2], width, height), png);
             return;
         }
-        WritePng(names[c], PhaseImage(levels[c], width, height), png);
+        if (set.perChannel) WritePng(names[c], PhaseImage(levels[c], width, height), png);
         if (fields) WriteNpy(fieldNames[c], (*fields)[c]);
     });
 }

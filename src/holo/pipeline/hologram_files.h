@@ -24,10 +24,17 @@ namespace holo {
 // channel out ("phase_rgb_007.png" is prefix "phase_rgb", channel -1).
 std::string FrameFileName(const std::string& prefix, int channel, int frame, const std::string& extension);
 
+// Which of a frame's phase files to write (the batch renderer lets a job leave some out).
+struct PhaseFileSet {
+    bool perChannel = true;  // phase_{r,g,b}_NNN.png
+    bool packed = true;      // phase_rgb_NNN.png
+};
+
 // Writes frame f's phase PNGs (three channels and the packed RGB) and, when `fields` is given,
 // its three SLM fields as .npy, into `out`, the files compressed in parallel.
 void WritePhaseFrame(StagedDirectory& out, int frame, const std::array<std::vector<uint8_t>, kChannels>& levels,
-                     int width, int height, const std::array<ComplexPlane, kChannels>* fields = nullptr);
+                     int width, int height, const std::array<ComplexPlane, kChannels>* fields = nullptr,
+                     PhaseFileSet set = {});
 
 // timings.json's document: "milliseconds" (per stage, the median over the frames; "total" is
 // a frame's time without writing files), "milliseconds_all_frames" and "counters" (summed),

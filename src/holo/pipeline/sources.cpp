@@ -27,7 +27,10 @@ PointSource MakePointSource(const RunOptions& options, const std::string& input)
     }
     if (!input.empty()) return FixedPoints(ReadHologramPly(input, options.hologram.wrpDistance));
     // The scene: loaded once (the demo scene when scene.file is empty), points per frame.
-    auto pipeline = std::make_shared<PointPipeline>(options);
+    return ScenePointSource(std::make_shared<PointPipeline>(options));
+}
+
+PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
     auto frame = std::make_shared<FramePoints>();
     auto masks = std::make_shared<std::vector<uint16_t>>();
     return [pipeline, frame, masks](int f, Stats& stats) {

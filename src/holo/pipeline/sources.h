@@ -2,6 +2,7 @@
 // hologram-space point cloud (`--input FILE.ply|builtin`).
 #pragma once
 
+#include <memory>
 #include <string>
 
 #include "holo/core/options.h"
@@ -9,8 +10,14 @@
 
 namespace holo {
 
+class PointPipeline;
+
 // input empty: the scene of options.scene (the demo scene when no file is given).
 PointSource MakePointSource(const RunOptions& options, const std::string& input);
+
+// The points of a scene pipeline already built (scatter, shade, assign, project, occlusion);
+// the batch renderer keeps the pipeline for its pinhole render too.
+PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline);
 
 // Refuses a run whose frame would not fit in memory, naming the bytes it needs.
 void CheckMemory(const RunOptions& options);

@@ -59,9 +59,17 @@ std::array<double, 16> ToArray(const aiMatrix4x4& m) {
     return {m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3, m.d4};
 }
 
-aiMatrix4x4 GlobalTransform(const aiNode* node) {
+// Node transforms that an animation replaces (LoadOptions::animation).
+using NodePose = std::map<const aiNode*, aiMatrix4x4>;
+
+const aiMatrix4x4& LocalTransform(const aiNode* node, const NodePose& pose) {
+    auto found = pose.find(node);
+    return found == pose.end() ? node->mTransformation : found->second;
+}
+
+aiMatrix4x4 GlobalTransform(const aiNode* node, const NodePose& pose) {
     aiMatrix4x4 m;
-    for (; node; node = node->mParent) m = node->mTransformation * m;
+    for (; node; node = node->mParent) m = LocalTransform(node, pose) * m;
     return m;
 }
 
@@ -185,8 +193,8 @@ void CheckFiniteVertices(const aiScene* ai, const std::string& path) {
     }
 }
 
-void AddNode(const aiScene* ai, const aiNode* node, const aiMatrix4x4& parent, Scene& scene) {
-    aiMatrix4x4 transform = parent * node->mTransformation;
+void AddNode(const aiScene* ai, const aiNode* node, const aiMatrix4x4& parent, const NodePose& pose, Scene& scene) {
+    aiMatrix4x4 transform = parent * LocalTransform(node, pose);
     for (unsigned k = 0; k < node->mNumMeshes; ++k) {
         const aiMesh* mesh = ai->mMeshes[node->mMeshes[k]];
         if (!(mesh->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) continue;
@@ -231,7 +239,7 @@ void AddNode(const aiScene* ai, const aiNode* node, const aiMatrix4x4& parent, S
         uint32_t material = std::min<uint32_t>(mesh->mMaterialIndex, uint32_t(scene.materials.size() - 1));
         scene.AddMesh(positions, indices, material, ToArray(transform), normals, uvs, colors);
     }
-    for (unsigned c = 0; c < node->mNumChildren; ++c) AddNode(ai, node->mChildren[c], transform, scene);
+    for (unsigned c = 0; c < node->mNumChildren; ++c) AddNode(ai, node->mChildren[c], transform, pose, scene);
 }
 
 // assimp 5.2 stores a glTF camera's yfov multiplied by its aspect ratio in mHorizontalFOV,
@@ -247,11 +255,11 @@ double VerticalFovDegrees(const aiCamera* camera, const std::string& path, doubl
     return radians * 180.0 / kPi;
 }
 
-void LoadCameraAndLights(const aiScene* ai, Scene& scene, const std::string& path,
+void LoadCameraAndLights(const aiScene* ai, const NodePose& pose, Scene& scene, const std::string& path,
                          const LoadOptions& options) {
     if (ai->mNumCameras > 0) {
         const aiCamera* c = ai->mCameras[0];
-        aiMatrix4x4 m = GlobalTransform(ai->mRootNode->FindNode(c->mName));
+        aiMatrix4x4 m = GlobalTransform(ai->mRootNode->FindNode(c->mName), pose);
         aiMatrix3x3 r(m);
         // A glTF camera sits at its node's origin; assimp 5.2's glTF importer also copies the
         // node's translation into mPosition, which would count it twice.
@@ -271,7 +279,7 @@ void LoadCameraAndLights(const aiScene* ai, Scene& scene, const std::string& pat
     }
     for (unsigned i = 0; i < ai->mNumLights; ++i) {
         const aiLight* l = ai->mLights[i];
-        aiMatrix4x4 m = GlobalTransform(ai->mRootNode->FindNode(l->mName));
+        aiMatrix4x4 m = GlobalTransform(ai->mRootNode->FindNode(l->mName), pose);
         aiMatrix3x3 r(m);
         Light light;
         light.intensity = {l->mColorDiffuse.r, l->mColorDiffuse.g, l->mColorDiffuse.b};
@@ -305,9 +313,79 @@ void LoadCameraAndLights(const aiScene* ai, Scene& scene, const std::string& pat
     }
 }
 
+// Key interpolation at `ticks`: the two keys around it, the end keys held outside them.
+template <typename Key>
+std::pair<const Key*, double> Bracket(const Key* keys, unsigned count, double ticks) {
+    if (count == 1 || ticks <= keys[0].mTime) return {keys, 0.0};
+    for (unsigned k = 0; k + 1 < count; ++k)
+        if (ticks < keys[k + 1].mTime) {
+            const double span = keys[k + 1].mTime - keys[k].mTime;
+            return {keys + k, span > 0 ? (ticks - keys[k].mTime) / span : 0.0};
+        }
+    return {keys + count - 1, 0.0};
+}
+
+aiVector3D Lerp(const aiVectorKey* keys, unsigned count, double ticks, aiVector3D rest) {
+    if (count == 0) return rest;
+    auto [key, t] = Bracket(keys, count, ticks);
+    if (t == 0.0) return key->mValue;
+    return key->mValue + float(t) * (key[1].mValue - key->mValue);
+}
+
+aiQuaternion Slerp(const aiQuatKey* keys, unsigned count, double ticks, aiQuaternion rest) {
+    if (count == 0) return rest;
+    auto [key, t] = Bracket(keys, count, ticks);
+    if (t == 0.0) return key->mValue;
+    aiQuaternion out;
+    aiQuaternion::Interpolate(out, key->mValue, key[1].mValue, float(t));
+    return out.Normalize();
+}
+
+// The local transforms animation `index` gives its nodes at `seconds`.
+NodePose SampleAnimation(const aiScene* ai, int index, double seconds, const std::string& path) {
+    if (index < 0) return {};
+    if (unsigned(index) >= ai->mNumAnimations)
+        ThrowInput("{}: no animation {} (the file has {})", path, index, ai->mNumAnimations);
+    const aiAnimation* animation = ai->mAnimations[index];
+    const double ticksPerSecond = animation->mTicksPerSecond > 0 ? animation->mTicksPerSecond : 1.0;
+    const double ticks = seconds * ticksPerSecond;
+    NodePose pose;
+    for (unsigned c = 0; c < animation->mNumChannels; ++c) {
+        const aiNodeAnim* channel = animation->mChannels[c];
+        const aiNode* node = ai->mRootNode ? ai->mRootNode->FindNode(channel->mNodeName) : nullptr;
+        if (!node) continue;
+        aiVector3D scaling, position;
+        aiQuaternion rotation;
+        node->mTransformation.Decompose(scaling, rotation, position);
+        scaling = Lerp(channel->mScalingKeys, channel->mNumScalingKeys, ticks, scaling);
+        rotation = Slerp(channel->mRotationKeys, channel->mNumRotationKeys, ticks, rotation);
+        position = Lerp(channel->mPositionKeys, channel->mNumPositionKeys, ticks, position);
+        pose[node] = aiMatrix4x4(scaling, rotation, position);
+    }
+    return pose;
+}
+
 #endif  // HOLO_HAVE_ASSIMP
 
 }  // namespace
+
+std::vector<SceneAnimation> ListAnimations(const std::string& path) {
+    CheckReadable(path);
+#if HOLO_HAVE_ASSIMP
+    Assimp::Importer importer;
+    const aiScene* ai = importer.ReadFile(path, 0);
+    if (!ai) ThrowInput("{}: cannot read the scene: {}", path, importer.GetErrorString());
+    std::vector<SceneAnimation> animations;
+    for (unsigned i = 0; i < ai->mNumAnimations; ++i) {
+        const aiAnimation* a = ai->mAnimations[i];
+        const double ticksPerSecond = a->mTicksPerSecond > 0 ? a->mTicksPerSecond : 1.0;
+        animations.push_back({a->mName.C_Str(), a->mDuration / ticksPerSecond});
+    }
+    return animations;
+#else
+    ThrowInput("{}: holo was built without assimp and cannot read scene files", path);
+#endif
+}
 
 Scene LoadScene(const std::string& path, const LoadOptions& options) {
     CheckReadable(path);
@@ -333,8 +411,9 @@ Scene LoadScene(const std::string& path, const LoadOptions& options) {
     Scene scene;
     scene.source = path;
     LoadMaterials(ai, scene, path, options);
-    if (ai->mRootNode) AddNode(ai, ai->mRootNode, aiMatrix4x4(), scene);
-    LoadCameraAndLights(ai, scene, path, options);
+    const NodePose pose = SampleAnimation(ai, options.animation, options.animationTime, path);
+    if (ai->mRootNode) AddNode(ai, ai->mRootNode, aiMatrix4x4(), pose, scene);
+    LoadCameraAndLights(ai, pose, scene, path, options);
     scene.Validate();
     return scene;
 #else

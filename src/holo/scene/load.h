@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "holo/scene/scene.h"
 
@@ -13,7 +14,22 @@ struct SceneOptions;
 
 struct LoadOptions {
     bool printWarnings = true;  // print each warning once on stderr as "holo: warning: ..."
+    // A file's own animation (glTF, COLLADA through assimp): node transforms sampled at
+    // `animationTime` seconds of animation number `animation` (-1: the file's rest pose).
+    // Translation and scale are interpolated linearly, rotation by slerp; before the first key
+    // and after the last the end keys hold. Skinning and morph targets are not applied.
+    int animation = -1;
+    double animationTime = 0.0;
 };
+
+struct SceneAnimation {
+    std::string name;
+    double durationSeconds = 0.0;
+};
+
+// The animations of a scene file, in file order. Throws InputError naming the file when it
+// cannot be read.
+std::vector<SceneAnimation> ListAnimations(const std::string& path);
 
 // Loads a scene file, flattened into world space. Throws InputError naming the file (and the
 // mesh) when the file is missing or unreadable, has no triangles, or has a vertex that is
