@@ -126,6 +126,18 @@ struct DiskRow {
     double dyUp = 0.0;       // hologram-space offset of the row from the centre, pixels (y up)
 };
 
+// floor and ceil to an integer by truncation, exact for |x| < 2^63: on baseline x86-64 (no
+// SSE4.1 rounding instruction) std::floor and std::ceil are libm calls, and CoverDisk makes
+// two per disk row for every point it prepares.
+HOLO_HOST_DEVICE HOLO_ROW_INLINE int64_t FloorToInt(double x) {
+    const int64_t t = int64_t(x);
+    return t - int64_t(double(t) > x);
+}
+HOLO_HOST_DEVICE HOLO_ROW_INLINE int64_t CeilToInt(double x) {
+    const int64_t t = int64_t(x);
+    return t + int64_t(double(t) < x);
+}
+
 // Columns of row j inside the disk centred at (column, row): (i - column)^2 + (j - row)^2 <=
 // radiusSquared. The one definition of which pixels a disk covers.
 HOLO_HOST_DEVICE HOLO_ROW_INLINE DiskRow DiskRowOf(double column, double row, double radiusSquared, int j) {
@@ -134,8 +146,8 @@ HOLO_HOST_DEVICE HOLO_ROW_INLINE DiskRow DiskRowOf(double column, double row, do
     const double rest = radiusSquared - r.dyUp * r.dyUp;
     if (rest < 0.0) return r;
     const double halfWidth = std::sqrt(rest);
-    r.begin = int(std::ceil(column - halfWidth));
-    r.end = int(std::floor(column + halfWidth)) + 1;
+    r.begin = int(CeilToInt(column - halfWidth));
+    r.end = int(FloorToInt(column + halfWidth)) + 1;
     return r;
 }
 
@@ -164,7 +176,7 @@ HOLO_HOST_DEVICE inline DiskCoverage CoverDisk(double column, double row, double
     if (!(radiusSquared >= 0.0)) return cover;
     const double radius = std::sqrt(radiusSquared);
     const double depth2 = depthPixels * depthPixels;
-    const int j0 = int(std::floor(row - radius)) - 1, j1 = int(std::ceil(row + radius)) + 1;
+    const int j0 = int(FloorToInt(row - radius)) - 1, j1 = int(CeilToInt(row + radius)) + 1;
     for (int j = j0; j <= j1; ++j) {
         const DiskRow r = DiskRowOf(column, row, radiusSquared, j);
         if (r.end > r.begin) cover.pixels += double(r.end - r.begin);
