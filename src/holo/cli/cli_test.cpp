@@ -60,6 +60,7 @@ TEST(Cli, BadConfigurationInput) {
     ExpectBadInput("info --set slm.wavelengths=[638e-9,520e-9,10e-6]", "slm.wavelengths");
     ExpectBadInput("info --set slm.width=0", "slm.width");
     ExpectBadInput("info --set hologram.trig=quick", "hologram.trig");
+    ExpectBadInput("info --set propagate.fft_planner=patient", "propagate.fft_planner");
     ExpectBadInput("info --set =3", "--set");
     ExpectBadInput("nosuchcommand", "nosuchcommand");
     ExpectBadInput("field --points x.ply", "--out");
@@ -181,6 +182,29 @@ TEST(Cli, RenderWritesTheContractFilesAndReconstructs) {
                dir.File("rec2.png"));
     ASSERT_EQ(run.status, 0) << run.out;
     EXPECT_TRUE(fs::exists(dir.File("rec2.png")));
+}
+
+// The same seed gives the same bytes whatever the cache held and the thread count (DESIGN.md
+// "Time multiplexing"; docs/propagation.md "FFT plans"): two empty cache folders, 1 and 2
+// threads, then the first folder again, warm (its transfer functions read from disk).
+TEST(Cli, RenderBytesIndependentOfCacheAndThreads) {
+    ScopedTempDir dir;
+    auto render = [&](const std::string& name, const std::string& cache, int threads) {
+        std::string out = dir.File(name);
+        CommandRun run = Holo("render " + kSmall + " --input builtin --points 2000 --save-field --set render.threads=" +
+                              std::to_string(threads) + " --set propagate.cache_dir=" + dir.File(cache) + " --out " + out);
+        EXPECT_EQ(run.status, 0) << run.out;
+        return out;
+    };
+    const std::string a = render("a", "cache-a", 1), b = render("b", "cache-b", 2), warm = render("warm", "cache-a", 2);
+    EXPECT_FALSE(fs::exists(fs::path(dir.File("cache-a")) / "fftw3f.wisdom"));
+    for (const char* name : {"phase_r_000.png", "phase_g_000.png", "phase_b_000.png", "phase_rgb_000.png",
+                             "field_r_000.npy", "field_g_000.npy", "field_b_000.npy"}) {
+        const std::string reference = holo::testing::ReadText((fs::path(a) / name).string());
+        EXPECT_FALSE(reference.empty()) << name;
+        EXPECT_TRUE(reference == holo::testing::ReadText((fs::path(b) / name).string())) << name;
+        EXPECT_TRUE(reference == holo::testing::ReadText((fs::path(warm) / name).string())) << name;
+    }
 }
 
 TEST(Cli, RenderDemoSceneCountsOcclusionAndSavesFields) {

@@ -1,8 +1,14 @@
 // `holo bench [CONFIG] [--quick|--full] [--json]`: the paper's timing tables on this machine,
 // as a readable table or one JSON document (medians after a warm-up).
+// `holo bench [CONFIG] --plan [--json]`: measures the FFT plans of the run's grids into the
+// wisdom of the cache folder, for propagate.fft_planner = "measure" (docs/propagation.md "FFT
+// plans"), and compares them with the default estimated plans.
 #include <fmt/core.h>
 
+#include <filesystem>
 #include <optional>
+#include <utility>
+#include <vector>
 
 #include "holo/cli/cli.h"
 #include "holo/eval/paper_bench.h"
@@ -12,6 +18,7 @@
 #include "holo/project/bench.h"
 #include "holo/propagate/asm.h"
 #include "holo/splat/tile.h"
+#include "holo/util/error.h"
 #include "holo/util/json.h"
 #include "holo/util/parallel.h"
 
@@ -24,7 +31,51 @@ struct BenchArgs {
     bool quick = false;
     bool full = false;
     bool json = false;
+    bool plan = false;
 };
+
+// The FFT grids of a run: WRP -> SLM (the WRP grid, or with "linear" its padded grid) and,
+// with "linear", the reconstruction's 2 N_slm - 1.
+std::vector<std::pair<int, int>> RunFftGrids(const RunOptions& options) {
+    WrpLayout layout = ChooseWrpLayout(options);
+    const SlmSpec& slm = options.slm;
+    if (options.propagate.padding != Padding::Linear) return {{layout.grid.width, layout.grid.height}};
+    PaddedLayout wrp = ChoosePaddedLayout(layout.grid.width, layout.grid.height, slm.width, slm.height,
+                                          slm.wavelengths[0], options.hologram.wrpDistance, slm.pitch, Padding::Linear);
+    PaddedLayout view = ChoosePaddedLayout(slm.width, slm.height, slm.width, slm.height, slm.wavelengths[0],
+                                           options.hologram.wrpDistance, slm.pitch, Padding::Linear);
+    return {{wrp.gridWidth, wrp.gridHeight}, {view.gridWidth, view.gridHeight}};
+}
+
+void RunPlan(const BenchArgs& args) {
+    RunOptions options = LoadRunOptions(args.common);
+    ThreadLimit threads(options.render.threads);
+    const std::string cacheDir = ResolveCacheDirectory(options.propagate.cacheDir);
+    if (cacheDir.empty())
+        ThrowInput("propagate.cache_dir: no cache folder for the wisdom (set it, $HOLO_CACHE_DIR or $HOME)");
+    Json root = Json::MakeObject();
+    root["wisdom"] = (std::filesystem::path(cacheDir) / "fftw3f.wisdom").string();
+    root["threads"] = ThreadLimit::Current();
+    std::vector<std::string> lines;
+    for (auto [nx, ny] : RunFftGrids(options)) {
+        PlanComparison c = PrepareAndComparePlans(cacheDir, ThreadLimit::Current(), nx, ny, 5);
+        std::string grid = fmt::format("{} x {}", nx, ny);
+        root["grids"][grid]["planning_seconds"] = c.planningSeconds;
+        root["grids"][grid]["from_wisdom"] = c.fromWisdom;
+        root["grids"][grid]["estimated_pair_ms"] = c.estimatedMs;
+        root["grids"][grid]["measured_pair_ms"] = c.measuredMs;
+        lines.push_back(fmt::format("  {:<14}{}  forward + inverse FFT: estimated {:.1f} ms, measured {:.1f} ms ({:.2f}x)",
+                                    grid, c.fromWisdom ? "already in the wisdom   " : fmt::format("measured in {:6.1f} s  ", c.planningSeconds),
+                                    c.estimatedMs, c.measuredMs, c.estimatedMs / c.measuredMs));
+    }
+    if (args.json) {
+        fmt::print("{}\n", root.Dump());
+        return;
+    }
+    fmt::print("holo bench --plan: FFT wisdom in {} ({} threads)\n", root["wisdom"].AsString(), ThreadLimit::Current());
+    for (const std::string& line : lines) fmt::print("{}\n", line);
+    fmt::print("Used with propagate.fft_planner = \"measure\" (the last bits of the output then depend on the wisdom).\n");
+}
 
 void RunBench(const BenchArgs& args) {
     RunOptions options = LoadRunOptions(args.common);
@@ -229,7 +280,14 @@ void AddBenchCommand(CLI::App& app) {
     auto* quick = command->add_flag("--quick", args.quick, "small sweep (default)");
     command->add_flag("--full", args.full, "the paper's full sweep")->excludes(quick);
     command->add_flag("--json", args.json, "print one JSON document");
-    command->callback([] { RunBench(args); });
+    command->add_flag("--plan", args.plan, "measure the run's FFT plans into the wisdom (for propagate.fft_planner = measure)")
+        ->excludes(quick);
+    command->callback([] {
+        if (args.plan)
+            RunPlan(args);
+        else
+            RunBench(args);
+    });
 }
 
 }  // namespace holo::cli

@@ -161,6 +161,11 @@ RunOptions ParseRunOptions(Config& config) {
         BadValue(config.Where("propagate.padding"), "propagate.padding", padding,
                  "expected \"linear\", \"guard\" or \"2x\"");
     o.propagate.cacheDir = config.GetString("propagate.cache_dir", "");
+    std::string planner = config.GetString("propagate.fft_planner", "estimate");
+    if (planner == "estimate") o.propagate.fftPlanner = FftPlanner::Estimate;
+    else if (planner == "measure") o.propagate.fftPlanner = FftPlanner::Measure;
+    else BadValue(config.Where("propagate.fft_planner"), "propagate.fft_planner", planner,
+                  "expected \"estimate\" or \"measure\"");
     std::string channelPower = config.GetString("reconstruct.channel_power", "hologram");
     if (channelPower == "hologram") o.reconstruct.channelPower = ChannelPower::Hologram;
     else if (channelPower == "equal") o.reconstruct.channelPower = ChannelPower::Equal;
@@ -319,6 +324,7 @@ std::string ToToml(const RunOptions& o) {
     t += "\n[propagate]\n";
     t += fmt::format("padding = \"{}\"\n", PaddingName(o.propagate.padding));
     if (!o.propagate.cacheDir.empty()) t += fmt::format("cache_dir = {}\n", TomlQuote(o.propagate.cacheDir));
+    t += fmt::format("fft_planner = \"{}\"\n", o.propagate.fftPlanner == FftPlanner::Measure ? "measure" : "estimate");
     t += "\n[reconstruct]\n";
     t += fmt::format("channel_power = \"{}\"\n", o.reconstruct.channelPower == ChannelPower::Equal ? "equal" : "hologram");
     t += "\n[encode]\n";

@@ -18,6 +18,9 @@ enum class TrigMode { Accurate, Fast };
 // propagate.padding = "linear" | "guard" | "2x"; docs/propagation.md "Accuracy" has each one's
 // error and cost.
 enum class Padding { Guard, Double, Linear };
+// How FFT plans are made (propagate/fft.h): "estimate" (the default: output bytes independent
+// of the cache and the thread count) or "measure" (faster, last bits vary; uses FFTW wisdom).
+enum class FftPlanner { Estimate, Measure };
 enum class ScatterMethod { Raycast, Gbuffer, Viewports, Surface };  // render.scatter
 enum class PointPhase { Random, Zero };                             // render.point_phase
 enum class ChannelSelect { Importance, Even };                      // render.channel_select
@@ -41,6 +44,7 @@ struct HologramOptions {
 struct PropagateOptions {
     Padding padding = Padding::Linear;
     std::string cacheDir;  // FFTW wisdom; empty: $HOLO_CACHE_DIR or ~/.cache/holo
+    FftPlanner fftPlanner = FftPlanner::Estimate;  // propagate.fft_planner
 };
 
 struct EncodeOptions {

@@ -8,7 +8,12 @@
 #include <limits>
 #include <thread>
 
+#include <fftw3.h>
+#include <fmt/core.h>
+
 #include "holo/core/slm.h"
+#include "holo/propagate/transfer_cache.h"
+#include "holo/propagate/transfer_fill.h"
 #include "holo/util/error.h"
 
 namespace holo {
@@ -152,30 +157,43 @@ ComplexPlane CropWindow(const ComplexPlane& grid, int x0, int y0, int width, int
     return out;
 }
 
-void BuildTransferFunction(const TransferSpec& spec, Complex* values) {
-    double du = 1.0 / (spec.nx * spec.pitch), dv = 1.0 / (spec.ny * spec.pitch);
-    bool limited = spec.bandLimit == BandLimit::Matsushima;
-    double uLimit =
-        limited ? BandLimitFrequency(spec.wavelength, spec.z, du) : std::numeric_limits<double>::infinity();
-    double vLimit =
-        limited ? BandLimitFrequency(spec.wavelength, spec.z, dv) : std::numeric_limits<double>::infinity();
-    const Pupil* pupil = spec.pupil ? &*spec.pupil : nullptr;
-    // The inverse FFT is unnormalised: fold 1/(nx ny) in here.
-    double norm = 1.0 / (double(spec.nx) * double(spec.ny));
+namespace {
+
+// H times `norm` at the bins (k refine + q) of a `refine` times finer grid, k the signed bins of
+// the spec's grid: together the refine^2 (qx, qy) cover every bin of the finer grid once. The
+// finer grid's band limit: its window, `refine` times as wide, has room for a kernel as much
+// wider (Matsushima's condition is on the grid that is sampled). Parallel over rows (TBB, in
+// the caller's arena); each row vectorised (transfer_fill.h).
+void FillTransferBins(const TransferSpec& spec, int refine, int qx, int qy, double norm, Complex* values) {
+    const int fineX = refine * spec.nx, fineY = refine * spec.ny;
+    const double du = 1.0 / (fineX * spec.pitch), dv = 1.0 / (fineY * spec.pitch);
+    const bool limited = spec.bandLimit == BandLimit::Matsushima;
+    TransferRow row;
+    row.wavelength = spec.wavelength;
+    row.z = spec.z;
+    row.pitch = spec.pitch;
+    row.uLimit = limited ? BandLimitFrequency(spec.wavelength, spec.z, du) : std::numeric_limits<double>::infinity();
+    row.vLimit = limited ? BandLimitFrequency(spec.wavelength, spec.z, dv) : std::numeric_limits<double>::infinity();
+    row.pupil = spec.pupil ? &*spec.pupil : nullptr;
+    row.norm = norm;
+    auto signedBin = [](int k, int n) { return 2 * k < n ? k : k - n; };
     std::vector<double> fx(spec.nx);
-    for (int kx = 0; kx < spec.nx; ++kx) fx[kx] = BinFrequency(kx, spec.nx, spec.pitch);
+    for (int kx = 0; kx < spec.nx; ++kx) fx[kx] = double(signedBin(kx, spec.nx) * refine + qx) * du;
     tbb::parallel_for(tbb::blocked_range<int>(0, spec.ny, 8), [&](const tbb::blocked_range<int>& rows) {
+        TransferRow r = row;
         for (int ky = rows.begin(); ky != rows.end(); ++ky) {
             // Rows count downward while y counts upward: the row frequency is -fy.
-            double fy = -BinFrequency(ky, spec.ny, spec.pitch);
-            Complex* row = values + std::size_t(ky) * spec.nx;
-            for (int kx = 0; kx < spec.nx; ++kx) {
-                std::complex<double> h =
-                    norm * TransferValue(fx[kx], fy, spec.wavelength, spec.z, spec.pitch, uLimit, vLimit, pupil);
-                row[kx] = Complex(float(h.real()), float(h.imag()));
-            }
+            r.fy = -double(signedBin(ky, spec.ny) * refine + qy) * dv;
+            FillTransferRow(r, fx.data(), spec.nx, &values[std::size_t(ky) * spec.nx]);
         }
     });
+}
+
+}  // namespace
+
+void BuildTransferFunction(const TransferSpec& spec, Complex* values) {
+    // The inverse FFT is unnormalised: fold 1/(nx ny) in here.
+    FillTransferBins(spec, 1, 0, 0, 1.0 / (double(spec.nx) * double(spec.ny)), values);
 }
 
 // ---- AsmPropagator ----
@@ -195,20 +213,19 @@ void AsmPropagator::Configure(AsmSettings settings) {
     int threads = ResolveThreads(settings.threads);
     std::string cacheDir = ResolveCacheDirectory(settings.cacheDir);
     std::lock_guard<std::mutex> guard(mutex_);
-    if (!plans_ || threads != threads_ || cacheDir != plans_->CacheDirectory()) {
-        if (plans_) {
-            // Keep the counters of the plans made so far.
-            FftPlanStats old = plans_->Stats();
-            stats_.fft.plansMeasured += old.plansMeasured;
-            stats_.fft.plansFromWisdom += old.plansFromWisdom;
-            stats_.fft.wisdomSaves += old.wisdomSaves;
-            stats_.fft.wisdomSaveFailures += old.wisdomSaveFailures;
-        }
+    if (!plans_ || threads != threads_ || cacheDir != plans_->CacheDirectory() ||
+        settings.planner != plans_->Planner()) {
+        if (plans_) stats_.fft += plans_->Stats();  // keep the counters of the plans made so far
+        // Transfer functions built with the old plans (Refined) would not be what the new
+        // ones build: drop them too.
+        transfers_.clear();
+        transferBytes_ = 0;
         threads_ = threads;
-        plans_ = std::make_unique<FftPlanCache>(cacheDir, threads);
+        plans_ = std::make_unique<FftPlanCache>(cacheDir, threads, settings.planner);
         arena_ = std::make_unique<tbb::task_arena>(threads);
     }
     transferCacheBytes_ = settings.transferCacheBytes;
+    transferDiskBytes_ = settings.transferDiskBytes;
 }
 
 std::string AsmPropagator::CacheDirectory() const {
@@ -224,11 +241,7 @@ std::string AsmPropagator::WisdomPath() const {
 AsmStats AsmPropagator::Stats() const {
     std::lock_guard<std::mutex> guard(mutex_);
     AsmStats s = stats_;
-    FftPlanStats now = plans_->Stats();
-    s.fft.plansMeasured += now.plansMeasured;
-    s.fft.plansFromWisdom += now.plansFromWisdom;
-    s.fft.wisdomSaves += now.wisdomSaves;
-    s.fft.wisdomSaveFailures += now.wisdomSaveFailures;
+    s.fft += plans_->Stats();
     return s;
 }
 
@@ -265,12 +278,7 @@ std::shared_ptr<const AsmPropagator::Transfer> AsmPropagator::GetTransfer(const 
     // Build outside the lock (two threads may build the same key; the first stored wins).
     auto transfer = std::make_shared<Transfer>();
     transfer->values.resize(std::size_t(spec.nx) * std::size_t(spec.ny));
-    arena_->execute([&] {
-        if (spec.sampling == TransferSampling::Refined)
-            BuildRefinedTransfer(spec, transfer->values.data());
-        else
-            FillTransfer(spec, 1, 0, 0, 1.0 / (double(spec.nx) * double(spec.ny)), transfer->values.data());
-    });
+    MakeTransfer(spec, transfer->values.data());
 
     std::vector<TransferEntry> evicted;  // freed after the lock is released
     std::lock_guard<std::mutex> guard(mutex_);
@@ -280,7 +288,6 @@ std::shared_ptr<const AsmPropagator::Transfer> AsmPropagator::GetTransfer(const 
             ++stats_.transfersReused;
             return e.transfer;
         }
-    ++stats_.transfersBuilt;
     transfers_.push_back({spec, transfer, ++useClock_});
     transferBytes_ += transfer->Bytes();
     // Least recently used first; the one just built always stays.
@@ -296,37 +303,48 @@ std::shared_ptr<const AsmPropagator::Transfer> AsmPropagator::GetTransfer(const 
     return transfer;
 }
 
-void AsmPropagator::FillTransfer(const TransferSpec& spec, int refine, int qx, int qy, double norm,
-                                 Complex* values) {
-    // Bin (kx, ky) of the grid stands for bin (k refine + q) of a grid `refine` times finer,
-    // k signed: together the refine^2 (qx, qy) cover every bin of the finer grid once.
-    const int fineX = refine * spec.nx, fineY = refine * spec.ny;
-    double du = 1.0 / (fineX * spec.pitch), dv = 1.0 / (fineY * spec.pitch);
-    bool limited = spec.bandLimit == BandLimit::Matsushima;
-    // The finer grid's band limit: its window, `refine` times as wide, has room for a kernel as
-    // much wider (Matsushima's condition is on the grid that is sampled).
-    double uLimit =
-        limited ? BandLimitFrequency(spec.wavelength, spec.z, du) : std::numeric_limits<double>::infinity();
-    double vLimit =
-        limited ? BandLimitFrequency(spec.wavelength, spec.z, dv) : std::numeric_limits<double>::infinity();
-    const Pupil* pupil = spec.pupil ? &*spec.pupil : nullptr;
-    auto signedBin = [](int k, int n) { return 2 * k < n ? k : k - n; };
-    std::vector<double> fx(spec.nx);
-    for (int kx = 0; kx < spec.nx; ++kx) fx[kx] = double(signedBin(kx, spec.nx) * refine + qx) * du;
-    arena_->execute([&] {
-        tbb::parallel_for(tbb::blocked_range<int>(0, spec.ny, 8), [&](const tbb::blocked_range<int>& rows) {
-            for (int ky = rows.begin(); ky != rows.end(); ++ky) {
-                // Rows count downward while y counts upward: the row frequency is -fy.
-                double fy = -double(signedBin(ky, spec.ny) * refine + qy) * dv;
-                Complex* row = &values[std::size_t(ky) * spec.nx];
-                for (int kx = 0; kx < spec.nx; ++kx) {
-                    std::complex<double> h = norm * TransferValue(fx[kx], fy, spec.wavelength, spec.z,
-                                                                  spec.pitch, uLimit, vLimit, pupil);
-                    row[kx] = Complex(float(h.real()), float(h.imag()));
-                }
-            }
-        });
-    });
+namespace {
+
+// Everything the bytes of a Refined transfer function depend on, as text (transfer_cache.h):
+// the spec, the refinement, the FFT plans that build it and the SIMD target of the fill.
+// Bump the version when the construction changes.
+std::string RefinedTransferKey(const TransferSpec& spec, const FftPlanPair& plans) {
+    std::string pupil = spec.pupil ? fmt::format("{:a} {:a} {:a}", spec.pupil->cx, spec.pupil->cy, spec.pupil->radius)
+                                   : std::string("none");
+    return fmt::format(
+        "holo refined transfer v1\nwavelength {:a}\nz {:a}\npitch {:a}\ngrid {} {}\npupil {}\nband_limit {}\n"
+        "refinement {}\nfill {}\nfftw {}\nplans\n{}",
+        spec.wavelength, spec.z, spec.pitch, spec.nx, spec.ny, pupil, int(spec.bandLimit), kTransferRefinement,
+        TransferFillTarget(), fftwf_version, plans.Description());
+}
+
+}  // namespace
+
+void AsmPropagator::MakeTransfer(const TransferSpec& spec, Complex* values) {
+    const std::size_t n = std::size_t(spec.nx) * std::size_t(spec.ny);
+    if (spec.sampling != TransferSampling::Refined) {
+        arena_->execute([&] { FillTransferBins(spec, 1, 0, 0, 1.0 / double(n), values); });
+        std::lock_guard<std::mutex> guard(mutex_);
+        ++stats_.transfersBuilt;
+        return;
+    }
+    // Refined: five FFTs of the grid (or a read of the disk cache, about as fast as one).
+    auto plans = GetPlans(spec.nx, spec.ny);
+    std::string path, key;
+    if (transferDiskBytes_ > 0) {
+        key = RefinedTransferKey(spec, *plans);
+        path = TransferCachePath(CacheDirectory(), key);
+        if (LoadTransferFile(path, key, values, n)) {
+            std::lock_guard<std::mutex> guard(mutex_);
+            ++stats_.transfersLoaded;
+            return;
+        }
+    }
+    arena_->execute([&] { BuildRefinedTransfer(spec, *plans, values); });
+    bool saved = !path.empty() && SaveTransferFile(path, key, values, n, transferDiskBytes_);
+    std::lock_guard<std::mutex> guard(mutex_);
+    ++stats_.transfersBuilt;
+    if (saved) ++stats_.transfersSaved;
 }
 
 // TransferSampling::Refined. With P = kTransferRefinement and N = nx ny, the kernel of the P
@@ -335,39 +353,46 @@ void AsmPropagator::FillTransfer(const TransferSpec& spec, int refine, int qx, i
 // B_q the unnormalised inverse FFT on this grid of H at the finer bins k P + q. Kept for the
 // signed offsets of this grid only (|d| < n/2, not periodised), its forward FFT divided by N is
 // the transfer function: PropagateInPlace multiplies by it and inverse-transforms unnormalised.
-void AsmPropagator::BuildRefinedTransfer(const TransferSpec& spec, Complex* values) {
+// The q = (0, 0) term needs no transform: B_0 is periodic with the grid, so its forward FFT
+// is N H_0 exactly, and it is added to the spectrum directly (one inverse FFT saved of five).
+void AsmPropagator::BuildRefinedTransfer(const TransferSpec& spec, const FftPlanPair& plans, Complex* values) {
     constexpr int refine = kTransferRefinement;
     const std::size_t n = std::size_t(spec.nx) * std::size_t(spec.ny);
-    auto plans = GetPlans(spec.nx, spec.ny);
     AlignedVector<Complex> part(n);
     std::fill(values, values + n, Complex(0.0f));
     auto signedBin = [](int k, int size) { return 2 * k < size ? k : k - size; };
+    std::vector<std::complex<double>> rampX(spec.nx);
     for (int qy = 0; qy < refine; ++qy)
         for (int qx = 0; qx < refine; ++qx) {
-            FillTransfer(spec, refine, qx, qy, 1.0, part.data());
-            plans->Backward(part.data());
-            std::vector<std::complex<double>> rampX(spec.nx);
+            if (qx == 0 && qy == 0) continue;
+            FillTransferBins(spec, refine, qx, qy, 1.0, part.data());
+            plans.Backward(part.data());
             for (int x = 0; x < spec.nx; ++x)
                 rampX[x] = std::polar(1.0, kTwoPi * qx * signedBin(x, spec.nx) / double(refine * spec.nx));
-            arena_->execute([&] {
-                tbb::parallel_for(tbb::blocked_range<int>(0, spec.ny, 8), [&](const tbb::blocked_range<int>& rows) {
-                    for (int y = rows.begin(); y != rows.end(); ++y) {
-                        std::complex<double> rampY =
-                            std::polar(1.0, kTwoPi * qy * signedBin(y, spec.ny) / double(refine * spec.ny));
-                        Complex* out = &values[std::size_t(y) * spec.nx];
-                        const Complex* in = &part[std::size_t(y) * spec.nx];
-                        for (int x = 0; x < spec.nx; ++x) {
-                            std::complex<double> r = rampY * rampX[x];
-                            out[x] += in[x] * Complex(float(r.real()), float(r.imag()));
-                        }
+            tbb::parallel_for(tbb::blocked_range<int>(0, spec.ny, 8), [&](const tbb::blocked_range<int>& rows) {
+                for (int y = rows.begin(); y != rows.end(); ++y) {
+                    std::complex<double> rampY =
+                        std::polar(1.0, kTwoPi * qy * signedBin(y, spec.ny) / double(refine * spec.ny));
+                    Complex* out = &values[std::size_t(y) * spec.nx];
+                    const Complex* in = &part[std::size_t(y) * spec.nx];
+                    for (int x = 0; x < spec.nx; ++x) {
+                        std::complex<double> r = rampY * rampX[x];
+                        out[x] += in[x] * Complex(float(r.real()), float(r.imag()));
                     }
-                });
+                }
             });
         }
-    plans->Forward(values);
-    // 1 / (P^2 N) for the kernel, 1 / N for the unnormalised inverse FFT of a propagation.
-    const float norm = float(1.0 / (double(refine) * refine * double(n) * double(n)));
-    for (std::size_t i = 0; i < n; ++i) values[i] *= norm;
+    plans.Forward(values);
+    // 1 / (P^2 N) for the kernel, 1 / N for the unnormalised inverse FFT of a propagation; the
+    // q = 0 term, N H_0 after the forward FFT, gets the same factor: H_0 / (P^2 N).
+    const double norm = 1.0 / (double(refine) * refine * double(n));
+    FillTransferBins(spec, refine, 0, 0, norm, part.data());
+    const float spectrumNorm = float(norm / double(n));
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, std::size_t(1) << 14),
+                      [&](const tbb::blocked_range<std::size_t>& r) {
+                          for (std::size_t i = r.begin(); i != r.end(); ++i)
+                              values[i] = values[i] * spectrumNorm + part[i];
+                      });
 }
 
 void AsmPropagator::Multiply(Complex* out, const Complex* in, const Complex* transfer, std::size_t n) {

@@ -63,7 +63,8 @@ enum class TransferSampling {
               // linear one with the (nearly converged) kernel for every offset |d| < n/2
 };
 // Refined's frequency oversampling: 2 leaves 4e-4 of the converged answer on the tests' setups,
-// at four extra inverse FFTs per transfer function built (cached).
+// at three inverse and one forward FFT per transfer function built (cached, in memory and on
+// disk).
 inline constexpr int kTransferRefinement = 2;
 
 // The sampling that goes with a padding: Padding::Linear sizes the grid for Refined.
@@ -103,8 +104,9 @@ std::complex<double> TransferValue(double fx, double fy, double wavelength, doub
 
 // The cached transfer function of `spec`: TransferValue on every bin of the nx x ny grid
 // (row ky, column kx, FFTW's order; the row frequency is -fy since rows count downward), the
-// inverse transform's 1/(nx ny) folded in, rounded to float. Used by AsmPropagator and by the
-// Vulkan backend, which uploads it once.
+// inverse transform's 1/(nx ny) folded in, rounded to float (TransferSampling::Grid, whatever
+// spec.sampling says). Vectorised and parallel (transfer_fill.h); used by AsmPropagator and by
+// the Vulkan backend, which uploads it once.
 void BuildTransferFunction(const TransferSpec& spec, Complex* values);
 
 // Guard band of Padding::Guard, in pixels: ceil(|z| tan(theta_max) / p) with
@@ -140,18 +142,26 @@ ComplexPlane CropWindow(const ComplexPlane& grid, int x0, int y0, int width, int
 struct AsmStats {
     FftPlanStats fft;
     int64_t transfersBuilt = 0;   // transfer functions computed
-    int64_t transfersReused = 0;  // cache hits
+    int64_t transfersLoaded = 0;  // read from the disk cache (transfer_cache.h) instead
+    int64_t transfersSaved = 0;   // written to the disk cache
+    int64_t transfersReused = 0;  // in-memory cache hits
     int64_t transfersEvicted = 0;
     int64_t propagations = 0;  // inverse transforms done
 };
 
 struct AsmSettings {
-    std::string cacheDir;  // FFTW wisdom directory, resolved by ResolveCacheDirectory
+    std::string cacheDir;  // wisdom and transfer files, resolved by ResolveCacheDirectory
     int threads = 0;       // FFTW threads and the multiply's TBB concurrency; 0: all cores
     std::size_t transferCacheBytes = std::size_t(512) << 20;  // least recently used go first
+    FftPlanner planner = FftPlanner::Estimate;  // fft.h: Estimate keeps output bytes fixed
+    // Refined transfer functions on disk (transfer_cache.h), least recently used beyond this
+    // removed; 0: none kept.
+    std::size_t transferDiskBytes = std::size_t(1) << 30;
 
     static AsmSettings From(const PropagateOptions& options, int threads) {
-        return AsmSettings{options.cacheDir, threads};
+        AsmSettings settings{options.cacheDir, threads};
+        settings.planner = options.fftPlanner;
+        return settings;
     }
 };
 
@@ -201,14 +211,15 @@ class AsmPropagator {
   private:
     struct Transfer;
     std::shared_ptr<const Transfer> GetTransfer(const TransferSpec& spec);
-    // H times `norm` at the bins (k refine + q) of a `refine` times finer grid, k this grid's.
-    void FillTransfer(const TransferSpec& spec, int refine, int qx, int qy, double norm, Complex* values);
-    void BuildRefinedTransfer(const TransferSpec& spec, Complex* values);
+    // Builds (or, for Refined, reads from the disk cache) the values of `spec`.
+    void MakeTransfer(const TransferSpec& spec, Complex* values);
+    void BuildRefinedTransfer(const TransferSpec& spec, const FftPlanPair& plans, Complex* values);
     std::shared_ptr<const FftPlanPair> GetPlans(int nx, int ny);
     void Multiply(Complex* out, const Complex* in, const Complex* transfer, std::size_t n);
 
     int threads_ = 1;
     std::size_t transferCacheBytes_ = 0;
+    std::size_t transferDiskBytes_ = 0;
     std::unique_ptr<FftPlanCache> plans_;
     std::unique_ptr<tbb::task_arena> arena_;
 

@@ -7,7 +7,10 @@
 #include <cmath>
 #include <complex>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
+#include <limits>
+#include <optional>
 #include <random>
 #include <thread>
 #include <vector>
@@ -15,7 +18,10 @@
 #include "holo/core/options.h"
 #include "holo/core/points.h"
 #include "holo/core/slm.h"
+#include "holo/io/test_support.h"
 #include "holo/pipeline/hologram.h"
+#include "holo/propagate/transfer_cache.h"
+#include "holo/propagate/transfer_fill.h"
 #include "holo/util/error.h"
 
 namespace holo {
@@ -210,7 +216,7 @@ ComplexPlane BandLimitedRandomField(int width, int height, double pitch, uint32_
 }
 
 // +z then -z: H(-z) = conj(H(z)) with |H| = 1 on the pass band, so a field inside the band
-// comes back. Measured relative L2 error 2.6e-7 (float FFTs of a 96 x 80 grid); tolerance 1e-5.
+// comes back. Measured relative L2 error 3.0e-7 (float FFTs of a 96 x 80 grid, estimated plans); tolerance 1e-5.
 // At z = 8 mm the band limit of this grid (sin(theta) = lambda u_lim = 0.027 in x, 0.023 in y,
 // below the field's 0.052) cuts the field: what lay outside the band does not come back. The
 // random field's energy is spread evenly over its bins, so the expected loss is the fraction of
@@ -252,7 +258,7 @@ TEST(AsmPropagate, ForwardThenBackwardReturnsTheField) {
 
 // Parseval: |H| = 1 on the pass band and the unitary FFT pair conserves sum |U|^2 for a field
 // inside the band. Tolerance 1e-5: float FFT rounding is ~1e-7 per value, |H| is 1 to 6e-8.
-// Measured |1 - E_out / E_in| = 1.6e-7 for 1 mm and for -4 mm.
+// Measured |1 - E_out / E_in| = 1.5e-7 for 1 mm and for -4 mm (estimated plans).
 TEST(AsmPropagate, ConservesEnergyOfABandLimitedField) {
     const double pitch = 4.5e-6;
     ComplexPlane field = BandLimitedRandomField(128, 128, pitch, 11);
@@ -606,10 +612,11 @@ TEST(AsmAccuracy, DISABLED_FullSize) {
 }
 
 // Caching: a second propagation with the same key plans nothing and builds no transfer
-// function; a new distance builds one more transfer function, no plan; the wisdom file is
-// written; after FFTW forgets its wisdom, a new propagator (as a new process would) plans from
-// the file without measuring. Planning works on scratch memory: the first propagation of a new
-// size gives the right answer.
+// function; a new distance builds one more transfer function, no plan. The default planner
+// (Estimate) writes no wisdom. With FftPlanner::Measure, Measure() writes the wisdom file, and
+// after FFTW forgets its wisdom a new propagator (as a new process would) plans from the file
+// without measuring. Planning works on scratch memory: the first propagation of a new size
+// gives the right answer.
 TEST(AsmCache, ReusesPlansAndTransferFunctionsAndWritesWisdom) {
     namespace fs = std::filesystem;
     fs::path dir = fs::temp_directory_path() / ("holo-asm-cache-test-" + std::to_string(::getpid()));
@@ -626,10 +633,11 @@ TEST(AsmCache, ReusesPlansAndTransferFunctionsAndWritesWisdom) {
         asmp.PropagateInPlace(first, kGreen, 0.0, pitch);  // z = 0: the identity
         EXPECT_LT(RelativeL2(first, original), 1e-6);
         AsmStats s = asmp.Stats();
-        EXPECT_EQ(s.fft.plansMeasured, 1);
+        EXPECT_EQ(s.fft.plansEstimated, 1);
+        EXPECT_EQ(s.fft.plansMeasured, 0);
         EXPECT_EQ(s.fft.plansFromWisdom, 0);
         EXPECT_EQ(s.transfersBuilt, 1);
-        EXPECT_EQ(s.fft.wisdomSaves, 1);
+        EXPECT_EQ(s.fft.wisdomSaves, 0);
 
         ComplexPlane second = original;
         asmp.PropagateInPlace(second, kGreen, 0.0, pitch);
@@ -645,6 +653,13 @@ TEST(AsmCache, ReusesPlansAndTransferFunctionsAndWritesWisdom) {
         EXPECT_EQ(s.propagations, 3);
         EXPECT_EQ(asmp.WisdomPath(), (dir / "fftw3f.wisdom").string());
     }
+    EXPECT_FALSE(fs::exists(dir / "fftw3f.wisdom"));
+    {
+        FftPlanCache plans(dir.string(), 2, FftPlanner::Measure);
+        plans.Measure(50, 42);
+        EXPECT_EQ(plans.Stats().plansMeasured, 1);
+        EXPECT_EQ(plans.Stats().wisdomSaves, 1);
+    }
     ASSERT_TRUE(fs::exists(dir / "fftw3f.wisdom"));
     EXPECT_GT(fs::file_size(dir / "fftw3f.wisdom"), 0u);
     {
@@ -652,7 +667,9 @@ TEST(AsmCache, ReusesPlansAndTransferFunctionsAndWritesWisdom) {
         fftwf_forget_wisdom();
     }
     {
-        AsmPropagator asmp(AsmSettings{dir.string(), 2});
+        AsmSettings settings{dir.string(), 2};
+        settings.planner = FftPlanner::Measure;
+        AsmPropagator asmp(settings);
         ComplexPlane field = original;
         asmp.PropagateInPlace(field, kGreen, 0.0, pitch);
         EXPECT_LT(RelativeL2(field, original), 1e-6);
@@ -660,7 +677,171 @@ TEST(AsmCache, ReusesPlansAndTransferFunctionsAndWritesWisdom) {
         EXPECT_EQ(s.fft.plansMeasured, 0);
         EXPECT_EQ(s.fft.plansFromWisdom, 1);
         EXPECT_EQ(s.fft.wisdomSaves, 0);
+        // A size the wisdom lacks: FFTW_ESTIMATE, no measuring in the middle of a run.
+        ComplexPlane other(36, 30);
+        asmp.PropagateInPlace(other, kGreen, 0.0, pitch);
+        s = asmp.Stats();
+        EXPECT_EQ(s.fft.plansEstimated, 1);
+        EXPECT_EQ(s.fft.plansMeasured, 0);
     }
+    fs::remove_all(dir);
+}
+
+// The output bytes of a run depend neither on what the cache held nor on the thread count
+// (DESIGN.md "Time multiplexing"). A linear-padding propagation (Refined transfer function:
+// FFTs in its construction too) with two empty cache folders and 1 and 3 threads; then the
+// first folder warm (the transfer function read from disk); then with measured wisdom for the
+// grid in the same process (FFTW_ESTIMATE would use it if it were in memory). All bit for bit.
+TEST(AsmDeterminism, OutputBytesIndependentOfCacheAndThreads) {
+    namespace fs = std::filesystem;
+    const fs::path root = fs::temp_directory_path() / ("holo-asm-determinism-" + std::to_string(::getpid()));
+    fs::remove_all(root);
+    const double pitch = 4.5e-6, z = -2e-3;
+    const ComplexPlane input = Gaussian(112, 90, pitch, 4 * pitch, 3 * pitch, -2 * pitch);
+    auto run = [&](const fs::path& dir, int threads, FftPlanner planner, AsmStats* stats) {
+        AsmSettings settings{dir.string(), threads};
+        settings.planner = planner;
+        AsmPropagator asmp(settings);
+        ComplexPlane out = asmp.Propagate(input, kGreen, z, pitch, Padding::Linear, 80, 64);
+        if (stats) *stats = asmp.Stats();
+        return out;
+    };
+    auto same = [](const ComplexPlane& a, const ComplexPlane& b) {
+        return a.size() == b.size() && std::memcmp(a.data.data(), b.data.data(), a.size() * sizeof(Complex)) == 0;
+    };
+    AsmStats s;
+    const ComplexPlane one = run(root / "a", 1, FftPlanner::Estimate, &s);
+    EXPECT_EQ(s.transfersBuilt, 1);
+    EXPECT_EQ(s.transfersSaved, 1);
+    EXPECT_EQ(s.fft.plansEstimated, 1);
+    EXPECT_FALSE(fs::exists(root / "a" / "fftw3f.wisdom"));
+    const ComplexPlane three = run(root / "b", 3, FftPlanner::Estimate, nullptr);
+    EXPECT_TRUE(same(one, three));
+    const ComplexPlane warm = run(root / "a", 1, FftPlanner::Estimate, &s);
+    EXPECT_EQ(s.transfersLoaded, 1);
+    EXPECT_EQ(s.transfersBuilt, 0);
+    EXPECT_TRUE(same(one, warm));
+
+    // Measured wisdom for this grid, in memory and on disk in folder c.
+    PaddedLayout layout = ChoosePaddedLayout(112, 90, 80, 64, kGreen, std::abs(z), pitch, Padding::Linear);
+    FftPlanCache measured((root / "c").string(), 2, FftPlanner::Measure);
+    measured.Measure(layout.gridWidth, layout.gridHeight);
+    const ComplexPlane measuredRun = run(root / "c", 2, FftPlanner::Measure, &s);
+    EXPECT_EQ(s.fft.plansFromWisdom, 1);
+    const ComplexPlane afterMeasured = run(root / "c", 2, FftPlanner::Estimate, &s);
+    EXPECT_EQ(s.fft.plansEstimated, 1);
+    EXPECT_TRUE(same(one, afterMeasured));
+    // Measured plans are allowed to differ (in the last bits): print which they did.
+    std::printf("measured plans on %d x %d: output %s the estimated plans' (rel. L2 %.2e)\n", layout.gridWidth,
+                layout.gridHeight, same(one, measuredRun) ? "equals" : "differs from",
+                RelativeL2(measuredRun, one));
+    EXPECT_LT(RelativeL2(measuredRun, one), 1e-5);
+    fs::remove_all(root);
+}
+
+// The vectorised row fill (transfer_fill.h) against TransferValue in double, value by value,
+// on the reference grid's rows (4200 x 2500 at 4.5 um, z = -10 mm, Refined's finer band limit),
+// a band-limited one (256 x 192, z = 0.2 m: the limit inside the grid) and through a pupil.
+// The error is float rounding only: measured max |fast - double| 6.0e-8 of |H| = 1 (half an ulp
+// of float near 1 is 6e-8); tolerance 1.5e-7.
+TEST(AsmTransferFill, MatchesDoublePrecisionTransferValue) {
+    struct Case {
+        int nx, ny;
+        double pitch, z, wavelength;
+        bool limited;
+        std::optional<Pupil> pupil;
+    };
+    const std::vector<Case> cases = {
+        {4200, 2500, 4.5e-6, -0.01, 638e-9, true, std::nullopt},
+        {4200, 2500, 4.5e-6, -0.01, 450e-9, true, std::nullopt},
+        {256, 192, 4.5e-6, 0.2, 520e-9, true, std::nullopt},
+        {300, 200, 4e-6, 3e-3, 520e-9, false, Pupil{0.3, -0.2, 0.5}},
+    };
+    double worst = 0.0;
+    int64_t zeroMismatches = 0;
+    for (const Case& c : cases) {
+        const double du = 1.0 / (c.nx * c.pitch), dv = 1.0 / (c.ny * c.pitch);
+        const double inf = std::numeric_limits<double>::infinity();
+        TransferRow row;
+        row.wavelength = c.wavelength;
+        row.z = c.z;
+        row.pitch = c.pitch;
+        row.uLimit = c.limited ? BandLimitFrequency(c.wavelength, c.z, du) : inf;
+        row.vLimit = c.limited ? BandLimitFrequency(c.wavelength, c.z, dv) : inf;
+        row.pupil = c.pupil ? &*c.pupil : nullptr;
+        std::vector<double> fx(c.nx);
+        for (int k = 0; k < c.nx; ++k) fx[k] = BinFrequency(k, c.nx, c.pitch);
+        std::vector<Complex> values(c.nx);
+        for (int ky = 0; ky < c.ny; ky += std::max(1, c.ny / 64)) {
+            row.fy = -BinFrequency(ky, c.ny, c.pitch);
+            FillTransferRow(row, fx.data(), c.nx, values.data());
+            for (int kx = 0; kx < c.nx; ++kx) {
+                cd expected = TransferValue(fx[kx], row.fy, c.wavelength, c.z, c.pitch, row.uLimit, row.vLimit,
+                                            row.pupil);
+                zeroMismatches += (expected == cd(0.0)) != (cd(values[kx]) == cd(0.0));
+                worst = std::max(worst, std::abs(cd(values[kx]) - expected));
+            }
+        }
+    }
+    std::printf("fast transfer fill: max |fast - TransferValue| %.2e, zero/non-zero mismatches %lld\n", worst,
+                (long long)zeroMismatches);
+    EXPECT_EQ(zeroMismatches, 0);
+    EXPECT_LT(worst, 1.5e-7);
+}
+
+// The disk cache ignores what it cannot trust: a wrong key, a flipped value byte (checksum),
+// a truncated or longer file; a propagator then builds anew, with the same bytes.
+TEST(AsmTransferDisk, CorruptFilesAreIgnored) {
+    namespace fs = std::filesystem;
+    const fs::path dir = fs::temp_directory_path() / ("holo-asm-transfer-disk-" + std::to_string(::getpid()));
+    fs::remove_all(dir);
+    std::vector<Complex> values(1000);
+    for (std::size_t i = 0; i < values.size(); ++i) values[i] = Complex(float(i), -0.5f * float(i));
+    const std::string key = "test key\nline 2";
+    const std::string path = TransferCachePath(dir.string(), key);
+    ASSERT_TRUE(SaveTransferFile(path, key, values.data(), values.size(), std::size_t(1) << 30));
+    std::vector<Complex> back(values.size());
+    EXPECT_TRUE(LoadTransferFile(path, key, back.data(), back.size()));
+    EXPECT_EQ(std::memcmp(back.data(), values.data(), values.size() * sizeof(Complex)), 0);
+    EXPECT_FALSE(LoadTransferFile(path, "other key", back.data(), back.size()));
+    EXPECT_FALSE(LoadTransferFile(path, key, back.data(), back.size() - 1));
+    const auto size = fs::file_size(path);
+    auto rewrite = [&](auto change) {
+        std::string bytes = holo::testing::ReadText(path);
+        change(bytes);
+        holo::testing::WriteText(path, bytes);
+    };
+    rewrite([&](std::string& b) { b[size / 2] ^= 0x10; });
+    EXPECT_FALSE(LoadTransferFile(path, key, back.data(), back.size()));
+    rewrite([&](std::string& b) { b[size / 2] ^= 0x10; });  // restored
+    EXPECT_TRUE(LoadTransferFile(path, key, back.data(), back.size()));
+    rewrite([&](std::string& b) { b.resize(size - 5); });
+    EXPECT_FALSE(LoadTransferFile(path, key, back.data(), back.size()));
+    rewrite([&](std::string& b) { b.resize(size + 3, 'x'); });
+    EXPECT_FALSE(LoadTransferFile(path, key, back.data(), back.size()));
+
+    // A propagator that finds garbage where its transfer file should be.
+    const double pitch = 4.5e-6;
+    const ComplexPlane input = Gaussian(40, 36, pitch, 3 * pitch);
+    auto run = [&](AsmStats& stats) {
+        AsmPropagator asmp(AsmSettings{dir.string(), 2});
+        ComplexPlane out = asmp.Propagate(input, kGreen, -1e-3, pitch, Padding::Linear, 32, 24);
+        stats = asmp.Stats();
+        return out;
+    };
+    AsmStats s;
+    const ComplexPlane first = run(s);
+    ASSERT_EQ(s.transfersSaved, 1);
+    for (const fs::directory_entry& e : fs::directory_iterator(dir / "transfer"))
+        if (e.path().filename() != fs::path(path).filename()) {
+            std::string bytes = holo::testing::ReadText(e.path().string());
+            bytes[bytes.size() - 20] ^= 0x01;
+            holo::testing::WriteText(e.path().string(), bytes);
+        }
+    const ComplexPlane again = run(s);
+    EXPECT_EQ(s.transfersLoaded, 0);
+    EXPECT_EQ(s.transfersBuilt, 1);
+    EXPECT_EQ(std::memcmp(first.data.data(), again.data.data(), first.size() * sizeof(Complex)), 0);
     fs::remove_all(dir);
 }
 

@@ -4,11 +4,14 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cstdlib>
+#include <vector>
 #include <filesystem>
 #include <system_error>
 
 #include "holo/util/error.h"
+#include "holo/util/timing.h"
 
 namespace holo {
 
@@ -46,6 +49,15 @@ std::unique_lock<std::mutex> FftwLock() {
     return lock;
 }
 
+FftPlanStats& FftPlanStats::operator+=(const FftPlanStats& other) {
+    plansEstimated += other.plansEstimated;
+    plansMeasured += other.plansMeasured;
+    plansFromWisdom += other.plansFromWisdom;
+    wisdomSaves += other.wisdomSaves;
+    wisdomSaveFailures += other.wisdomSaveFailures;
+    return *this;
+}
+
 // ---- FftPlanPair ----
 
 FftPlanPair::~FftPlanPair() {
@@ -65,6 +77,18 @@ void CheckAlignment(const Complex* data, int planned) {
 
 }  // namespace
 
+std::string FftPlanPair::Description() const {
+    auto lock = FftwLock();
+    std::string text;
+    for (void* p : {forward_, backward_}) {
+        char* plan = fftwf_sprint_plan(static_cast<fftwf_plan>(p));
+        text += plan ? plan : "";
+        text += '\n';
+        std::free(plan);
+    }
+    return text;
+}
+
 void FftPlanPair::Forward(Complex* data) const {
     CheckAlignment(data, alignment_);
     fftwf_execute_dft(static_cast<fftwf_plan>(forward_), AsFftw(data), AsFftw(data));
@@ -77,8 +101,8 @@ void FftPlanPair::Backward(Complex* data) const {
 
 // ---- FftPlanCache ----
 
-FftPlanCache::FftPlanCache(std::string cacheDir, int threads)
-    : cacheDir_(std::move(cacheDir)), threads_(threads) {
+FftPlanCache::FftPlanCache(std::string cacheDir, int threads, FftPlanner planner)
+    : cacheDir_(std::move(cacheDir)), threads_(threads), planner_(planner) {
     HOLO_CHECK(threads_ >= 1);
 }
 
@@ -94,14 +118,40 @@ std::shared_ptr<const FftPlanPair> FftPlanCache::Get(int nx, int ny) {
     std::lock_guard<std::mutex> guard(mutex_);
     for (const Entry& e : plans_)
         if (e.nx == nx && e.ny == ny) return e.plans;
-    auto plans = Make(nx, ny);
+    auto plans = Make(nx, ny, false);
     plans_.push_back({nx, ny, plans});
     return plans;
 }
 
-std::shared_ptr<const FftPlanPair> FftPlanCache::Make(int nx, int ny) {
+std::shared_ptr<const FftPlanPair> FftPlanCache::Measure(int nx, int ny) {
+    HOLO_CHECK(nx >= 1 && ny >= 1);
+    HOLO_CHECK_MSG(planner_ == FftPlanner::Measure, "FftPlanCache::Measure needs FftPlanner::Measure");
+    std::lock_guard<std::mutex> guard(mutex_);
+    return Make(nx, ny, true);
+}
+
+namespace {
+
+// Whether FFTW's in-memory wisdom may hold measured plans (guarded by FftwLock). FFTW_ESTIMATE
+// uses wisdom from a more patient planner where it has some, for the problem and for its
+// sub-problems, so an Estimate plan made after a Measure one in the same process could differ
+// from one made in a fresh process.
+bool measuredWisdomInMemory = false;
+
+}  // namespace
+
+std::shared_ptr<const FftPlanPair> FftPlanCache::Make(int nx, int ny, bool measureNow) {
     auto lock = FftwLock();
-    if (!wisdomLoaded_) LoadWisdomLocked();
+    const bool useWisdom = planner_ == FftPlanner::Measure;
+    if (useWisdom) {
+        // Read before every new plan (a few kilobytes): another process or Estimate plans in
+        // this one may have changed what FFTW holds since.
+        LoadWisdomLocked();
+        measuredWisdomInMemory = true;
+    } else if (measuredWisdomInMemory) {
+        fftwf_forget_wisdom();  // what was measured is on disk (saved after every measurement)
+        measuredWisdomInMemory = false;
+    }
 
     // FFTW_MEASURE overwrites the arrays it plans on: plan on scratch, never on caller data.
     std::size_t n = std::size_t(nx) * std::size_t(ny);
@@ -118,11 +168,29 @@ std::shared_ptr<const FftPlanPair> FftPlanCache::Make(int nx, int ny) {
     auto plan = [&](int sign, unsigned flags) {
         return fftwf_plan_dft_2d(ny, nx, scratch, scratch, sign, flags);
     };
-    fftwf_plan forward = plan(FFTW_FORWARD, FFTW_MEASURE | FFTW_WISDOM_ONLY);
-    fftwf_plan backward = plan(FFTW_BACKWARD, FFTW_MEASURE | FFTW_WISDOM_ONLY);
-    bool fromWisdom = forward && backward;
-    if (!forward) forward = plan(FFTW_FORWARD, FFTW_MEASURE);
-    if (!backward) backward = plan(FFTW_BACKWARD, FFTW_MEASURE);
+    auto destroy = [](fftwf_plan& p) {
+        if (p) fftwf_destroy_plan(p);
+        p = nullptr;
+    };
+    // Both transforms from wisdom, or both made now: never one of each.
+    fftwf_plan forward = nullptr, backward = nullptr;
+    bool fromWisdom = false;
+    if (useWisdom) {
+        forward = plan(FFTW_FORWARD, FFTW_MEASURE | FFTW_WISDOM_ONLY);
+        backward = plan(FFTW_BACKWARD, FFTW_MEASURE | FFTW_WISDOM_ONLY);
+        fromWisdom = forward && backward;
+        if (!fromWisdom) {
+            destroy(forward);
+            destroy(backward);
+        }
+    }
+    // Measuring takes seconds (FFTW_MEASURE times candidate plans): only when asked for
+    // (holo bench --plan), never in the middle of a run.
+    const unsigned flags = measureNow ? FFTW_MEASURE : FFTW_ESTIMATE;
+    if (!fromWisdom) {
+        forward = plan(FFTW_FORWARD, flags);
+        backward = plan(FFTW_BACKWARD, flags);
+    }
     fftwf_free(scratch);
     // Assign before checking, so that the pair's destructor frees whichever plan exists.
     pair->forward_ = forward;
@@ -133,15 +201,16 @@ std::shared_ptr<const FftPlanPair> FftPlanCache::Make(int nx, int ny) {
 
     if (fromWisdom) {
         ++stats_.plansFromWisdom;
-    } else {
+    } else if (measureNow) {
         ++stats_.plansMeasured;
         SaveWisdomLocked();
+    } else {
+        ++stats_.plansEstimated;
     }
     return pair;
 }
 
 void FftPlanCache::LoadWisdomLocked() {
-    wisdomLoaded_ = true;
     std::string path = WisdomPath();
     std::error_code ec;
     if (path.empty() || !std::filesystem::exists(path, ec)) return;
@@ -184,6 +253,39 @@ void FftPlanCache::Clear() {
         old.swap(plans_);
     }
     // Plans are destroyed here (under FftwLock, in ~FftPlanPair) unless still in use.
+}
+
+PlanComparison PrepareAndComparePlans(const std::string& cacheDir, int threads, int nx, int ny, int repetitions) {
+    HOLO_CHECK(repetitions >= 1);
+    PlanComparison result;
+    result.nx = nx;
+    result.ny = ny;
+    FftPlanCache estimateCache(cacheDir, threads, FftPlanner::Estimate);
+    std::shared_ptr<const FftPlanPair> estimated = estimateCache.Get(nx, ny);
+    FftPlanCache measureCache(cacheDir, threads, FftPlanner::Measure);
+    auto start = std::chrono::steady_clock::now();
+    std::shared_ptr<const FftPlanPair> measured = measureCache.Measure(nx, ny);
+    result.planningSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    result.fromWisdom = measureCache.Stats().plansFromWisdom > 0;
+
+    ComplexPlane field(nx, ny);
+    auto pairMs = [&](const FftPlanPair& plans) {
+        for (std::size_t i = 0; i < field.size(); ++i) field.data[i] = Complex(float(i % 7) * 1e-3f, 0.0f);
+        auto t0 = std::chrono::steady_clock::now();
+        plans.Forward(field.data.data());
+        plans.Backward(field.data.data());
+        return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    };
+    pairMs(*estimated);  // warm-up: page faults, caches
+    pairMs(*measured);
+    std::vector<double> e, m;
+    for (int r = 0; r < repetitions; ++r) {
+        e.push_back(pairMs(*estimated));
+        m.push_back(pairMs(*measured));
+    }
+    result.estimatedMs = Median(e);
+    result.measuredMs = Median(m);
+    return result;
 }
 
 }  // namespace holo

@@ -1,6 +1,16 @@
 // FFTW3 single precision, as the propagation stage uses it: in-place 2D complex transforms
-// planned with FFTW_MEASURE on a scratch buffer (planning never touches caller data), and
-// FFTW wisdom kept in a cache directory so that a second process does not measure again.
+// planned on a scratch buffer (planning never touches caller data).
+//
+// Planner modes (docs/propagation.md "FFT plans"). Planning never measures during a run: no
+// first-frame stall.
+//  - FftPlanner::Estimate, the default: FFTW_ESTIMATE, no wisdom read or written. The plans
+//    depend only on the grid size (and FFTW's build and the CPU's SIMD), not on the cache or
+//    the thread count (measured: AsmDeterminism.*), so neither do a run's output bytes.
+//  - FftPlanner::Measure, opt-in: plans from FFTW wisdom in the cache directory where it has
+//    them (about 1.6 to 1.9 times faster at holo's grid sizes), FFTW_ESTIMATE where not.
+//    Measure() makes them (FFTW_MEASURE, seconds per size; `holo bench --plan`) and saves the
+//    wisdom. Measured plans differ in the last bits of most values from estimated ones and
+//    from each other (thread count, timing noise): output bytes then depend on the wisdom.
 //
 // FFTW's planner is not thread-safe; every planner call in holo goes through FftwLock().
 // Executing a plan on new arrays (fftwf_execute_dft) is thread-safe and needs no lock.
@@ -11,6 +21,7 @@
 #include <mutex>
 #include <string>
 
+#include "holo/core/options.h"
 #include "holo/util/aligned.h"
 
 namespace holo {
@@ -27,12 +38,15 @@ std::string ResolveCacheDirectory(const std::string& configured);
 std::unique_lock<std::mutex> FftwLock();
 
 // Counters of FFT planning, for tests and --stats.
+// A plan counts once for its forward and backward transform.
 struct FftPlanStats {
-    int64_t plansMeasured = 0;    // plans made with FFTW_MEASURE (no wisdom for them)
-    int64_t plansFromWisdom = 0;  // plans rebuilt from wisdom without measuring
+    int64_t plansEstimated = 0;   // plans made with FFTW_ESTIMATE
+    int64_t plansMeasured = 0;    // plans measured by Measure() (FFTW_MEASURE)
+    int64_t plansFromWisdom = 0;  // FftPlanner::Measure: plans rebuilt from wisdom without measuring
     int64_t wisdomSaves = 0;      // wisdom files written
     int64_t wisdomSaveFailures = 0;
-    int64_t PlansCreated() const { return plansMeasured + plansFromWisdom; }
+    int64_t PlansCreated() const { return plansEstimated + plansMeasured + plansFromWisdom; }
+    FftPlanStats& operator+=(const FftPlanStats& other);
 };
 
 // A forward and a backward in-place 2D transform of one grid size (nx columns, ny rows,
@@ -45,6 +59,8 @@ class FftPlanPair {
 
     int Width() const { return nx_; }
     int Height() const { return ny_; }
+    // FFTW's description of both plans (fftwf_sprint_plan): what fixes their arithmetic.
+    std::string Description() const;
     // Transform `data` (nx * ny values, aligned as ComplexPlane data is) in place.
     void Forward(Complex* data) const;
     void Backward(Complex* data) const;
@@ -58,30 +74,35 @@ class FftPlanPair {
     void* backward_ = nullptr;
 };
 
-// Plans per (nx, ny), made with `threads` FFTW threads. Wisdom is loaded from
-// `cacheDir`/fftw3f.wisdom before the first plan and saved (merged, temp file + rename) after
-// every plan that had to be measured. Thread-safe.
+// Plans per (nx, ny), made with `threads` FFTW threads. With FftPlanner::Measure, wisdom is
+// loaded from `cacheDir`/fftw3f.wisdom before the first plan and saved (merged, temp file +
+// rename) after every Measure(). Thread-safe.
 class FftPlanCache {
   public:
-    FftPlanCache(std::string cacheDir, int threads);
+    FftPlanCache(std::string cacheDir, int threads, FftPlanner planner = FftPlanner::Estimate);
     ~FftPlanCache();
 
+    // The plans of the grid size, made on first use (from wisdom or FFTW_ESTIMATE).
     std::shared_ptr<const FftPlanPair> Get(int nx, int ny);
+    // FftPlanner::Measure only: plans measured now (or from wisdom where it has them) and the
+    // wisdom saved, for later Get() calls and processes. Get()'s cached plans stay as they were.
+    std::shared_ptr<const FftPlanPair> Measure(int nx, int ny);
     FftPlanStats Stats() const;
     void Clear();
     const std::string& CacheDirectory() const { return cacheDir_; }
     std::string WisdomPath() const;
     int Threads() const { return threads_; }
+    FftPlanner Planner() const { return planner_; }
 
   private:
-    std::shared_ptr<const FftPlanPair> Make(int nx, int ny);
+    std::shared_ptr<const FftPlanPair> Make(int nx, int ny, bool measureNow);
     void LoadWisdomLocked();
     void SaveWisdomLocked();
 
     std::string cacheDir_;
     int threads_;
+    FftPlanner planner_;
     mutable std::mutex mutex_;  // guards plans_ and stats_; taken before FftwLock(), never after
-    bool wisdomLoaded_ = false;
     struct Entry {
         int nx, ny;
         std::shared_ptr<const FftPlanPair> plans;
@@ -89,5 +110,16 @@ class FftPlanCache {
     std::vector<Entry> plans_;
     FftPlanStats stats_;
 };
+
+// `holo bench --plan`: measures the plans of an nx x ny grid with FftPlanner::Measure (saving
+// the wisdom in `cacheDir`, or taking it from there) and times a forward + backward pair of
+// them against the FFTW_ESTIMATE plans, interleaved, median of `repetitions`.
+struct PlanComparison {
+    int nx = 0, ny = 0;
+    double planningSeconds = 0.0;  // Measure(): seconds (near 0 when the wisdom had it)
+    bool fromWisdom = false;
+    double estimatedMs = 0.0, measuredMs = 0.0;  // median forward + backward pair
+};
+PlanComparison PrepareAndComparePlans(const std::string& cacheDir, int threads, int nx, int ny, int repetitions);
 
 }  // namespace holo

@@ -1,0 +1,144 @@
+#include "holo/propagate/transfer_cache.h"
+
+#include <fmt/core.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <memory>
+#include <system_error>
+#include <vector>
+
+namespace holo {
+
+namespace {
+
+constexpr char kMagic[8] = {'H', 'O', 'L', 'O', '-', 'T', 'F', '1'};
+
+struct FileCloser {
+    void operator()(std::FILE* f) const { std::fclose(f); }
+};
+using File = std::unique_ptr<std::FILE, FileCloser>;
+
+bool ReadExactly(std::FILE* f, void* data, std::size_t bytes) { return std::fread(data, 1, bytes, f) == bytes; }
+bool WriteExactly(std::FILE* f, const void* data, std::size_t bytes) {
+    return std::fwrite(data, 1, bytes, f) == bytes;
+}
+
+// Removes the oldest .htf files (by modification time, which a load refreshes) in `folder`
+// until the rest fit in `budgetBytes`.
+void TrimFolder(const std::filesystem::path& folder, std::size_t budgetBytes) {
+    namespace fs = std::filesystem;
+    struct Entry {
+        fs::path path;
+        fs::file_time_type time;
+        std::uintmax_t size;
+    };
+    std::vector<Entry> files;
+    std::uintmax_t total = 0;
+    std::error_code ec;
+    for (const fs::directory_entry& e : fs::directory_iterator(folder, ec)) {
+        if (e.path().extension() != ".htf") continue;
+        std::error_code sizeError, timeError;
+        std::uintmax_t size = e.file_size(sizeError);
+        fs::file_time_type time = e.last_write_time(timeError);
+        if (sizeError || timeError) continue;
+        files.push_back({e.path(), time, size});
+        total += size;
+    }
+    std::sort(files.begin(), files.end(), [](const Entry& a, const Entry& b) { return a.time < b.time; });
+    for (const Entry& e : files) {
+        if (total <= budgetBytes) break;
+        if (fs::remove(e.path, ec)) total -= e.size;
+    }
+}
+
+}  // namespace
+
+uint64_t TransferChecksum(const void* data, std::size_t bytes) {
+    const auto* bytePtr = static_cast<const unsigned char*>(data);
+    const std::size_t words = bytes / 8;
+    uint64_t lane[4] = {0x243F6A8885A308D3ull, 0x13198A2E03707344ull, 0xA4093822299F31D0ull, 0x082EFA98EC4E6C89ull};
+    constexpr uint64_t kOdd = 0x9E3779B97F4A7C15ull;
+    std::size_t i = 0;
+    for (; i + 4 <= words; i += 4)
+        for (int l = 0; l < 4; ++l) {
+            uint64_t w;
+            std::memcpy(&w, bytePtr + 8 * (i + l), 8);
+            lane[l] = (lane[l] ^ w) * kOdd;
+            lane[l] ^= lane[l] >> 29;
+        }
+    for (; i < words; ++i) {
+        uint64_t w;
+        std::memcpy(&w, bytePtr + 8 * i, 8);
+        lane[0] = ((lane[0] ^ w) * kOdd) ^ (lane[0] >> 31);
+    }
+    uint64_t h = bytes;
+    for (uint64_t l : lane) h = ((h ^ l) * kOdd) ^ (h >> 32);
+    return h;
+}
+
+std::string TransferCachePath(const std::string& cacheDir, const std::string& key) {
+    if (cacheDir.empty()) return {};
+    std::vector<char> text(key.begin(), key.end());
+    while (text.size() % 8 != 0) text.push_back('\0');
+    uint64_t hash = TransferChecksum(text.data(), text.size()) ^ key.size();
+    return (std::filesystem::path(cacheDir) / "transfer" / fmt::format("{:016x}.htf", hash)).string();
+}
+
+bool LoadTransferFile(const std::string& path, const std::string& key, Complex* values, std::size_t count) {
+    if (path.empty()) return false;
+    File f(std::fopen(path.c_str(), "rb"));
+    if (!f) return false;
+    char magic[8];
+    uint64_t keyLength = 0, valueCount = 0, checksum = 0;
+    if (!ReadExactly(f.get(), magic, 8) || std::memcmp(magic, kMagic, 8) != 0) return false;
+    if (!ReadExactly(f.get(), &keyLength, 8) || keyLength != key.size()) return false;
+    std::string storedKey(keyLength, '\0');
+    if (!ReadExactly(f.get(), storedKey.data(), keyLength) || storedKey != key) return false;
+    if (!ReadExactly(f.get(), &valueCount, 8) || valueCount != count) return false;
+    const std::size_t bytes = count * sizeof(Complex);
+    if (!ReadExactly(f.get(), values, bytes) || !ReadExactly(f.get(), &checksum, 8)) return false;
+    char extra;
+    if (std::fread(&extra, 1, 1, f.get()) != 0) return false;  // longer than its header says
+    if (TransferChecksum(values, bytes) != checksum) return false;
+    std::error_code ec;
+    std::filesystem::last_write_time(path, std::filesystem::file_time_type::clock::now(), ec);  // recently used
+    return true;
+}
+
+bool SaveTransferFile(const std::string& path, const std::string& key, const Complex* values, std::size_t count,
+                      std::size_t budgetBytes) {
+    namespace fs = std::filesystem;
+    if (path.empty()) return false;
+    std::error_code ec;
+    const fs::path folder = fs::path(path).parent_path();
+    fs::create_directories(folder, ec);
+    static std::atomic<int> counter{0};
+    const std::string temp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+    const std::size_t bytes = count * sizeof(Complex);
+    const uint64_t keyLength = key.size(), valueCount = count, checksum = TransferChecksum(values, bytes);
+    bool ok = false;
+    {
+        File f(std::fopen(temp.c_str(), "wb"));
+        ok = f && WriteExactly(f.get(), kMagic, 8) && WriteExactly(f.get(), &keyLength, 8) &&
+             WriteExactly(f.get(), key.data(), key.size()) && WriteExactly(f.get(), &valueCount, 8) &&
+             WriteExactly(f.get(), values, bytes) && WriteExactly(f.get(), &checksum, 8);
+        if (f && std::fflush(f.get()) != 0) ok = false;
+    }
+    if (ok) {
+        fs::rename(temp, path, ec);
+        ok = !ec;
+    }
+    if (!ok) {
+        fs::remove(temp, ec);
+        return false;
+    }
+    TrimFolder(folder, budgetBytes);
+    return true;
+}
+
+}  // namespace holo
