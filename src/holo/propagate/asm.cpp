@@ -5,7 +5,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
+#include <new>
 #include <thread>
 
 #include <fftw3.h>
@@ -201,8 +203,20 @@ void BuildTransferFunction(const TransferSpec& spec, Complex* values) {
 // A cached transfer function: interleaved complex float on the FFT grid's layout (row ky,
 // column kx, FFTW's order), 1/(nx ny) included.
 struct AsmPropagator::Transfer {
-    AlignedVector<Complex> values;
-    std::size_t Bytes() const { return values.size() * sizeof(Complex); }
+    struct Free {
+        void operator()(Complex* p) const { std::free(p); }
+    };
+    const Complex* values = nullptr;  // into `built` or `mapped`
+    std::size_t count = 0;
+    std::unique_ptr<Complex[], Free> built;  // not zeroed first: every value is written
+    // 64-byte aligned, as AlignedVector (the multiply and FFTW's SIMD see the same alignment).
+    void Allocate() {
+        std::size_t bytes = (count * sizeof(Complex) + 63) / 64 * 64;
+        built.reset(static_cast<Complex*>(std::aligned_alloc(64, bytes == 0 ? 64 : bytes)));
+        if (!built) throw std::bad_alloc();
+    }
+    std::unique_ptr<MappedTransfer> mapped;  // read from the disk cache
+    std::size_t Bytes() const { return count * sizeof(Complex); }
 };
 
 AsmPropagator::AsmPropagator(AsmSettings settings) { Configure(std::move(settings)); }
@@ -264,45 +278,6 @@ std::shared_ptr<const FftPlanPair> AsmPropagator::GetPlans(int nx, int ny) {
     return plans->Get(nx, ny);
 }
 
-std::shared_ptr<const AsmPropagator::Transfer> AsmPropagator::GetTransfer(const TransferSpec& spec) {
-    {
-        std::lock_guard<std::mutex> guard(mutex_);
-        for (TransferEntry& e : transfers_)
-            if (e.spec == spec) {
-                e.lastUse = ++useClock_;
-                ++stats_.transfersReused;
-                return e.transfer;
-            }
-    }
-
-    // Build outside the lock (two threads may build the same key; the first stored wins).
-    auto transfer = std::make_shared<Transfer>();
-    transfer->values.resize(std::size_t(spec.nx) * std::size_t(spec.ny));
-    MakeTransfer(spec, transfer->values.data());
-
-    std::vector<TransferEntry> evicted;  // freed after the lock is released
-    std::lock_guard<std::mutex> guard(mutex_);
-    for (TransferEntry& e : transfers_)
-        if (e.spec == spec) {
-            e.lastUse = ++useClock_;
-            ++stats_.transfersReused;
-            return e.transfer;
-        }
-    transfers_.push_back({spec, transfer, ++useClock_});
-    transferBytes_ += transfer->Bytes();
-    // Least recently used first; the one just built always stays.
-    while (transferBytes_ > transferCacheBytes_ && transfers_.size() > 1) {
-        auto oldest = std::min_element(
-            transfers_.begin(), transfers_.end() - 1,
-            [](const TransferEntry& a, const TransferEntry& b) { return a.lastUse < b.lastUse; });
-        transferBytes_ -= oldest->transfer->Bytes();
-        evicted.push_back(std::move(*oldest));
-        transfers_.erase(oldest);
-        ++stats_.transfersEvicted;
-    }
-    return transfer;
-}
-
 namespace {
 
 // Everything the bytes of a Refined transfer function depend on, as text (transfer_cache.h):
@@ -320,31 +295,74 @@ std::string RefinedTransferKey(const TransferSpec& spec, const FftPlanPair& plan
 
 }  // namespace
 
+std::shared_ptr<const AsmPropagator::Transfer> AsmPropagator::GetTransfer(const TransferSpec& spec) {
+    {
+        std::lock_guard<std::mutex> guard(mutex_);
+        for (TransferEntry& e : transfers_)
+            if (e.spec == spec) {
+                e.lastUse = ++useClock_;
+                ++stats_.transfersReused;
+                return e.transfer;
+            }
+    }
+
+    // Build outside the lock (two threads may build the same key; the first stored wins).
+    // Refined ones are mapped from the disk cache where it has them (five FFTs saved).
+    auto transfer = std::make_shared<Transfer>();
+    transfer->count = std::size_t(spec.nx) * std::size_t(spec.ny);
+    if (spec.sampling == TransferSampling::Refined && transferDiskBytes_ > 0) {
+        std::string key = RefinedTransferKey(spec, *GetPlans(spec.nx, spec.ny));
+        transfer->mapped = MapTransferFile(TransferCachePath(CacheDirectory(), key), key, transfer->count);
+    }
+    if (transfer->mapped) {
+        transfer->values = transfer->mapped->Values();
+    } else {
+        transfer->Allocate();
+        MakeTransfer(spec, transfer->built.get());
+        transfer->values = transfer->built.get();
+    }
+
+    std::vector<TransferEntry> evicted;  // freed after the lock is released
+    std::lock_guard<std::mutex> guard(mutex_);
+    for (TransferEntry& e : transfers_)
+        if (e.spec == spec) {
+            e.lastUse = ++useClock_;
+            ++stats_.transfersReused;
+            return e.transfer;
+        }
+    ++(transfer->mapped ? stats_.transfersLoaded : stats_.transfersBuilt);
+    transfers_.push_back({spec, transfer, ++useClock_});
+    transferBytes_ += transfer->Bytes();
+    // Least recently used first; the one just built always stays.
+    while (transferBytes_ > transferCacheBytes_ && transfers_.size() > 1) {
+        auto oldest = std::min_element(
+            transfers_.begin(), transfers_.end() - 1,
+            [](const TransferEntry& a, const TransferEntry& b) { return a.lastUse < b.lastUse; });
+        transferBytes_ -= oldest->transfer->Bytes();
+        evicted.push_back(std::move(*oldest));
+        transfers_.erase(oldest);
+        ++stats_.transfersEvicted;
+    }
+    return transfer;
+}
+
 void AsmPropagator::MakeTransfer(const TransferSpec& spec, Complex* values) {
     const std::size_t n = std::size_t(spec.nx) * std::size_t(spec.ny);
     if (spec.sampling != TransferSampling::Refined) {
         arena_->execute([&] { FillTransferBins(spec, 1, 0, 0, 1.0 / double(n), values); });
-        std::lock_guard<std::mutex> guard(mutex_);
-        ++stats_.transfersBuilt;
         return;
     }
-    // Refined: five FFTs of the grid (or a read of the disk cache, about as fast as one).
+    // Refined: four FFTs of the grid, then saved for later processes.
     auto plans = GetPlans(spec.nx, spec.ny);
     std::string path, key;
     if (transferDiskBytes_ > 0) {
         key = RefinedTransferKey(spec, *plans);
         path = TransferCachePath(CacheDirectory(), key);
-        if (LoadTransferFile(path, key, values, n)) {
-            std::lock_guard<std::mutex> guard(mutex_);
-            ++stats_.transfersLoaded;
-            return;
-        }
     }
     arena_->execute([&] { BuildRefinedTransfer(spec, *plans, values); });
-    bool saved = !path.empty() && SaveTransferFile(path, key, values, n, transferDiskBytes_);
+    if (path.empty() || !SaveTransferFile(path, key, values, n, transferDiskBytes_)) return;
     std::lock_guard<std::mutex> guard(mutex_);
-    ++stats_.transfersBuilt;
-    if (saved) ++stats_.transfersSaved;
+    ++stats_.transfersSaved;
 }
 
 // TransferSampling::Refined. With P = kTransferRefinement and N = nx ny, the kernel of the P
@@ -436,7 +454,7 @@ void AsmPropagator::FromSpectrum(const ComplexPlane& spectrum, ComplexPlane& out
     if (&out != &spectrum && (out.width != spectrum.width || out.height != spectrum.height)) {
         out = ComplexPlane(spectrum.width, spectrum.height);
     }
-    Multiply(out.data.data(), spectrum.data.data(), transfer->values.data(), spectrum.size());
+    Multiply(out.data.data(), spectrum.data.data(), transfer->values, spectrum.size());
     plans->Backward(out.data.data());
     std::lock_guard<std::mutex> guard(mutex_);
     ++stats_.propagations;

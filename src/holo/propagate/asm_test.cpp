@@ -800,11 +800,15 @@ TEST(AsmTransferDisk, CorruptFilesAreIgnored) {
     const std::string key = "test key\nline 2";
     const std::string path = TransferCachePath(dir.string(), key);
     ASSERT_TRUE(SaveTransferFile(path, key, values.data(), values.size(), std::size_t(1) << 30));
-    std::vector<Complex> back(values.size());
-    EXPECT_TRUE(LoadTransferFile(path, key, back.data(), back.size()));
-    EXPECT_EQ(std::memcmp(back.data(), values.data(), values.size() * sizeof(Complex)), 0);
-    EXPECT_FALSE(LoadTransferFile(path, "other key", back.data(), back.size()));
-    EXPECT_FALSE(LoadTransferFile(path, key, back.data(), back.size() - 1));
+    auto load = [&](const std::string& k, std::size_t count) { return MapTransferFile(path, k, count) != nullptr; };
+    {
+        auto mapped = MapTransferFile(path, key, values.size());
+        ASSERT_NE(mapped, nullptr);
+        EXPECT_EQ(std::memcmp(mapped->Values(), values.data(), values.size() * sizeof(Complex)), 0);
+        EXPECT_EQ(reinterpret_cast<std::uintptr_t>(mapped->Values()) % 64, 0u);
+    }
+    EXPECT_FALSE(load("other key", values.size()));
+    EXPECT_FALSE(load(key, values.size() - 1));
     const auto size = fs::file_size(path);
     auto rewrite = [&](auto change) {
         std::string bytes = holo::testing::ReadText(path);
@@ -812,13 +816,13 @@ TEST(AsmTransferDisk, CorruptFilesAreIgnored) {
         holo::testing::WriteText(path, bytes);
     };
     rewrite([&](std::string& b) { b[size / 2] ^= 0x10; });
-    EXPECT_FALSE(LoadTransferFile(path, key, back.data(), back.size()));
+    EXPECT_FALSE(load(key, values.size()));
     rewrite([&](std::string& b) { b[size / 2] ^= 0x10; });  // restored
-    EXPECT_TRUE(LoadTransferFile(path, key, back.data(), back.size()));
+    EXPECT_TRUE(load(key, values.size()));
     rewrite([&](std::string& b) { b.resize(size - 5); });
-    EXPECT_FALSE(LoadTransferFile(path, key, back.data(), back.size()));
+    EXPECT_FALSE(load(key, values.size()));
     rewrite([&](std::string& b) { b.resize(size + 3, 'x'); });
-    EXPECT_FALSE(LoadTransferFile(path, key, back.data(), back.size()));
+    EXPECT_FALSE(load(key, values.size()));
 
     // A propagator that finds garbage where its transfer file should be.
     const double pitch = 4.5e-6;

@@ -1,6 +1,9 @@
 #include "holo/propagate/transfer_cache.h"
 
+#include <fcntl.h>
 #include <fmt/core.h>
+#include <sys/mman.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -16,14 +19,23 @@ namespace holo {
 
 namespace {
 
-constexpr char kMagic[8] = {'H', 'O', 'L', 'O', '-', 'T', 'F', '1'};
+constexpr char kMagic[8] = {'H', 'O', 'L', 'O', '-', 'T', 'F', '2'};
+
+// The fixed part of the header; the key's text follows, then zeros up to PayloadOffset.
+struct Header {
+    char magic[8];
+    uint64_t keyLength;
+    uint64_t valueCount;
+    uint64_t checksum;
+};
+
+std::size_t PayloadOffset(std::size_t keyLength) { return (sizeof(Header) + keyLength + 63) / 64 * 64; }
 
 struct FileCloser {
     void operator()(std::FILE* f) const { std::fclose(f); }
 };
 using File = std::unique_ptr<std::FILE, FileCloser>;
 
-bool ReadExactly(std::FILE* f, void* data, std::size_t bytes) { return std::fread(data, 1, bytes, f) == bytes; }
 bool WriteExactly(std::FILE* f, const void* data, std::size_t bytes) {
     return std::fwrite(data, 1, bytes, f) == bytes;
 }
@@ -89,25 +101,35 @@ std::string TransferCachePath(const std::string& cacheDir, const std::string& ke
     return (std::filesystem::path(cacheDir) / "transfer" / fmt::format("{:016x}.htf", hash)).string();
 }
 
-bool LoadTransferFile(const std::string& path, const std::string& key, Complex* values, std::size_t count) {
-    if (path.empty()) return false;
-    File f(std::fopen(path.c_str(), "rb"));
-    if (!f) return false;
-    char magic[8];
-    uint64_t keyLength = 0, valueCount = 0, checksum = 0;
-    if (!ReadExactly(f.get(), magic, 8) || std::memcmp(magic, kMagic, 8) != 0) return false;
-    if (!ReadExactly(f.get(), &keyLength, 8) || keyLength != key.size()) return false;
-    std::string storedKey(keyLength, '\0');
-    if (!ReadExactly(f.get(), storedKey.data(), keyLength) || storedKey != key) return false;
-    if (!ReadExactly(f.get(), &valueCount, 8) || valueCount != count) return false;
-    const std::size_t bytes = count * sizeof(Complex);
-    if (!ReadExactly(f.get(), values, bytes) || !ReadExactly(f.get(), &checksum, 8)) return false;
-    char extra;
-    if (std::fread(&extra, 1, 1, f.get()) != 0) return false;  // longer than its header says
-    if (TransferChecksum(values, bytes) != checksum) return false;
+MappedTransfer::~MappedTransfer() {
+    if (base_) ::munmap(base_, length_);
+}
+
+std::unique_ptr<MappedTransfer> MapTransferFile(const std::string& path, const std::string& key, std::size_t count) {
+    if (path.empty()) return nullptr;
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return nullptr;
+    struct stat info {};
+    const std::size_t offset = PayloadOffset(key.size()), bytes = count * sizeof(Complex);
+    void* base = MAP_FAILED;
+    if (::fstat(fd, &info) == 0 && std::size_t(info.st_size) == offset + bytes)
+        base = ::mmap(nullptr, offset + bytes, PROT_READ, MAP_PRIVATE | MAP_POPULATE, fd, 0);
+    ::close(fd);  // the mapping keeps the file
+    if (base == MAP_FAILED) return nullptr;
+    std::unique_ptr<MappedTransfer> mapped(new MappedTransfer());
+    mapped->base_ = base;
+    mapped->length_ = offset + bytes;
+    const auto* bytePtr = static_cast<const char*>(base);
+    Header header;
+    std::memcpy(&header, bytePtr, sizeof(header));
+    if (std::memcmp(header.magic, kMagic, 8) != 0 || header.keyLength != key.size() || header.valueCount != count ||
+        std::memcmp(bytePtr + sizeof(Header), key.data(), key.size()) != 0)
+        return nullptr;
+    mapped->values_ = reinterpret_cast<const Complex*>(bytePtr + offset);
+    if (TransferChecksum(mapped->values_, bytes) != header.checksum) return nullptr;
     std::error_code ec;
     std::filesystem::last_write_time(path, std::filesystem::file_time_type::clock::now(), ec);  // recently used
-    return true;
+    return mapped;
 }
 
 bool SaveTransferFile(const std::string& path, const std::string& key, const Complex* values, std::size_t count,
@@ -120,13 +142,17 @@ bool SaveTransferFile(const std::string& path, const std::string& key, const Com
     static std::atomic<int> counter{0};
     const std::string temp = path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
     const std::size_t bytes = count * sizeof(Complex);
-    const uint64_t keyLength = key.size(), valueCount = count, checksum = TransferChecksum(values, bytes);
+    Header header;
+    std::memcpy(header.magic, kMagic, 8);
+    header.keyLength = key.size();
+    header.valueCount = count;
+    header.checksum = TransferChecksum(values, bytes);
+    const std::string padding(PayloadOffset(key.size()) - sizeof(Header) - key.size(), '\0');
     bool ok = false;
     {
         File f(std::fopen(temp.c_str(), "wb"));
-        ok = f && WriteExactly(f.get(), kMagic, 8) && WriteExactly(f.get(), &keyLength, 8) &&
-             WriteExactly(f.get(), key.data(), key.size()) && WriteExactly(f.get(), &valueCount, 8) &&
-             WriteExactly(f.get(), values, bytes) && WriteExactly(f.get(), &checksum, 8);
+        ok = f && WriteExactly(f.get(), &header, sizeof(header)) && WriteExactly(f.get(), key.data(), key.size()) &&
+             WriteExactly(f.get(), padding.data(), padding.size()) && WriteExactly(f.get(), values, bytes);
         if (f && std::fflush(f.get()) != 0) ok = false;
     }
     if (ok) {
