@@ -162,11 +162,19 @@ class BatchRun : public ::testing::Test {
 };
 
 // How the tests start mpirun: as root it needs OpenMPI's two confirmations, on a small machine
-// --oversubscribe, and no core binding so that three ranks share two cores.
+// --oversubscribe, and no core binding so that three ranks share two cores. Under
+// AddressSanitizer the ranks run without leak detection: OpenMPI's runtime (libmpi, hwloc,
+// PMIx) keeps allocations to exit that no API frees, through frames the unwinder cannot name
+// for a suppression; the serial runs keep holo's own leak checks.
 std::string MpiRun(int ranks) {
-    return fmt::format("OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader "
+#if defined(__SANITIZE_ADDRESS__)
+    const char* sanitizer = "ASAN_OPTIONS=detect_leaks=0 ";
+#else
+    const char* sanitizer = "";
+#endif
+    return fmt::format("{}OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 OMPI_MCA_btl=self,vader "
                        "OMPI_MCA_btl_vader_single_copy_mechanism=none mpirun --oversubscribe --bind-to none -np {}",
-                       ranks);
+                       sanitizer, ranks);
 }
 
 std::string MpiSkipReason() {

@@ -52,10 +52,12 @@ std::vector<int> PlanItems(const BatchJob& job, const std::string& out, bool ver
 std::unique_ptr<ThreadLimit> LimitThreads(const BatchJob& job, int threads) {
     const int count = threads > 0 ? threads : job.base.render.threads;
     auto limit = std::make_unique<ThreadLimit>(count);
-    // FFTs on one thread in every process: FFTW plans a transform differently for another thread
-    // count, and the last bits of the field (so a few phase levels) would then depend on how the
-    // run was split into processes. The other stages are thread-count invariant by design.
-    SharedPropagator().Configure(AsmSettings::From(job.base.propagate, 1));
+    // Estimated FFT plans (propagate.fft_planner = "estimate", the default) give the same bytes
+    // for any thread count, so the FFTs use the process's threads. Measured plans differ with
+    // the thread count (docs/propagation.md): under "measure" the FFTs run on one thread in every
+    // process, so that the bytes do not depend on how the run was split into processes.
+    const bool measured = job.base.propagate.fftPlanner != FftPlanner::Estimate;
+    SharedPropagator().Configure(AsmSettings::From(job.base.propagate, measured ? 1 : count));
     return limit;
 }
 

@@ -52,14 +52,14 @@ std::string CostsPath(const RunOptions& options) {
 }  // namespace
 
 UnitCosts MachineUnitCosts(const RunOptions& options) {
-    UnitCosts unit;
+    UnitCosts unit = BuiltinUnitCosts(options.propagate.fftPlanner);
     const std::string path = CostsPath(options);
     std::error_code ec;
     if (path.empty() || !std::filesystem::exists(path, ec)) return unit;
     try {
         const std::vector<uint8_t> bytes = ReadFileBytes(path, std::size_t(1) << 16);
         const Json doc = Json::Parse(std::string(bytes.begin(), bytes.end()), path);
-        UnitCosts read;
+        UnitCosts read = unit;
         for (auto [key, value] : {std::pair{"fragment_seconds", &read.fragment}, std::pair{"point_seconds", &read.point},
                                   std::pair{"fft_seconds_per_n_log2_n", &read.fft},
                                   std::pair{"pass_seconds_per_value", &read.pass}}) {
@@ -90,6 +90,15 @@ bool SaveUnitCosts(const RunOptions& options, const UnitCosts& costs) {
 }
 
 FrameCosts DefaultFrameCosts(const RunOptions& options) { return FrameCostsFrom(options, MachineUnitCosts(options)); }
+
+UnitCosts BuiltinUnitCosts(FftPlanner planner) {
+    UnitCosts unit;
+    // FFTW_ESTIMATE's plans (the default, docs/propagation.md "FFT plans") ran 1.87x slower
+    // than measured ones on the linear padding's 4200 x 2500 grid: 109 ms against 58 ms a
+    // forward and inverse pair on the idle machine.
+    unit.fft = planner == FftPlanner::Estimate ? 0.22e-9 : 0.12e-9;
+    return unit;
+}
 
 FrameCosts FrameCostsFrom(const RunOptions& options, const UnitCosts& unit) {
     const WrpLayout layout = ChooseWrpLayout(options);

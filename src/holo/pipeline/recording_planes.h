@@ -55,8 +55,8 @@ struct FrameCosts {
 
 // The unit costs the frame cost is built from: seconds per fragment, per point, per n log2 n of
 // one complex FFT, per value passed (a clear, copy or product). The defaults were measured on
-// the 2-core development machine (holo render --stats with hologram.wrp = 0..3 at 1e5 points:
-// 42 ms an FFT on the linear padding's 4200 x 2500 grid).
+// the 2-core development machine (holo render --stats with hologram.wrp = 0..3 at 1e5 points;
+// the FFT's figure is BuiltinUnitCosts', by planner).
 struct UnitCosts {
     double fragment = 1.0 / 6e9;
     double point = 0.3e-6;
@@ -69,6 +69,8 @@ struct UnitCosts {
 // measured them there (a file that does not parse is ignored), else the figures measured on the
 // 2-core development machine (docs/propagation.md "Recording planes").
 UnitCosts MachineUnitCosts(const RunOptions& options);
+// The built-in figures, for estimated or measured FFT plans (propagate.fft_planner).
+UnitCosts BuiltinUnitCosts(FftPlanner planner);
 // Writes `<cache>/frame_costs.json` (atomically); false when there is no cache directory.
 bool SaveUnitCosts(const RunOptions& options, const UnitCosts& costs);
 
