@@ -176,17 +176,16 @@ ComplexPlane ChannelSlmField(const HologramPoints& points, int channel, const Ru
     }
     const WrpLayout layout = ChooseWrpLayout(options);
     const std::size_t count = planes.depths.size();
-    std::vector<HologramPoints> slabs(count);
-    if (count == 1) slabs[0] = points;
-    else
-        for (std::size_t i = 0; i < points.size(); ++i)
-            if (points.channel[i] == channel) slabs[std::size_t(planes.PlaneOf(points.depth[i]))].append(points, i, i + 1);
+    // One plane takes the points as they are; several take a copy of each slab's points.
+    std::vector<HologramPoints> slabs(count > 1 ? count : 0);
+    for (std::size_t i = 0; count > 1 && i < points.size(); ++i)
+        if (points.channel[i] == channel) slabs[std::size_t(planes.PlaneOf(points.depth[i]))].append(points, i, i + 1);
     std::vector<ComplexPlane> wrps(count);
     std::vector<ComplexPlane*> targets;
     for (std::size_t k = 0; k < count; ++k) {
         wrps[k] = ComplexPlane(layout.grid.width, layout.grid.height);
         settings.planeDepth = planes.depths[k];
-        AddPointField(slabs[k], channel, settings, layout.grid, wrps[k], nullptr, kernelStats);
+        AddPointField(count > 1 ? slabs[k] : points, channel, settings, layout.grid, wrps[k], nullptr, kernelStats);
         targets.push_back(&wrps[k]);
     }
     PropagatePlanesToSlm(targets, planes.depths, channel, options, propagator);
