@@ -61,10 +61,18 @@ run)
     timeout 300 "$holo" bench --backend vulkan --quick | tee "$out/bench.txt"
     # The issue's figures: RGB 1920 x 1080 at 1e5 and 4e6 points, GPU stage times from
     # timings.json (medians over 5 frames after the warm-up frame).
+    # Each under the linear padding (the default) and the guard band, on the paper's plane and
+    # on K recording planes (hologram.wrp: fewer fragments at 4e6).
     for n in 100000 4000000; do
-        timeout 90 "$holo" render --backend vulkan --points "$n" --frames 6 --out "/tmp/render-$n" >/dev/null
-        cp "/tmp/render-$n/timings.json" "$out/timings-$n.json"
-        echo "render n_p $n:"; grep -E '"(device|gpu_[a-z]+|splat|propagate|encode|total)"' "/tmp/render-$n/timings.json" | head -12
+        for layout in "paper linear" "paper guard" "2 linear" "3 guard"; do
+            read -r wrp padding <<<"$layout"
+            name="$n-wrp$wrp-$padding"
+            timeout 90 "$holo" render --backend vulkan --points "$n" --frames 6 --set "hologram.wrp=$wrp" \
+                --set "propagate.padding=\"$padding\"" --out "/tmp/render-$name" >/dev/null || continue
+            cp "/tmp/render-$name/timings.json" "$out/timings-$name.json"
+            echo "render n_p $n, hologram.wrp $wrp, padding $padding:"
+            grep -E '"(device|recording_planes|fragments|gpu_[a-z]+|splat|propagate|encode|total)"' "/tmp/render-$name/timings.json" | head -14
+        done
     done
     ;;
 *)

@@ -113,15 +113,14 @@ void WriteItemFiles(StagedDirectory& out, const BatchJob& job, const BatchItem& 
     std::vector<std::array<double, kChannels>> energy;
     std::vector<std::array<std::vector<uint8_t>, kChannels>> levels;
     double writeMs = 0;
-    for (int f = 0; f < options.render.frames; ++f) {
-        FrameResult result = renderer.Render(f, outputs.fields);
+    renderer.RenderSequence(0, options.render.frames, outputs.fields, [&](int f, FrameResult& result) {
         auto written = std::chrono::steady_clock::now();
         WritePhaseFrame(out, f, result.levels, width, height, outputs.fields ? &result.fields : nullptr,
                         PhaseFileSet{outputs.phase, outputs.packedRgb});
         writeMs += MsSince(written);
         energy.push_back(result.energy);
         if (!outputs.focus.empty()) levels.push_back(std::move(result.levels));
-    }
+    });
     auto written = std::chrono::steady_clock::now();
     if (outputs.channelPower)
         WriteFileAtomically(out.File("channel_power.json"),

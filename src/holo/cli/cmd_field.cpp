@@ -18,6 +18,14 @@ namespace holo::cli {
 
 namespace {
 
+// --stats: the stage times and the splat's counters.
+void PrintStats(Stats& stats, const KernelStats& kernel, const RecordingPlanes& planes) {
+    stats.Count("points", int64_t(kernel.points));
+    stats.Count("fragments", int64_t(kernel.fragments));
+    stats.Count("recording_planes", planes.Count());
+    fmt::print(stderr, "{}", stats.Table());
+}
+
 struct FieldArgs {
     CommonArgs common;
     std::string pointsPath;
@@ -54,6 +62,12 @@ void RunField(const FieldArgs& args) {
         Stats stats;
         std::array<std::vector<uint8_t>, kChannels> levels;
         std::array<ComplexPlane, kChannels> fields;
+        RecordingPlanes planes = PaperPlanes();  // --no-propagate: the paper's plane, as below
+        if (!args.noPropagate) {
+            ScopedTimer timer(&stats, "plan");
+            planes = ChooseRecordingPlanes(options, points, DefaultFrameCosts(options));
+            backend->UsePlanes(planes);
+        }
         {
             ScopedTimer timer(&stats, "splat");
             backend->Splat(points, nullptr, kernel);
@@ -67,7 +81,7 @@ void RunField(const FieldArgs& args) {
             backend->Encode(levels, &fields, stats);
         }
         WriteNpy(args.outPath, fields[channel]);
-        if (args.common.stats) fmt::print(stderr, "{}", stats.Table());
+        if (args.common.stats) PrintStats(stats, kernel, planes);
         return;
     }
     KernelStats kernel;
@@ -90,12 +104,7 @@ void RunField(const FieldArgs& args) {
         out = ChannelSlmField(points, channel, options, planes, &kernel);
     }
     WriteNpy(args.outPath, out);
-    if (args.common.stats) {
-        stats.Count("points", int64_t(kernel.points));
-        stats.Count("fragments", int64_t(kernel.fragments));
-        stats.Count("recording_planes", planes.Count());
-        fmt::print(stderr, "{}", stats.Table());
-    }
+    if (args.common.stats) PrintStats(stats, kernel, planes);
 }
 
 }  // namespace

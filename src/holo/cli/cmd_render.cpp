@@ -42,8 +42,8 @@ void RunRender(const RenderArgs& args) {
     std::vector<Stats> perFrame;
     std::vector<std::array<double, kChannels>> energy;
     ProgressBar progress("render", options.render.frames);
-    for (int f = 0; f < options.render.frames; ++f) {
-        FrameResult result = renderer.Render(f, args.saveField);
+    // Pipelined: frame f + 1's rays run on the host while the backend finishes frame f.
+    renderer.RenderSequence(0, options.render.frames, args.saveField, [&](int f, FrameResult& result) {
         {
             ScopedTimer timer(&result.stats, "write");
             WritePhaseFrame(out, f, result.levels, width, height, args.saveField ? &result.fields : nullptr);
@@ -52,7 +52,7 @@ void RunRender(const RenderArgs& args) {
         energy.push_back(result.energy);
         all.Merge(result.stats);
         progress.Advance();
-    }
+    });
     progress.Done();
     // holo.toml names the recording planes the first frame chose, so that it repeats the bytes.
     const RunOptions saved = renderer.Planes() ? WithPlanes(options, *renderer.Planes()) : options;

@@ -116,7 +116,9 @@ int GuardBandPixels(const SlmSpec& slm, double wrpDistance) {
 }
 
 // hologram.wrp = "paper" | "auto" | K, and hologram.wrp_depths = [d'...] (K of them, strictly
-// increasing, within [0, z_w]: a plane at z_w - d' between the SLM and the paper's WRP).
+// increasing, within [0, z_w]: a plane at z_w - d' between the SLM and the paper's WRP). Under
+// render.backend = "vulkan", "auto" is the paper's plane: the cost model's unit costs are the
+// CPU's (docs/gpu.md).
 static void ParseRecordingPlanes(Config& config, HologramOptions& h, bool vulkan) {
     const std::string key = "hologram.wrp";
     const toml::node* node = config.Has(key) ? config.GetNode(key) : nullptr;
@@ -131,9 +133,6 @@ static void ParseRecordingPlanes(Config& config, HologramOptions& h, bool vulkan
         const int64_t k = count->get();
         if (k < 0 || k > kMaxRecordingPlanes)
             BadValue(config.Where(key), key, fmt::format("{}", k), "expected a count of planes 0 to 16, \"paper\" or \"auto\"");
-        if (vulkan && k != 1)
-            BadValue(config.Where(key), key, fmt::format("{}", k),
-                     "render.backend = \"vulkan\" records on one plane so far: use \"paper\" or 1");
         h.wrp = WrpMode::Count;
         h.wrpCount = int(k);
     } else {
@@ -150,9 +149,6 @@ static void ParseRecordingPlanes(Config& config, HologramOptions& h, bool vulkan
         if (!std::isfinite(d) || d < 0.0 || d > h.wrpDistance || (k > 0 && !(d > h.wrpDepths[k - 1])))
             BadValue(config.Where(depthsKey), depthsKey, fmt::format("{}", d),
                      "expected increasing depths d' in [0, hologram.wrp_distance] (metres)");
-        if (vulkan && d != 0.0)
-            BadValue(config.Where(depthsKey), depthsKey, fmt::format("{}", d),
-                     "render.backend = \"vulkan\" records on the paper's plane (d' = 0) so far");
     }
 }
 
@@ -189,14 +185,7 @@ RunOptions ParseRunOptions(Config& config) {
 
     ParseRecordingPlanes(config, h, config.GetString("render.backend", "cpu") == "vulkan");
 
-    // The Vulkan backend propagates on the WRP grid itself ("guard", "2x"); "linear"'s larger
-    // grid and refined transfer function are CPU-only so far (docs/gpu.md): there the default
-    // is "guard", and asking for "linear" is refused.
-    const bool vulkan = config.GetString("render.backend", "cpu") == "vulkan";
-    std::string padding = config.GetString("propagate.padding", vulkan ? "guard" : PaddingName(o.propagate.padding));
-    if (vulkan && padding == "linear")
-        BadValue(config.Where("propagate.padding"), "propagate.padding", padding,
-                 "render.backend = \"vulkan\" propagates on the WRP grid: use \"guard\" or \"2x\"");
+    std::string padding = config.GetString("propagate.padding", PaddingName(o.propagate.padding));
     if (padding == "linear") o.propagate.padding = Padding::Linear;
     else if (padding == "guard") o.propagate.padding = Padding::Guard;
     else if (padding == "2x") o.propagate.padding = Padding::Double;

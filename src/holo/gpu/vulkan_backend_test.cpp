@@ -82,7 +82,7 @@ double RelativeL2(const ComplexPlane& test, const ComplexPlane& reference) {
         num += std::norm(std::complex<double>(test.data[i]) - std::complex<double>(reference.data[i]));
         den += std::norm(std::complex<double>(reference.data[i]));
     }
-    return std::sqrt(num / den);
+    return num == 0.0 ? 0.0 : std::sqrt(num / den);  // both empty (a plane no point reached): equal
 }
 
 // Fraction of pixels whose levels differ by at most one step on the 256-level circle.
@@ -99,20 +99,33 @@ struct Frame {
     std::array<std::vector<uint8_t>, kChannels> levels;
     std::array<ComplexPlane, kChannels> fields;
     Stats stats;
+    KernelStats kernel;
 };
 
 Frame RunBackend(FrameBackend& backend, const TestPoints& t, bool propagate) {
     Frame f;
-    KernelStats kernel;
-    backend.Splat(t.points, t.masks.data(), kernel);
+    backend.Splat(t.points, t.masks.data(), f.kernel);
     if (propagate) backend.Propagate();
     backend.Encode(f.levels, &f.fields, f.stats);
     return f;
 }
 
+// Recording-plane layouts (hologram.wrp, docs/propagation.md "Recording planes"), given the
+// run's z_w: "paper" (one plane at d' = 0), "slm" (K = 0, straight onto the SLM), or a list of
+// depths as fractions of d_max.
+RecordingPlanes PlanesFor(const RunOptions& options, const std::string& layout) {
+    if (layout == "paper") return PaperPlanes();
+    if (layout == "slm") return SlmPlane(options.hologram.wrpDistance);
+    RecordingPlanes planes;
+    planes.depths.clear();
+    for (char c : layout) planes.depths.push_back(options.hologram.dMax * double(c - '0') / 10.0);
+    return planes;
+}
+
 struct Variant {
     const char* name;
     std::vector<std::string> sets;
+    std::string planes = "paper";  // PlanesFor
 };
 
 class VulkanAgainstCpu : public ::testing::TestWithParam<Variant> {};
@@ -138,9 +151,16 @@ TEST_P(VulkanAgainstCpu, FieldsAndLevels) {
             return o;
         }(),
         layout, luts);
+    const RecordingPlanes planes = PlanesFor(options, GetParam().planes);
+    cpu->UsePlanes(planes);
+    gpu->UsePlanes(planes);
     for (bool propagate : {false, true}) {
         const Frame reference = RunBackend(*cpu, t, propagate);
         const Frame test = RunBackend(*gpu, t, propagate);
+        // The fragments the shader counted per workgroup, against the CPU kernel's count:
+        // the same row spans and segment boundaries, in double on both sides.
+        EXPECT_EQ(test.kernel.fragments, reference.kernel.fragments);
+        EXPECT_GT(reference.kernel.fragments, 0u);
         for (int c = 0; c < kChannels; ++c) {
             const double error = RelativeL2(test.fields[c], reference.fields[c]);
             RecordProperty(fmt::format("{}_{}_channel{}", GetParam().name, propagate ? "slm" : "wrp", c),
@@ -162,7 +182,12 @@ INSTANTIATE_TEST_SUITE_P(Vulkan, VulkanAgainstCpu,
                          ::testing::Values(Variant{"accurate", {}}, Variant{"fast", {"hologram.trig=\"fast\""}},
                                            Variant{"inverse_r", {"hologram.inverse_r=true"}},
                                            Variant{"radius_half", {"hologram.radius_scale=0.5"}},
-                                           Variant{"double_phase", {"encode.double_phase=true"}}),
+                                           Variant{"double_phase", {"encode.double_phase=true"}},
+                                           Variant{"linear", {"propagate.padding=\"linear\""}},
+                                           Variant{"on_slm", {}, "slm"},
+                                           Variant{"two_planes", {}, "28"},
+                                           Variant{"three_planes_linear", {"propagate.padding=\"linear\""}, "159"},
+                                           Variant{"one_plane_inside", {}, "5"}),
                          [](const auto& info) { return std::string(info.param.name); });
 
 // The frame renderer on the demo scene through both backends: the same points (the scene
@@ -186,6 +211,41 @@ TEST(VulkanFrame, DemoSceneThroughTheRenderer) {
         for (const char* stage : {"gpu_splat", "gpu_propagate", "gpu_encode", "gpu_total"})
             EXPECT_EQ(test.stats.milliseconds.count(stage), 1u) << stage;
     }
+}
+
+// The frame renderer with recording planes inside the scene (hologram.wrp = 2, the planes the
+// CPU's layout choice places) and the linear padding (the CPU's default): both backends, the
+// same fields within 1e-4 and the same fragment count. Then progressive accumulation (the
+// API's refine): three batches and, after a reset, one more, each the sum of its batches on
+// both backends.
+TEST(VulkanFrame, RecordingPlanesAndRefine) {
+    HOLO_REQUIRE_VULKAN();
+    RunOptions options = Options(160, 90, {"render.points=3000", "hologram.wrp=2", "propagate.padding=\"linear\""});
+    FrameRenderer cpu(options, MakePointSource(options, ""));
+    options.render.backend = RenderBackend::Vulkan;
+    FrameRenderer gpu(options, MakePointSource(options, ""));
+    auto compare = [&](const FrameResult& test, const FrameResult& reference, const std::string& what) {
+        EXPECT_EQ(test.stats.counters.at("fragments"), reference.stats.counters.at("fragments")) << what;
+        EXPECT_EQ(test.stats.counters.at("recording_planes"), 2) << what;
+        for (int c = 0; c < kChannels; ++c) {
+            const double error = RelativeL2(test.fields[c], reference.fields[c]);
+            const double within = WithinOneLevel(test.levels[c], reference.levels[c]);
+            fmt::print("{} channel {}: relative L2 {:.3g}, within one level {:.5f}\n", what, c, error, within);
+            EXPECT_LT(error, 1e-4) << what << " channel " << c;
+            EXPECT_GE(within, 0.99) << what << " channel " << c;
+        }
+    };
+    compare(gpu.Render(0, true), cpu.Render(0, true), "two planes, linear padding");
+    for (int batch = 0; batch < 3; ++batch)
+        compare(gpu.Accumulate(batch, true), cpu.Accumulate(batch, true), fmt::format("refine batch {}", batch));
+    EXPECT_EQ(gpu.AccumulatedFrames(), 3);
+    cpu.ResetAccumulation();
+    gpu.ResetAccumulation();
+    compare(gpu.Accumulate(5, true), cpu.Accumulate(5, true), "refine after reset");
+    // The pipelined loop of holo render (frame f's device work beside frame f + 1's rays).
+    gpu.RenderSequence(6, 2, true, [&](int f, FrameResult& result) {
+        compare(result, cpu.Render(f, true), fmt::format("sequence frame {}", f));
+    });
 }
 
 // `holo render` of the demo scene at 320 x 180, --backend cpu and --backend vulkan: the

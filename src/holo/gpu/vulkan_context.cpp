@@ -7,8 +7,11 @@
 #include <vector>
 
 #include "holo/gpu/gpu_disk.h"
+#include "holo/gpu/shaders/accumulate.spv.h"
+#include "holo/gpu/shaders/embed.spv.h"
 #include "holo/gpu/shaders/encode.spv.h"
 #include "holo/gpu/shaders/multiply.spv.h"
+#include "holo/gpu/shaders/sum.spv.h"
 #include "holo/gpu/shaders/splat.spv.h"
 #include "holo/util/error.h"
 
@@ -140,9 +143,12 @@ VulkanContext::VulkanContext() {
         CheckVulkan(vkCreateCommandPool(device_, &poolInfo, nullptr, &commandPool_), "vkCreateCommandPool");
 
         // ---- The compute kernels; push-constant sizes match the shaders' blocks.
-        splat_ = MakeKernel(kSplatSpirv, sizeof(kSplatSpirv), 4, 48);
+        splat_ = MakeKernel(kSplatSpirv, sizeof(kSplatSpirv), 5, 48);
         multiply_ = MakeKernel(kMultiplySpirv, sizeof(kMultiplySpirv), 2, 4);
         encode_ = MakeKernel(kEncodeSpirv, sizeof(kEncodeSpirv), 3, 32);
+        spectrumSum_ = MakeKernel(kSumSpirv, sizeof(kSumSpirv), 3, 20);
+        embed_ = MakeKernel(kEmbedSpirv, sizeof(kEmbedSpirv), 2, 32);
+        accumulate_ = MakeKernel(kAccumulateSpirv, sizeof(kAccumulateSpirv), 2, 8);
     } catch (...) {
         Release();  // a constructor that throws runs no destructor
         throw;
@@ -157,6 +163,9 @@ void VulkanContext::Release() {
         DestroyKernel(splat_);
         DestroyKernel(multiply_);
         DestroyKernel(encode_);
+        DestroyKernel(spectrumSum_);
+        DestroyKernel(embed_);
+        DestroyKernel(accumulate_);
         if (commandPool_ != VK_NULL_HANDLE) vkDestroyCommandPool(device_, commandPool_, nullptr);
         vkDestroyDevice(device_, nullptr);
         device_ = VK_NULL_HANDLE;

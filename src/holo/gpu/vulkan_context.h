@@ -67,6 +67,9 @@ class VulkanContext {
     const ComputeKernel& SplatKernel() const { return splat_; }
     const ComputeKernel& MultiplyKernel() const { return multiply_; }
     const ComputeKernel& EncodeKernel() const { return encode_; }
+    const ComputeKernel& SpectrumSumKernel() const { return spectrumSum_; }
+    const ComputeKernel& EmbedKernel() const { return embed_; }
+    const ComputeKernel& AccumulateKernel() const { return accumulate_; }
 
     // Records and submits `record` on a one-off command buffer and waits (set-up copies).
     template <class Record>
@@ -92,7 +95,7 @@ class VulkanContext {
     float timestampPeriod_ = 1.0f;
     uint32_t timestampBits_ = 0;
     std::mutex queueMutex_;
-    ComputeKernel splat_, multiply_, encode_;
+    ComputeKernel splat_, multiply_, encode_, spectrumSum_, embed_, accumulate_;
 };
 
 template <class Record>

@@ -62,10 +62,10 @@ VulkanFft::~VulkanFft() {
     if (impl_->fence) vkDestroyFence(impl_->device, impl_->fence, nullptr);
 }
 
-void VulkanFft::Record(VkCommandBuffer commands, bool inverse) {
+void VulkanFft::Record(VkCommandBuffer commands, bool inverse, VkBuffer* buffer) {
     VkFFTLaunchParams launch{};
     launch.commandBuffer = &commands;
-    launch.buffer = impl_->buffer;
+    launch.buffer = buffer ? buffer : impl_->buffer;
     // VkFFT: -1 is the forward transform (exp(-j ...)), 1 the inverse.
     const VkFFTResult result = VkFFTAppend(&impl_->app, inverse ? 1 : -1, &launch);
     if (result != VKFFT_SUCCESS) throw std::runtime_error(fmt::format("VkFFT: recording failed (VkFFTResult {})", int(result)));

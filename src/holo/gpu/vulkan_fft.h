@@ -20,8 +20,9 @@ class VulkanFft {
     VulkanFft(const VulkanFft&) = delete;
     VulkanFft& operator=(const VulkanFft&) = delete;
 
-    // Appends the forward (inverse = false) or inverse transform to `commands`.
-    void Record(VkCommandBuffer commands, bool inverse);
+    // Appends the forward (inverse = false) or inverse transform to `commands`, on the planned
+    // buffer or on `buffer`, another of the same size.
+    void Record(VkCommandBuffer commands, bool inverse, VkBuffer* buffer = nullptr);
 
   private:
     struct Impl;

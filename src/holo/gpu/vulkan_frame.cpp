@@ -13,6 +13,8 @@
 #include "holo/gpu/gpu_disk.h"
 #include "holo/gpu/vulkan_context.h"
 #include "holo/gpu/vulkan_fft.h"
+#include "holo/pipeline/recording_planes.h"
+#include "holo/propagate/asm.h"
 #include "holo/splat/psf.h"
 #include "holo/util/error.h"
 
@@ -95,34 +97,41 @@ void Barrier(VkCommandBuffer commands) {
                          nullptr, 0, nullptr);
 }
 
+// Push-constant blocks of the propagation's helper shaders.
+struct SpectrumSumPush {
+    uint32_t count, terms, stride, transferOffset, first;
+};
+struct EmbedPush {
+    int32_t width, height, gridWidth, gridHeight, inX, inY;
+    uint32_t sourceOffset, count;
+};
+struct AccumulatePush {
+    uint32_t count, first;
+};
+
+uint32_t Groups(std::size_t count, uint32_t cap) {
+    return std::max<uint32_t>(1, std::min<uint32_t>(uint32_t((count + 255) / 256), cap));
+}
+
 class VulkanFrameBackend final : public FrameBackend {
   public:
     VulkanFrameBackend(const RunOptions& options, const WrpLayout& layout, const std::array<Lut, kChannels>& luts)
-        : options_(options), layout_(layout), luts_(luts), context_(VulkanContext::Shared()) {
+        : options_(options), wrpLayout_(layout), luts_(luts), context_(VulkanContext::Shared()) {
         for (int c = 0; c < kChannels; ++c) optics_[c] = MakeDiskOptics(FieldSettings(options, c));
-        width_ = layout.grid.width;
-        height_ = layout.grid.height;
-        planePixels_ = std::size_t(width_) * std::size_t(height_);
-        tilesX_ = (width_ + kTile - 1) / kTile;
-        tileCount_ = tilesX_ * ((height_ + kTile - 1) / kTile);
-        slmPixels_ = std::size_t(layout.slmWidth) * std::size_t(layout.slmHeight);
-        words_ = uint32_t((slmPixels_ + 3) / 4);
-        // One workgroup per tile and channel: Vulkan guarantees 65535 workgroups along x.
-        if (tileCount_ > 65535 || kChannels * planePixels_ >= (std::size_t(1) << 31))
-            ThrowInput("render.backend = \"vulkan\": the WRP grid {} x {} is too large for the Vulkan backend "
-                       "(at most 65535 tiles of {} x {} pixels)",
-                       width_, height_, kTile, kTile);
-        try {
-            Create();
-        } catch (...) {
-            Destroy();
-            throw;
-        }
+        Configure(PaperPlanes());  // until the frame renderer chooses
     }
 
     ~VulkanFrameBackend() override { Destroy(); }
 
+    void UsePlanes(const RecordingPlanes& planes) override {
+        if (planes == planes_) return;
+        Destroy();
+        Configure(planes);
+    }
+
     void Splat(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) override {
+        HOLO_CHECK(!submitted_);  // the frame in flight is collected (Encode) first
+        EnsureCreated();
         const std::size_t n = points.size();
         // The checks of splat/pointfield.cpp SelectPoints, with its messages.
         for (std::size_t i = 0; i < n; ++i) {
@@ -135,26 +144,31 @@ class VulkanFrameBackend final : public FrameBackend {
                            points.phase[i]);
             HOLO_CHECK(points.channel[i] < kChannels);
         }
-        // Prepare on the host, the CPU's own PrepareDisk: whatever it computes per point
-        // reaches the shader unchanged.
+        // Prepare on the host, the CPU's own PrepareDisk on the point's own plane (signed depth,
+        // pipeline/hologram.cpp SplatPlanes): whatever it computes reaches the shader unchanged.
         prepared_.resize(n);
+        planeOf_.resize(n);
         EnsureDisks(n);
         auto* gpuDisks = static_cast<GpuDisk*>(disks_.mapped);
+        const std::size_t planeCount = planes_.depths.size();
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1024), [&](const auto& range) {
             for (std::size_t i = range.begin(); i != range.end(); ++i) {
                 const int c = points.channel[i];
-                prepared_[i] = PrepareDisk(optics_[c], layout_.grid, points.x[i], points.y[i], points.depth[i],
-                                           points.amplitude[i], points.phase[i], masks ? masks[i] : kAllSegments);
+                const int k = planeCount > 1 ? planes_.PlaneOf(points.depth[i]) : 0;
+                planeOf_[i] = uint32_t(k * kChannels + c);
+                prepared_[i] = PrepareDisk(optics_[c], layout_.grid, points.x[i], points.y[i],
+                                           points.depth[i] - planes_.depths[std::size_t(k)], points.amplitude[i],
+                                           points.phase[i], masks ? masks[i] : kAllSegments);
                 gpuDisks[i] = ToGpu(prepared_[i]);
             }
         });
-        // Bin: a counting sort by (channel, tile), disks in point order within a bin.
-        const std::size_t bins = std::size_t(kChannels) * std::size_t(tileCount_);
+        // Bin: a counting sort by (plane, tile), disks in point order within a bin.
+        const std::size_t bins = planeSlots_ * std::size_t(tileCount_);
         auto* offsets = static_cast<uint32_t*>(offsets_.mapped);
         std::fill(offsets, offsets + bins + 1, 0u);
         uint64_t binnedPoints = 0;
         for (std::size_t i = 0; i < n; ++i) {
-            const std::size_t base = std::size_t(points.channel[i]) * std::size_t(tileCount_);
+            const std::size_t base = std::size_t(planeOf_[i]) * std::size_t(tileCount_);
             bool any = false;
             ForEachTile(prepared_[i], width_, height_, tilesX_, [&](int tile) {
                 ++offsets[base + std::size_t(tile) + 1];
@@ -167,14 +181,15 @@ class VulkanFrameBackend final : public FrameBackend {
         cursor_.assign(offsets, offsets + bins);
         auto* tileDisks = static_cast<uint32_t*>(tileDisks_.mapped);
         for (std::size_t i = 0; i < n; ++i) {
-            const std::size_t base = std::size_t(points.channel[i]) * std::size_t(tileCount_);
+            const std::size_t base = std::size_t(planeOf_[i]) * std::size_t(tileCount_);
             ForEachTile(prepared_[i], width_, height_, tilesX_,
                         [&](int tile) { tileDisks[cursor_[base + std::size_t(tile)]++] = uint32_t(i); });
         }
         kernel.points += binnedPoints;
         kernel.diskTiles += offsets[bins];
+        pendingKernel_ = &kernel;  // its fragments arrive with the frame, in Encode()
 
-        // Record: every tile of every channel is written (so no clear), binned or not.
+        // Record: every tile of every plane is written (so no clear), binned or not.
         CheckVulkan(vkResetCommandBuffer(commands_, 0), "vkResetCommandBuffer");
         VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
         begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
@@ -183,9 +198,6 @@ class VulkanFrameBackend final : public FrameBackend {
             vkCmdResetQueryPool(commands_, queries_, 0, kTimestamps);
             vkCmdWriteTimestamp(commands_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, kStart);
         }
-        const ComputeKernel& splat = context_.SplatKernel();
-        vkCmdBindPipeline(commands_, VK_PIPELINE_BIND_POINT_COMPUTE, splat.pipeline);
-        vkCmdBindDescriptorSets(commands_, VK_PIPELINE_BIND_POINT_COMPUTE, splat.layout, 0, 1, &splatSet_, 0, nullptr);
         const SplatPush push{width_,
                              height_,
                              tilesX_,
@@ -195,56 +207,94 @@ class VulkanFrameBackend final : public FrameBackend {
                              kCotEighthPi,
                              kCotQuarterPi,
                              kCotThreeEighthsPi};
-        vkCmdPushConstants(commands_, splat.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(push), &push);
-        vkCmdDispatch(commands_, uint32_t(tileCount_), kChannels, 1);
-        if (queries_) vkCmdWriteTimestamp(commands_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, kSplatDone);
-        Barrier(commands_);
+        Dispatch(context_.SplatKernel(), splatSet_, &push, sizeof(push), uint32_t(tileCount_),
+                 uint32_t(planeSlots_));
         recording_ = true;
-        propagated_ = false;
+        splatMarked_ = propagated_ = false;
+    }
+
+    void Accumulate(bool first) override {
+        HOLO_CHECK(recording_);
+        if (!total_.buffer) {
+            total_ = context_.CreateBuffer(VkDeviceSize(planeSlots_ * planePixels_ * sizeof(Complex)), kStorage,
+                                           MemoryUse::Device);
+            Bind(accumulateSet_, {&planes_buffer(), &total_});
+        }
+        const AccumulatePush push{uint32_t(planeSlots_ * planePixels_), first ? 1u : 0u};
+        Dispatch(context_.AccumulateKernel(), accumulateSet_, &push, sizeof(push), Groups(push.count, 16384), 1);
     }
 
     void Propagate() override {
         HOLO_CHECK(recording_);
-        // DESIGN.md: the SLM field is the WRP field propagated by -z_w.
-        fft_->Record(commands_, false);
-        Barrier(commands_);
-        const ComputeKernel& multiply = context_.MultiplyKernel();
-        vkCmdBindPipeline(commands_, VK_PIPELINE_BIND_POINT_COMPUTE, multiply.pipeline);
-        vkCmdBindDescriptorSets(commands_, VK_PIPELINE_BIND_POINT_COMPUTE, multiply.layout, 0, 1, &multiplySet_, 0,
-                                nullptr);
-        const uint32_t count = uint32_t(kChannels * planePixels_);
-        vkCmdPushConstants(commands_, multiply.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(count), &count);
-        vkCmdDispatch(commands_, std::min<uint32_t>((count + 255) / 256, 16384), 1, 1);
-        Barrier(commands_);
-        fft_->Record(commands_, true);
+        MarkSplatDone();
+        propagated_ = true;
+        if (planes_.onSlm) {  // recorded on the SLM plane itself: nothing to propagate
+            if (queries_)
+                vkCmdWriteTimestamp(commands_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, kPropagateDone);
+            return;
+        }
+        const uint32_t planeCount = uint32_t(planes_.depths.size());
+        // DESIGN.md: the SLM field is the WRP field propagated by -z_w (-(z_w - depth_k) from plane k).
+        if (!linear_) {
+            // In place on the planes: all of them forward, their products with the transfer
+            // functions summed into plane 0's slots, those three inverse.
+            forward_->Record(commands_, false);
+            Barrier(commands_);
+            if (planeCount == 1) {
+                const uint32_t count = uint32_t(kChannels * planePixels_);
+                Dispatch(context_.MultiplyKernel(), multiplySet_, &count, sizeof(count), Groups(count, 16384), 1);
+            } else {
+                const SpectrumSumPush push{uint32_t(kChannels * planePixels_), planeCount,
+                                           uint32_t(kChannels * planePixels_), 0, 1};
+                Dispatch(context_.SpectrumSumKernel(), sumSet_, &push, sizeof(push), Groups(push.count, 16384), 1);
+            }
+            (inverse_ ? inverse_ : forward_)->Record(commands_, true);
+        } else {
+            // Linear padding: each plane's three channels embedded in the larger grid, forward,
+            // its products added into the sum (or, for one plane, multiplied in place); one inverse.
+            const uint32_t count = uint32_t(kChannels * fftPixels_);
+            for (uint32_t k = 0; k < planeCount; ++k) {
+                const EmbedPush embed{width_,     height_,    fftLayout_.gridWidth,
+                                      fftLayout_.gridHeight,  fftLayout_.inX,
+                                      fftLayout_.inY,         uint32_t(k * kChannels * planePixels_), count};
+                Dispatch(context_.EmbedKernel(), embedSet_, &embed, sizeof(embed), Groups(count, 16384), 1);
+                forward_->Record(commands_, false);
+                Barrier(commands_);
+                if (planeCount == 1) {
+                    Dispatch(context_.MultiplyKernel(), multiplySet_, &count, sizeof(count), Groups(count, 16384), 1);
+                } else {
+                    const SpectrumSumPush push{count, 1, 0, k * count, k == 0 ? 1u : 0u};
+                    Dispatch(context_.SpectrumSumKernel(), sumSet_, &push, sizeof(push), Groups(count, 16384), 1);
+                }
+            }
+            forward_->Record(commands_, true, &output_buffer().buffer);
+        }
         if (queries_) vkCmdWriteTimestamp(commands_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, kPropagateDone);
         Barrier(commands_);
-        propagated_ = true;
     }
 
-    void Encode(std::array<std::vector<uint8_t>, kChannels>& levels, std::array<ComplexPlane, kChannels>* fields,
-                Stats& stats) override {
+    void Submit(bool fields) override {
         HOLO_CHECK(recording_);
         recording_ = false;
+        MarkSplatDone();
         const bool doublePhase = options_.encode.doublePhase;
-        const bool readFields = fields || doublePhase;
+        readFields_ = fields || doublePhase;
+        const bool readFields = readFields_;
         // Without Propagate() (holo field --no-propagate) the propagation took no time.
         if (queries_ && !propagated_)
             vkCmdWriteTimestamp(commands_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, kPropagateDone);
+        // The SLM window of the planes, or of the linear padding's grid once propagated there.
+        const OutputView& view = views_[linear_ && propagated_ ? 1 : 0];
         if (!doublePhase) {
-            const ComputeKernel& encode = context_.EncodeKernel();
-            vkCmdBindPipeline(commands_, VK_PIPELINE_BIND_POINT_COMPUTE, encode.pipeline);
-            vkCmdBindDescriptorSets(commands_, VK_PIPELINE_BIND_POINT_COMPUTE, encode.layout, 0, 1, &encodeSet_, 0,
-                                    nullptr);
-            const EncodePush push{width_,           uint32_t(planePixels_), layout_.windowX, layout_.windowY,
-                                  layout_.slmWidth, layout_.slmHeight,      words_,          detail::kBinsPerRadian};
-            vkCmdPushConstants(commands_, encode.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(push), &push);
-            vkCmdDispatch(commands_, std::min<uint32_t>((words_ + 255) / 256, 4096), kChannels, 1);
+            const EncodePush push{view.width,       uint32_t(view.stride), view.x, view.y,
+                                  layout_.slmWidth, layout_.slmHeight,     words_, detail::kBinsPerRadian};
+            Dispatch(context_.EncodeKernel(), view.encodeSet, &push, sizeof(push), Groups(words_, 4096), kChannels,
+                     false);
         }
         if (readFields) {
             EnsureFieldReadback();
-            vkCmdCopyBuffer(commands_, wrp_.buffer, fieldReadback_.buffer, uint32_t(fieldRegions_.size()),
-                            fieldRegions_.data());
+            vkCmdCopyBuffer(commands_, view.buffer->buffer, fieldReadback_.buffer, uint32_t(view.regions.size()),
+                            view.regions.data());
         }
         if (queries_) vkCmdWriteTimestamp(commands_, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, queries_, kEncodeDone);
         VkMemoryBarrier toHost{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
@@ -260,10 +310,29 @@ class VulkanFrameBackend final : public FrameBackend {
             submit.pCommandBuffers = &commands_;
             CheckVulkan(vkQueueSubmit(context_.Queue(), 1, &submit, fence_), "vkQueueSubmit");
         }
+        submitted_ = true;
+    }
+
+    void Encode(std::array<std::vector<uint8_t>, kChannels>& levels, std::array<ComplexPlane, kChannels>* fields,
+                Stats& stats) override {
+        if (!submitted_) Submit(fields != nullptr);
+        HOLO_CHECK(readFields_ || !fields);  // Submit(false) was told no fields would be asked for
+        submitted_ = false;
+        const bool doublePhase = options_.encode.doublePhase;
+        const bool readFields = readFields_;
         CheckVulkan(vkWaitForFences(context_.Device(), 1, &fence_, VK_TRUE, UINT64_MAX), "vkWaitForFences");
         CheckVulkan(vkResetFences(context_.Device(), 1, &fence_), "vkResetFences");
         // Non-coherent readback memory would need vkInvalidateMappedMemoryRanges; CreateBuffer
         // asks for coherent memory.
+
+        // The fragments each workgroup added, summed here (kernel stats of the frame).
+        if (pendingKernel_) {
+            const auto* counts = static_cast<const uint32_t*>(fragments_.mapped);
+            uint64_t fragments = 0;
+            for (std::size_t w = 0; w < planeSlots_ * std::size_t(tileCount_); ++w) fragments += counts[w];
+            pendingKernel_->fragments += fragments;
+            pendingKernel_ = nullptr;
+        }
 
         // Read back: the levels are packed four to a uint32 in pixel order, which in memory
         // (little-endian) is the byte order of the levels themselves.
@@ -305,23 +374,105 @@ class VulkanFrameBackend final : public FrameBackend {
     static constexpr VkBufferUsageFlags kStorage =
         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
 
+    // Where the encoder and the field read-back find the SLM window: [0] the planes' own grid,
+    // [1] the linear padding's.
+    struct OutputView {
+        VulkanBuffer* buffer = nullptr;
+        int width = 0;
+        std::size_t stride = 0;  // values per channel plane
+        int x = 0, y = 0;
+        VkDescriptorSet encodeSet = VK_NULL_HANDLE;
+        std::vector<VkBufferCopy> regions;
+    };
+
+    // The sizes of a layout of recording planes, checked; the device's resources follow at the
+    // first Splat (EnsureCreated), so that choosing the planes builds no plan twice.
+    void Configure(const RecordingPlanes& planes) {
+        planes_ = planes;
+        layout_ = planes.onSlm ? SlmOnlyLayout(options_) : wrpLayout_;
+        width_ = layout_.grid.width;
+        height_ = layout_.grid.height;
+        planePixels_ = std::size_t(width_) * std::size_t(height_);
+        planeSlots_ = planes.depths.size() * kChannels;
+        tilesX_ = (width_ + kTile - 1) / kTile;
+        tileCount_ = tilesX_ * ((height_ + kTile - 1) / kTile);
+        slmPixels_ = std::size_t(layout_.slmWidth) * std::size_t(layout_.slmHeight);
+        words_ = uint32_t((slmPixels_ + 3) / 4);
+        linear_ = !planes.onSlm && options_.propagate.padding == Padding::Linear;
+        const SlmSpec& slm = options_.slm;
+        if (linear_)
+            fftLayout_ = ChoosePaddedLayout(width_, height_, slm.width, slm.height, slm.wavelengths[0],
+                                            options_.hologram.wrpDistance, slm.pitch, Padding::Linear);
+        else
+            fftLayout_ = PaddedLayout{width_, height_, 0, 0, layout_.windowX, layout_.windowY};
+        fftPixels_ = std::size_t(fftLayout_.gridWidth) * std::size_t(fftLayout_.gridHeight);
+        // Where the SLM window is read from: the planes (propagated in place, straight onto the
+        // SLM, or not propagated), or the linear padding's grid.
+        views_[0] = OutputView{&wrp_, width_, planePixels_, layout_.windowX, layout_.windowY};
+        views_[1] = OutputView{&output_buffer(), fftLayout_.gridWidth, fftPixels_, fftLayout_.outX, fftLayout_.outY};
+        // One workgroup per tile and plane: Vulkan guarantees 65535 workgroups along x and y;
+        // every index fits in 32 bits.
+        const double values = double(planeSlots_) * double(std::max(planePixels_, linear_ ? fftPixels_ : 0));
+        if (tileCount_ > 65535 || values >= double(uint64_t(1) << 31))
+            ThrowInput("render.backend = \"vulkan\": the WRP grid {} x {} ({}) is too large for the Vulkan backend "
+                       "(at most 65535 tiles of {} x {} pixels, 2^31 values over all planes)",
+                       width_, height_, DescribePlanes(planes), kTile, kTile);
+    }
+
+    void EnsureCreated() {
+        if (created_) return;
+        try {
+            Create();
+        } catch (...) {
+            Destroy();
+            throw;
+        }
+        created_ = true;
+    }
+
+    VulkanBuffer& planes_buffer() { return wrp_; }
+    // The buffer the SLM window is read from.
+    VulkanBuffer& output_buffer() {
+        if (!linear_) return wrp_;
+        return planes_.depths.size() > 1 ? sum_ : work_;
+    }
+
     void Create() {
         VkDevice device = context_.Device();
-        const VkDeviceSize planesBytes = VkDeviceSize(kChannels) * planePixels_ * sizeof(Complex);
-        wrp_ = context_.CreateBuffer(planesBytes, kStorage, MemoryUse::Device);
-        transfer_ = context_.CreateBuffer(planesBytes, kStorage, MemoryUse::Device);
-        // The transfer functions: the CPU's BuildTransferFunction, in double, uploaded once.
-        {
-            VulkanBuffer staging = context_.CreateBuffer(planesBytes, kStorage, MemoryUse::Upload);
-            auto* values = static_cast<Complex*>(staging.mapped);
-            for (int c = 0; c < kChannels; ++c) {
-                TransferSpec spec{options_.slm.wavelengths[c], -options_.hologram.wrpDistance, options_.slm.pitch,
-                                  width_, height_, std::nullopt, BandLimit::Matsushima};
-                BuildTransferFunction(spec, values + std::size_t(c) * planePixels_);
-            }
+        const std::size_t planeCount = planes_.depths.size();
+        const VkDeviceSize complexBytes = sizeof(Complex);
+        wrp_ = context_.CreateBuffer(VkDeviceSize(planeSlots_ * planePixels_) * complexBytes, kStorage,
+                                     MemoryUse::Device);
+        if (linear_) {
+            work_ = context_.CreateBuffer(VkDeviceSize(kChannels * fftPixels_) * complexBytes, kStorage,
+                                          MemoryUse::Device);
+            if (planeCount > 1)
+                sum_ = context_.CreateBuffer(VkDeviceSize(kChannels * fftPixels_) * complexBytes, kStorage,
+                                             MemoryUse::Device);
+        }
+        // The transfer functions: the CPU propagator's own (its caches, the disk's for the linear
+        // padding's refined ones), one per plane and channel, uploaded once.
+        const std::size_t transferPixels = linear_ ? fftPixels_ : planePixels_;
+        if (!planes_.onSlm) {
+            const VkDeviceSize transferBytes = VkDeviceSize(planeSlots_ * transferPixels) * complexBytes;
+            transfer_ = context_.CreateBuffer(transferBytes, kStorage, MemoryUse::Device);
+            VulkanBuffer staging = context_.CreateBuffer(transferBytes, kStorage, MemoryUse::Upload);
             try {
+                auto* values = static_cast<Complex*>(staging.mapped);
+                for (std::size_t k = 0; k < planeCount; ++k)
+                    for (int c = 0; c < kChannels; ++c) {
+                        const TransferSpec spec{options_.slm.wavelengths[c],
+                                                -(options_.hologram.wrpDistance - planes_.depths[k]),
+                                                options_.slm.pitch,
+                                                fftLayout_.gridWidth,
+                                                fftLayout_.gridHeight,
+                                                std::nullopt,
+                                                BandLimit::Matsushima,
+                                                linear_ ? TransferSampling::Refined : TransferSampling::Grid};
+                        SharedPropagator().CopyTransfer(spec, values + (k * kChannels + std::size_t(c)) * transferPixels);
+                    }
                 context_.SubmitAndWait([&](VkCommandBuffer commands) {
-                    VkBufferCopy region{0, 0, planesBytes};
+                    VkBufferCopy region{0, 0, transferBytes};
                     vkCmdCopyBuffer(commands, staging.buffer, transfer_.buffer, 1, &region);
                 });
             } catch (...) {
@@ -335,30 +486,50 @@ class VulkanFrameBackend final : public FrameBackend {
             std::memcpy(static_cast<uint8_t*>(lut_.mapped) + std::size_t(c) * Lut::kTableSize, luts_[c].Table(),
                         Lut::kTableSize);
         levels_ = context_.CreateBuffer(VkDeviceSize(kChannels) * words_ * 4, kStorage, MemoryUse::Readback);
-        offsets_ = context_.CreateBuffer((VkDeviceSize(kChannels) * tileCount_ + 1) * sizeof(uint32_t), kStorage,
-                                         MemoryUse::Upload);
+        const std::size_t bins = planeSlots_ * std::size_t(tileCount_);
+        offsets_ = context_.CreateBuffer(VkDeviceSize(bins + 1) * sizeof(uint32_t), kStorage, MemoryUse::Upload);
+        fragments_ = context_.CreateBuffer(VkDeviceSize(bins) * sizeof(uint32_t), kStorage, MemoryUse::Readback);
 
-        VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 9};
+        constexpr uint32_t kSets = 7;
+        VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 24};
         VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-        poolInfo.maxSets = 3;
+        poolInfo.maxSets = kSets;
         poolInfo.poolSizeCount = 1;
         poolInfo.pPoolSizes = &poolSize;
         CheckVulkan(vkCreateDescriptorPool(device, &poolInfo, nullptr, &descriptorPool_), "vkCreateDescriptorPool");
-        VkDescriptorSetLayout layouts[3] = {context_.SplatKernel().setLayout, context_.MultiplyKernel().setLayout,
-                                            context_.EncodeKernel().setLayout};
+        VkDescriptorSetLayout layouts[kSets] = {
+            context_.SplatKernel().setLayout,       context_.MultiplyKernel().setLayout,
+            context_.EncodeKernel().setLayout,      context_.SpectrumSumKernel().setLayout,
+            context_.EmbedKernel().setLayout,       context_.AccumulateKernel().setLayout,
+            context_.EncodeKernel().setLayout};
         VkDescriptorSetAllocateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
         setInfo.descriptorPool = descriptorPool_;
-        setInfo.descriptorSetCount = 3;
+        setInfo.descriptorSetCount = kSets;
         setInfo.pSetLayouts = layouts;
-        VkDescriptorSet sets[3];
+        VkDescriptorSet sets[kSets];
         CheckVulkan(vkAllocateDescriptorSets(device, &setInfo, sets), "vkAllocateDescriptorSets");
         splatSet_ = sets[0];
         multiplySet_ = sets[1];
         encodeSet_ = sets[2];
+        sumSet_ = sets[3];
+        embedSet_ = sets[4];
+        accumulateSet_ = sets[5];
+        encodePaddedSet_ = sets[6];
         EnsureDisks(1024);
         EnsureTileDisks(4096);
-        Bind(multiplySet_, {&wrp_, &transfer_});
+        if (!planes_.onSlm) {
+            VulkanBuffer& spectra = linear_ ? work_ : wrp_;
+            Bind(multiplySet_, {&spectra, &transfer_});
+            if (planeCount > 1) Bind(sumSet_, {&spectra, &transfer_, linear_ ? &sum_ : &wrp_});
+            if (linear_) Bind(embedSet_, {&wrp_, &work_});
+        }
         Bind(encodeSet_, {&wrp_, &lut_, &levels_});
+        views_[0].encodeSet = encodeSet_;
+        if (linear_) {
+            Bind(encodePaddedSet_, {&output_buffer(), &lut_, &levels_});
+            views_[1].encodeSet = encodePaddedSet_;
+        }
+        for (OutputView& view : views_) view.regions = FieldRegions(view);
 
         VkCommandPoolCreateInfo commandPoolInfo{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
         commandPoolInfo.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
@@ -377,22 +548,40 @@ class VulkanFrameBackend final : public FrameBackend {
             queryInfo.queryCount = kTimestamps;
             CheckVulkan(vkCreateQueryPool(device, &queryInfo, nullptr, &queries_), "vkCreateQueryPool");
         }
-        fft_ = std::make_unique<VulkanFft>(context_, width_, height_, kChannels, &wrp_.buffer, planesBytes);
+        // The transforms: in place on the planes (all of them forward, plane 0's three inverse),
+        // or on the linear padding's grid (three at a time, the inverse on the sum).
+        if (linear_) {
+            forward_ = std::make_unique<VulkanFft>(context_, fftLayout_.gridWidth, fftLayout_.gridHeight, kChannels,
+                                                   &work_.buffer, work_.size);
+        } else if (!planes_.onSlm) {
+            forward_ = std::make_unique<VulkanFft>(context_, width_, height_, int(planeSlots_), &wrp_.buffer,
+                                                   wrp_.size);
+            if (planeCount > 1)
+                inverse_ = std::make_unique<VulkanFft>(context_, width_, height_, kChannels, &wrp_.buffer,
+                                                       VkDeviceSize(kChannels * planePixels_) * complexBytes);
+        }
     }
 
     void Destroy() {
         VkDevice device = context_.Device();
-        fft_.reset();
+        if (submitted_) vkWaitForFences(device, 1, &fence_, VK_TRUE, UINT64_MAX);  // its buffers are in use
+        submitted_ = false;
+        forward_.reset();
+        inverse_.reset();
         if (queries_) vkDestroyQueryPool(device, queries_, nullptr);
         if (fence_) vkDestroyFence(device, fence_, nullptr);
         if (commandPool_) vkDestroyCommandPool(device, commandPool_, nullptr);  // frees commands_
         if (descriptorPool_) vkDestroyDescriptorPool(device, descriptorPool_, nullptr);
-        for (VulkanBuffer* b : {&wrp_, &transfer_, &lut_, &levels_, &offsets_, &disks_, &tileDisks_, &fieldReadback_})
+        for (VulkanBuffer* b : {&wrp_, &work_, &sum_, &total_, &transfer_, &lut_, &levels_, &offsets_, &fragments_,
+                                &disks_, &tileDisks_, &fieldReadback_})
             context_.DestroyBuffer(*b);
         queries_ = VK_NULL_HANDLE;
         fence_ = VK_NULL_HANDLE;
         commandPool_ = VK_NULL_HANDLE;
+        commands_ = VK_NULL_HANDLE;
         descriptorPool_ = VK_NULL_HANDLE;
+        created_ = recording_ = false;
+        pendingKernel_ = nullptr;
     }
 
     void Bind(VkDescriptorSet set, std::initializer_list<const VulkanBuffer*> buffers) {
@@ -410,6 +599,23 @@ class VulkanFrameBackend final : public FrameBackend {
         vkUpdateDescriptorSets(context_.Device(), uint32_t(writes.size()), writes.data(), 0, nullptr);
     }
 
+    // Records one compute dispatch and, unless told otherwise, the barrier after it.
+    void Dispatch(const ComputeKernel& kernel, VkDescriptorSet set, const void* push, uint32_t pushBytes, uint32_t x,
+                  uint32_t y, bool barrier = true) {
+        vkCmdBindPipeline(commands_, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.pipeline);
+        vkCmdBindDescriptorSets(commands_, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.layout, 0, 1, &set, 0, nullptr);
+        vkCmdPushConstants(commands_, kernel.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes, push);
+        vkCmdDispatch(commands_, x, y, 1);
+        if (barrier) Barrier(commands_);
+    }
+
+    // The splat's timestamp, once the splat (and any accumulation) is recorded.
+    void MarkSplatDone() {
+        if (splatMarked_) return;
+        splatMarked_ = true;
+        if (queries_) vkCmdWriteTimestamp(commands_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, kSplatDone);
+    }
+
     // Grows a per-frame upload buffer to hold `count` items (doubling, so that frames of a
     // steady size allocate nothing); the splat's descriptor set follows.
     void Grow(VulkanBuffer& buffer, std::size_t count, std::size_t itemBytes) {
@@ -418,7 +624,7 @@ class VulkanFrameBackend final : public FrameBackend {
         while (capacity < count) capacity *= 2;
         context_.DestroyBuffer(buffer);  // no frame in flight: Encode() waited for it
         buffer = context_.CreateBuffer(VkDeviceSize(capacity * itemBytes), kStorage, MemoryUse::Upload);
-        if (disks_.buffer && tileDisks_.buffer) Bind(splatSet_, {&disks_, &offsets_, &tileDisks_, &wrp_});
+        if (disks_.buffer && tileDisks_.buffer) Bind(splatSet_, {&disks_, &offsets_, &tileDisks_, &wrp_, &fragments_});
     }
     void EnsureDisks(std::size_t count) { Grow(disks_, std::max<std::size_t>(count, 1), sizeof(GpuDisk)); }
     void EnsureTileDisks(std::size_t count) { Grow(tileDisks_, std::max<std::size_t>(count, 1), sizeof(uint32_t)); }
@@ -427,41 +633,59 @@ class VulkanFrameBackend final : public FrameBackend {
         if (fieldReadback_.buffer) return;
         fieldReadback_ = context_.CreateBuffer(VkDeviceSize(kChannels) * slmPixels_ * sizeof(Complex), kStorage,
                                                MemoryUse::Readback);
-        // One copy region per SLM row and channel: the window out of each WRP plane.
+    }
+
+    // One copy region per SLM row and channel: the window out of each channel's plane of `view`.
+    std::vector<VkBufferCopy> FieldRegions(const OutputView& view) const {
+        std::vector<VkBufferCopy> regions;
         for (int c = 0; c < kChannels; ++c)
             for (int j = 0; j < layout_.slmHeight; ++j) {
-                const std::size_t source = std::size_t(c) * planePixels_ +
-                                           std::size_t(j + layout_.windowY) * std::size_t(width_) +
-                                           std::size_t(layout_.windowX);
+                const std::size_t source = std::size_t(c) * view.stride +
+                                           std::size_t(j + view.y) * std::size_t(view.width) + std::size_t(view.x);
                 const std::size_t target = std::size_t(c) * slmPixels_ + std::size_t(j) * std::size_t(layout_.slmWidth);
-                fieldRegions_.push_back({source * sizeof(Complex), target * sizeof(Complex),
-                                         VkDeviceSize(layout_.slmWidth) * sizeof(Complex)});
+                regions.push_back({source * sizeof(Complex), target * sizeof(Complex),
+                                   VkDeviceSize(layout_.slmWidth) * sizeof(Complex)});
             }
+        return regions;
     }
 
     const RunOptions options_;
-    const WrpLayout layout_;
+    const WrpLayout wrpLayout_;  // the WRP grid with its guard band
     const std::array<Lut, kChannels> luts_;
     VulkanContext& context_;
     std::array<DiskOptics, kChannels> optics_;
-    int width_ = 0, height_ = 0, tilesX_ = 0, tileCount_ = 0;
-    std::size_t planePixels_ = 0, slmPixels_ = 0;
-    uint32_t words_ = 0;
 
-    VulkanBuffer wrp_, transfer_, lut_, levels_, offsets_, disks_, tileDisks_, fieldReadback_;
-    std::vector<VkBufferCopy> fieldRegions_;
+    // The recording planes and the sizes that follow from them (Configure).
+    RecordingPlanes planes_;
+    WrpLayout layout_;  // wrpLayout_, or the SLM's for K = 0
+    int width_ = 0, height_ = 0, tilesX_ = 0, tileCount_ = 0;
+    std::size_t planePixels_ = 0, planeSlots_ = 0, slmPixels_ = 0, fftPixels_ = 0;
+    uint32_t words_ = 0;
+    bool linear_ = false;
+    PaddedLayout fftLayout_;
+
+    // Device resources (Create, Destroy).
+    bool created_ = false;
+    // wrp_: the planes, plane k of channel c at slot 3 k + c; work_, sum_: the linear padding's
+    // grid and spectrum sum; total_: the accumulation (refine), made at its first use.
+    VulkanBuffer wrp_, work_, sum_, total_, transfer_, lut_, levels_, offsets_, fragments_, disks_, tileDisks_,
+        fieldReadback_;
+    std::array<OutputView, 2> views_;
     VkDescriptorPool descriptorPool_ = VK_NULL_HANDLE;
-    VkDescriptorSet splatSet_ = VK_NULL_HANDLE, multiplySet_ = VK_NULL_HANDLE, encodeSet_ = VK_NULL_HANDLE;
+    VkDescriptorSet splatSet_ = VK_NULL_HANDLE, multiplySet_ = VK_NULL_HANDLE, encodeSet_ = VK_NULL_HANDLE,
+                    sumSet_ = VK_NULL_HANDLE, embedSet_ = VK_NULL_HANDLE, accumulateSet_ = VK_NULL_HANDLE,
+                    encodePaddedSet_ = VK_NULL_HANDLE;
     VkCommandPool commandPool_ = VK_NULL_HANDLE;
     VkCommandBuffer commands_ = VK_NULL_HANDLE;
     VkFence fence_ = VK_NULL_HANDLE;
     VkQueryPool queries_ = VK_NULL_HANDLE;
-    std::unique_ptr<VulkanFft> fft_;
-    bool recording_ = false, propagated_ = false;
+    std::unique_ptr<VulkanFft> forward_, inverse_;
+    bool recording_ = false, propagated_ = false, splatMarked_ = false, submitted_ = false, readFields_ = false;
+    KernelStats* pendingKernel_ = nullptr;
 
     // Host scratch, reused across frames.
     std::vector<PreparedDisk> prepared_;
-    std::vector<uint32_t> cursor_;
+    std::vector<uint32_t> planeOf_, cursor_;
 };
 
 }  // namespace

@@ -27,6 +27,11 @@ class FrameBackend {
     virtual void Splat(const HologramPoints& points, const uint16_t* segmentMasks, KernelStats& kernel) = 0;
     // Each WRP propagated by -z_w to the SLM plane (band-limited ASM, DESIGN.md "Propagation").
     virtual void Propagate() = 0;
+    // Starts the frame's remaining work where it runs asynchronously (a GPU backend records
+    // the encoding and read-back and submits the frame), so that the caller can compute the
+    // next frame's points meanwhile; Encode() then waits for it. `fields`: Encode will be
+    // asked for the fields. The default does nothing: Encode does all of it.
+    virtual void Submit(bool fields) {}
     // The SLM windows encoded to 8-bit levels (W x H per channel); the complex SLM fields too
     // when `fields` is given. Adds the backend's own figures (device times) to stats.
     virtual void Encode(std::array<std::vector<uint8_t>, kChannels>& levels,
@@ -37,12 +42,13 @@ class FrameBackend {
     virtual std::array<double, kChannels> WrpEnergy(const HologramPoints& points, const uint16_t* segmentMasks,
                                                     const RunOptions& options);
     // The recording planes the next frames use (hologram.wrp, recording_planes.h), chosen by
-    // the frame renderer from the first frame's points. The default takes the paper's plane
-    // only (a backend that records elsewhere overrides it) and refuses the rest.
-    virtual void UsePlanes(const RecordingPlanes& planes);
-    // The recording planes on the host after Splat, planes[k * kChannels + c] (CPU backend
-    // only: progressive accumulation); nullptr where the planes live on a device.
-    virtual std::vector<ComplexPlane>* HostPlanes() { return nullptr; }
+    // the frame renderer from the first frame's points (before the first Splat).
+    virtual void UsePlanes(const RecordingPlanes& planes) = 0;
+    // Progressive accumulation (FrameRenderer::Accumulate, the API's refine), between Splat and
+    // Propagate: the planes just splatted are added to the backend's running sum (`first`: the
+    // sum starts with them) and the planes become that sum, so that what propagates is every
+    // batch so far (the planes are linear in the points).
+    virtual void Accumulate(bool first) = 0;
 };
 
 // Per channel, the sum over its points of each disk's energy: a^2 under hologram.amplitude =

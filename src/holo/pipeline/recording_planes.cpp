@@ -254,7 +254,7 @@ RecordingPlanes ChooseRecordingPlanes(const RunOptions& options, const HologramP
             // The paper's constant amplitude makes a disk's field grow with its distance to the
             // plane: its reproduction keeps the paper's plane.
             if (h.amplitude == AmplitudeRule::Paper) return PaperPlanes();
-            // The Vulkan backend records on the paper's plane only so far (docs/gpu.md).
+            // The cost model's unit costs are the CPU's: on Vulkan the paper's plane (docs/gpu.md).
             if (options.render.backend != RenderBackend::Cpu) return PaperPlanes();
             break;
     }

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <chrono>
 #include <complex>
 #include <memory>
 
@@ -36,16 +37,41 @@ FrameResult FrameRenderer::Render(int frame, bool keepFields) { return RenderImp
 
 FrameResult FrameRenderer::Accumulate(int frame, bool keepFields) { return RenderImpl(frame, keepFields, true); }
 
-void FrameRenderer::ResetAccumulation() {
-    for (ComplexPlane& plane : accumulation_) plane = ComplexPlane();
-    accumulated_ = 0;
-}
+void FrameRenderer::ResetAccumulation() { accumulated_ = 0; }
 
 FrameResult FrameRenderer::RenderImpl(int frame, bool keepFields, bool accumulate) {
     FrameResult result;
+    ScopedTimer total(&result.stats, "total");
+    const SplatInput input = source_(frame, result.stats);
+    Start(input, keepFields, accumulate, result);
+    Finish(keepFields, result);
+    total.Stop();
+    return result;
+}
+
+void FrameRenderer::RenderSequence(int first, int count, bool keepFields,
+                                   const std::function<void(int, FrameResult&)>& onFrame) {
+    if (count <= 0) return;
+    using Clock = std::chrono::steady_clock;
+    auto since = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
+    FrameResult current;
+    Clock::time_point mark = Clock::now();
+    SplatInput input = source_(first, current.stats);
+    for (int n = 0; n < count; ++n) {
+        Start(input, keepFields, false, current);
+        // The next frame's points (its rays, on the host) while the device works on this one.
+        FrameResult next;
+        if (n + 1 < count) input = source_(first + n + 1, next.stats);
+        Finish(keepFields, current);
+        current.stats.AddTime("total", since(mark));
+        onFrame(first + n, current);
+        mark = Clock::now();
+        current = std::move(next);
+    }
+}
+
+void FrameRenderer::Start(const SplatInput& input, bool keepFields, bool accumulate, FrameResult& result) {
     Stats& stats = result.stats;
-    ScopedTimer total(&stats, "total");
-    SplatInput input = source_(frame, stats);
     HOLO_CHECK(input.points != nullptr);
     const HologramPoints& points = *input.points;
     const uint16_t* masks = input.segmentMasks;
@@ -55,28 +81,13 @@ FrameResult FrameRenderer::RenderImpl(int frame, bool keepFields, bool accumulat
         planes_ = ChooseRecordingPlanes(options_, points, DefaultFrameCosts(options_));
         backend_->UsePlanes(*planes_);
     }
-    std::vector<ComplexPlane>* hostWrps = backend_->HostPlanes();
-    if (accumulate && !hostWrps)
-        ThrowInput("render.backend = \"vulkan\": progressive accumulation (the API's refine) runs on the CPU "
-                   "backend only so far; use render.backend = \"cpu\"");
-    KernelStats kernel;
+    kernel_ = KernelStats{};
     {
         ScopedTimer timer(&stats, "splat");
-        backend_->Splat(points, masks, kernel);
+        backend_->Splat(points, masks, kernel_);
     }
     if (accumulate) {
-        // The WRP is linear in the points: add this batch to the sum, propagate a copy.
-        std::vector<ComplexPlane>& wrps = *hostWrps;
-        accumulation_.resize(wrps.size());
-        for (std::size_t c = 0; c < wrps.size(); ++c) {
-            ComplexPlane& sum = accumulation_[c];
-            if (sum.width != wrps[c].width || sum.height != wrps[c].height) {
-                sum = wrps[c];
-            } else {
-                for (std::size_t i = 0; i < sum.size(); ++i) sum.data[i] += wrps[c].data[i];
-                std::copy(sum.data.begin(), sum.data.end(), wrps[c].data.begin());
-            }
-        }
+        backend_->Accumulate(accumulated_ == 0);
         ++accumulated_;
     }
     result.energy = backend_->WrpEnergy(points, masks, options_);
@@ -86,14 +97,20 @@ FrameResult FrameRenderer::RenderImpl(int frame, bool keepFields, bool accumulat
     }
     {
         ScopedTimer timer(&stats, "encode");
-        backend_->Encode(result.levels, keepFields ? &result.fields : nullptr, stats);
+        backend_->Submit(keepFields);
     }
     stats.Count("points", int64_t(points.size()));
-    stats.Count("fragments", int64_t(kernel.fragments));
+}
+
+void FrameRenderer::Finish(bool keepFields, FrameResult& result) {
+    Stats& stats = result.stats;
+    {
+        ScopedTimer timer(&stats, "encode");
+        backend_->Encode(result.levels, keepFields ? &result.fields : nullptr, stats);
+    }
+    stats.Count("fragments", int64_t(kernel_.fragments));
     stats.Count("recording_planes", planes_->Count());
     stats.labels["recording_planes"] = DescribePlanes(*planes_);
-    total.Stop();
-    return result;
 }
 
 namespace {
@@ -169,7 +186,25 @@ class CpuFrameBackend final : public FrameBackend {
         return energy;
     }
 
-    std::vector<ComplexPlane>* HostPlanes() override { return &wrps_; }
+    void Accumulate(bool first) override {
+        // The planes are linear in the points: add this batch to the sum, propagate a copy.
+        accumulation_.resize(wrps_.size());
+        for (std::size_t n = 0; n < wrps_.size(); ++n) {
+            ComplexPlane& sum = accumulation_[n];
+            ComplexPlane& plane = wrps_[n];
+            if (first || sum.width != plane.width || sum.height != plane.height) {
+                sum = plane;
+                continue;
+            }
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, sum.size(), std::size_t(1) << 16),
+                              [&](const auto& r) {
+                                  for (std::size_t i = r.begin(); i != r.end(); ++i) {
+                                      sum.data[i] += plane.data[i];
+                                      plane.data[i] = sum.data[i];
+                                  }
+                              });
+        }
+    }
 
   private:
     const RunOptions options_;
@@ -178,6 +213,7 @@ class CpuFrameBackend final : public FrameBackend {
     const std::array<Lut, kChannels> luts_;
     RecordingPlanes planes_;
     std::vector<ComplexPlane> wrps_;  // planes_ x channels, reused across frames
+    std::vector<ComplexPlane> accumulation_;  // the sum of the planes of Accumulate() calls
 };
 
 }  // namespace
@@ -200,12 +236,6 @@ std::unique_ptr<FrameBackend> MakeFrameBackend(const RunOptions& options, const 
     ThrowInput("render.backend = \"vulkan\": this holo was built without the Vulkan backend (HOLO_VULKAN=OFF; "
                "scripts/install-deps.sh --vulkan, then reconfigure)");
 #endif
-}
-
-void FrameBackend::UsePlanes(const RecordingPlanes& planes) {
-    if (planes != PaperPlanes())
-        ThrowInput("hologram.wrp: this backend records on the paper's plane only so far ({} asked)",
-                   DescribePlanes(planes));
 }
 
 std::array<double, kChannels> FrameBackend::WrpEnergy(const HologramPoints& points, const uint16_t* segmentMasks,

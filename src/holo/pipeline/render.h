@@ -56,6 +56,11 @@ class FrameRenderer {
     // Progressive refinement: adds frame f's points to the accumulated WRPs and returns the
     // phase maps of the accumulation (superposition: the same field as all batches at once).
     FrameResult Accumulate(int frame, bool keepFields);
+    // Frames first .. first + count - 1, each handed to onFrame in order (the same results as
+    // Render): the next frame's points are made while the backend finishes the current frame
+    // (on a GPU, its rays on the host overlap the device's splat, propagation and encoding).
+    // A frame's "total" is the time from the previous frame's hand-over to its own.
+    void RenderSequence(int first, int count, bool keepFields, const std::function<void(int, FrameResult&)>& onFrame);
     void ResetAccumulation();
     int AccumulatedFrames() const { return accumulated_; }
     const WrpLayout& Layout() const { return layout_; }
@@ -70,9 +75,12 @@ class FrameRenderer {
     std::array<Lut, kChannels> luts_;
     std::unique_ptr<FrameBackend> backend_;  // splat, propagate, encode (render.backend)
     FrameResult RenderImpl(int frame, bool keepFields, bool accumulate);
+    // A frame in two halves: up to the backend's Submit, then its Encode and the counters.
+    void Start(const SplatInput& input, bool keepFields, bool accumulate, FrameResult& result);
+    void Finish(bool keepFields, FrameResult& result);
+    KernelStats kernel_;  // the frame in flight's (a GPU backend fills in its fragments at Encode)
 
-    std::vector<ComplexPlane> accumulation_;  // sum of the recording planes of Accumulate() calls
-    int accumulated_ = 0;
+    int accumulated_ = 0;  // batches in the backend's accumulation
     std::optional<RecordingPlanes> planes_;  // chosen from the first frame's points, then kept
 };
 

@@ -90,6 +90,29 @@ TEST(RenderAccumulate, BatchesSuperpose) {
 
 // DESIGN.md "Time multiplexing": the same seed gives the same bytes whatever the thread
 // count (scatter, shading, occlusion, splat, propagation and encoding all included).
+// The pipelined loop (the next frame's points made while the backend finishes the current
+// one) hands over the same frames as one Render call after another: levels, fields, energy and
+// counters, byte for byte; each frame's total is positive.
+TEST(RenderSequence, SameFramesAsRenderOneByOne) {
+    RunOptions options = SmallOptions(160, 90, 2000);
+    FrameRenderer single(options, MakePointSource(options, ""));
+    FrameRenderer pipelined(options, MakePointSource(options, ""));
+    std::vector<int> order;
+    pipelined.RenderSequence(2, 3, true, [&](int f, FrameResult& result) {
+        order.push_back(f);
+        FrameResult reference = single.Render(f, true);
+        for (int c = 0; c < kChannels; ++c) {
+            EXPECT_EQ(result.levels[c], reference.levels[c]) << "frame " << f << " channel " << c;
+            EXPECT_EQ(result.fields[c].data, reference.fields[c].data) << "frame " << f << " channel " << c;
+        }
+        EXPECT_EQ(result.energy, reference.energy);
+        for (const char* counter : {"points", "fragments", "recording_planes", "occlusion_rays"})
+            EXPECT_EQ(result.stats.counters[counter], reference.stats.counters[counter]) << counter;
+        EXPECT_GT(result.stats.milliseconds["total"], 0.0);
+    });
+    EXPECT_EQ(order, (std::vector<int>{2, 3, 4}));
+}
+
 TEST(RenderDeterminism, SameBytesWithOneAndTwoThreads) {
     RunOptions options = SmallOptions(240, 136, 5000);
     std::array<std::vector<uint8_t>, kChannels> levels[2];

@@ -346,6 +346,11 @@ std::shared_ptr<const AsmPropagator::Transfer> AsmPropagator::GetTransfer(const 
     return transfer;
 }
 
+void AsmPropagator::CopyTransfer(const TransferSpec& spec, Complex* values) {
+    std::shared_ptr<const Transfer> transfer = GetTransfer(spec);
+    std::copy(transfer->values, transfer->values + transfer->count, values);
+}
+
 void AsmPropagator::MakeTransfer(const TransferSpec& spec, Complex* values) {
     const std::size_t n = std::size_t(spec.nx) * std::size_t(spec.ny);
     if (spec.sampling != TransferSampling::Refined) {

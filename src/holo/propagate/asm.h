@@ -212,6 +212,11 @@ class AsmPropagator {
                             double pitch, TransferSampling sampling, bool first);
     void Backward(ComplexPlane& spectrum);
 
+    // Copies the transfer function this propagator multiplies by for `spec` (spec.nx spec.ny
+    // values, either sampling) into `values`: from its cache, the disk's for Refined, or built.
+    // For a backend that applies it elsewhere (the Vulkan backend uploads it).
+    void CopyTransfer(const TransferSpec& spec, Complex* values);
+
     AsmStats Stats() const;
     void ClearCache();  // drops plans and transfer functions (the wisdom stays)
     std::string CacheDirectory() const;
