@@ -1,16 +1,21 @@
 // The Vulkan frame backend (render.backend = "vulkan", docs/gpu.md): the frame renderer's
 // splat, propagate and encode stages on a Vulkan device.
 //  - splat: the host prepares every point with the CPU's PrepareDisk (splat/psf.h: centre,
-//    radius, base phase, phase series or exact form, amplitude terms, segment mask) and bins
-//    the disks into 16 x 16 tiles in point order; shaders/splat.comp runs one workgroup per
-//    tile and channel and evaluates psf.h's per-row and per-fragment formulas (no atomics);
-//  - propagate: VkFFT forward, the band-limited ASM transfer function (built once by the CPU's
-//    BuildTransferFunction, in double, and kept on the device), VkFFT inverse;
+//    radius, signed depth to its recording plane, base phase, phase series or exact form,
+//    amplitude terms, segment mask) and bins the disks into 16 x 16 tiles per plane in point
+//    order; shaders/splat.comp runs one workgroup per tile and plane (K planes x 3 channels)
+//    and evaluates psf.h's per-row and per-fragment formulas (no atomics), counting fragments;
+//  - accumulate (refine): shaders/accumulate.comp adds the planes to a running sum;
+//  - propagate: VkFFT forward on every plane (embedded in the larger grid first under the
+//    linear padding, shaders/embed.comp), the band-limited ASM transfer functions (the CPU
+//    propagator's own values, kept on the device), the planes' products summed
+//    (shaders/sum.comp), VkFFT inverse per channel; nothing for K = 0;
 //  - encode: shaders/encode.comp (FastArg, PhaseBin, the LUT tables) on the SLM window;
 //    double-phase coding reads the fields back and runs on the host.
-// One command buffer per frame, submitted by Encode(); GPU timestamps per stage go into the
-// frame's stats (gpu_splat, gpu_propagate, gpu_encode, gpu_total) with the device's name.
-// Buffers are made at construction and grow only when a frame has more points than any before.
+// One command buffer per frame, submitted by Submit() (or Encode()), which waits; GPU
+// timestamps per stage go into the frame's stats (gpu_splat, gpu_propagate, gpu_encode,
+// gpu_total) with the device's name. Buffers are made at the first frame for the chosen
+// recording planes and grow only when a frame has more points than any before.
 #pragma once
 
 #include "holo/pipeline/frame_backend.h"
