@@ -23,6 +23,21 @@ int RecordingPlanes::PlaneOf(double depth) const {
     return k;
 }
 
+int MostRecordingPlanes(const RunOptions& options) {
+    const HologramOptions& h = options.hologram;
+    switch (h.wrp) {
+        case WrpMode::Paper:
+            return 1;
+        case WrpMode::Count:
+            return std::max(h.wrpCount, 1);
+        case WrpMode::Auto:
+            break;
+    }
+    // As ChooseRecordingPlanes: the paper's plane for the paper's amplitudes and on Vulkan.
+    if (h.amplitude == AmplitudeRule::Paper || options.render.backend != RenderBackend::Cpu) return 1;
+    return std::clamp(DefaultFrameCosts(options).maxPlanes, 1, kMaxRecordingPlanes);
+}
+
 RecordingPlanes PaperPlanes() { return RecordingPlanes{}; }
 
 RecordingPlanes SlmPlane(double wrpDistance) {

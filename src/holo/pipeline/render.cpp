@@ -11,6 +11,7 @@
 
 #include "holo/encode/double_phase.h"
 #include "holo/encode/phase.h"
+#include "holo/propagate/asm.h"
 #include "holo/util/error.h"
 
 namespace holo {
@@ -286,12 +287,25 @@ PointSource FixedPoints(HologramPoints points) {
 }
 
 std::size_t EstimateFrameBytes(const RunOptions& options) {
-    WrpLayout layout = ChooseWrpLayout(options);
-    std::size_t grid = std::size_t(layout.grid.width) * std::size_t(layout.grid.height);
-    std::size_t slm = std::size_t(options.slm.width) * std::size_t(options.slm.height);
-    // Three WRPs, three SLM fields, transfer functions, levels; per point ~ 200 bytes over the
-    // scene and hologram buffers, occlusion masks and tile bins.
-    return 3 * grid * 8 * 2 + 3 * slm * 9 + 3 * grid * 8 + std::size_t(options.render.points) * 200;
+    const WrpLayout layout = ChooseWrpLayout(options);
+    const std::size_t grid = std::size_t(layout.grid.width) * std::size_t(layout.grid.height);
+    const std::size_t slm = std::size_t(options.slm.width) * std::size_t(options.slm.height);
+    // The transform grid: the WRP's own, or the linear padding's WRP + SLM - 1.
+    std::size_t fft = grid;
+    if (options.propagate.padding == Padding::Linear) {
+        const PaddedLayout padded = ChoosePaddedLayout(layout.grid.width, layout.grid.height, options.slm.width,
+                                                       options.slm.height, options.slm.wavelengths[0],
+                                                       options.hologram.wrpDistance, options.slm.pitch, Padding::Linear);
+        fft = std::size_t(padded.gridWidth) * std::size_t(padded.gridHeight);
+    }
+    const std::size_t planes = std::size_t(MostRecordingPlanes(options));
+    // Per plane and channel a WRP and its transfer function (complex64, the latter at most
+    // the propagator's cache); the padded grid and spectrum sum; three SLM fields and their
+    // levels; per point ~ 200 bytes over the scene and hologram buffers, occlusion masks and
+    // tile bins.
+    const std::size_t transfers = std::min(planes * kChannels * fft * 8, AsmSettings{}.transferCacheBytes);
+    return planes * kChannels * grid * 8 + transfers + 2 * fft * 8 + kChannels * slm * 9 +
+           std::size_t(options.render.points) * 200;
 }
 
 }  // namespace holo
