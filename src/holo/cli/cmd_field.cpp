@@ -10,6 +10,7 @@
 #include "holo/pipeline/frame_backend.h"
 #include "holo/pipeline/hologram.h"
 #include "holo/pipeline/recording_planes.h"
+#include "holo/pipeline/render.h"
 #include "holo/pipeline/sources.h"
 #include "holo/util/error.h"
 #include "holo/util/parallel.h"
@@ -23,6 +24,7 @@ void PrintStats(Stats& stats, const KernelStats& kernel, const RecordingPlanes& 
     stats.Count("points", int64_t(kernel.points));
     stats.Count("fragments", int64_t(kernel.fragments));
     stats.Count("recording_planes", planes.Count());
+    CountPropagatorSetup(stats);
     fmt::print(stderr, "{}", stats.Table());
 }
 

@@ -58,7 +58,10 @@ void RunRender(const RenderArgs& args) {
     const RunOptions saved = renderer.Planes() ? WithPlanes(options, *renderer.Planes()) : options;
     WriteRunFiles(out, TimingsJson(perFrame, options.render.frames), saved, energy);
     out.Commit();
-    if (args.source.common.stats) fmt::print(stderr, "{}", all.Table());
+    if (args.source.common.stats) {
+        CountPropagatorSetup(all);
+        fmt::print(stderr, "{}", all.Table());
+    }
     fmt::print("{}: {} frame(s), {} x {} phase maps per channel\n", args.out, options.render.frames, width, height);
 }
 

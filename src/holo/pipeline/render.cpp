@@ -286,6 +286,16 @@ PointSource FixedPoints(HologramPoints points) {
     return [shared](int, Stats&) { return SplatInput{shared.get(), nullptr}; };
 }
 
+void CountPropagatorSetup(Stats& stats) {
+    const AsmStats asm_ = SharedPropagator().Stats();
+    stats.Count("fft_plans_estimated", asm_.fft.plansEstimated);
+    stats.Count("fft_plans_measured", asm_.fft.plansMeasured);
+    stats.Count("fft_plans_from_wisdom", asm_.fft.plansFromWisdom);
+    stats.Count("transfers_built", asm_.transfersBuilt);
+    stats.Count("transfers_loaded", asm_.transfersLoaded);
+    stats.Count("transfers_reused", asm_.transfersReused);
+}
+
 std::size_t EstimateFrameBytes(const RunOptions& options) {
     const WrpLayout layout = ChooseWrpLayout(options);
     const std::size_t grid = std::size_t(layout.grid.width) * std::size_t(layout.grid.height);

@@ -84,6 +84,11 @@ class FrameRenderer {
     std::optional<RecordingPlanes> planes_;  // chosen from the first frame's points, then kept
 };
 
+// The shared propagator's counters since its last Configure (FFT plans estimated, measured or
+// rebuilt from wisdom; transfer functions built, loaded from the disk cache, reused), added to
+// `stats` for --stats: where a run's first frame spent its set-up.
+void CountPropagatorSetup(Stats& stats);
+
 // A source that returns the same hologram-space points every frame.
 PointSource FixedPoints(HologramPoints points);
 

@@ -113,6 +113,23 @@ TEST(RenderSequence, SameFramesAsRenderOneByOne) {
     EXPECT_EQ(order, (std::vector<int>{2, 3, 4}));
 }
 
+// --stats' set-up counters: a frame on the paper's plane uses one transfer function per
+// channel (built, loaded from the disk cache or reused) and FFT plans of its grid.
+TEST(RenderStats, PropagatorSetupIsCounted) {
+    RunOptions options = SmallOptions(96, 64, 200);
+    options.hologram.wrp = WrpMode::Paper;
+    FrameRenderer renderer(options, MakePointSource(options, ""));
+    renderer.Render(0, false);
+    Stats stats;
+    CountPropagatorSetup(stats);
+    EXPECT_GE(stats.counters["transfers_built"] + stats.counters["transfers_loaded"] +
+                  stats.counters["transfers_reused"],
+              3);
+    EXPECT_GE(stats.counters["fft_plans_estimated"] + stats.counters["fft_plans_measured"] +
+                  stats.counters["fft_plans_from_wisdom"],
+              1);
+}
+
 TEST(RenderDeterminism, SameBytesWithOneAndTwoThreads) {
     RunOptions options = SmallOptions(240, 136, 5000);
     std::array<std::vector<uint8_t>, kChannels> levels[2];
