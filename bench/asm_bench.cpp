@@ -149,7 +149,8 @@ void BM_AsmPadding(benchmark::State& state) {
 
 // Building one transfer function (once per wavelength, distance and grid; cached): range(2) 0
 // samples H on the grid, 1 the refined kernel of "linear" on its 4200 x 2500 grid. Each
-// iteration asks for a new distance, so nothing is reused.
+// iteration asks for a new distance, so nothing is reused; its own propagator has no disk
+// cache, so that the build is timed without writing each refined one to disk.
 void BM_AsmTransferBuild(benchmark::State& state) {
     RunOptions options;
     options.slm.width = int(state.range(0));
@@ -161,7 +162,9 @@ void BM_AsmTransferBuild(benchmark::State& state) {
                                           options.slm.pitch, Padding::Linear);
     int w = refined ? fft.gridWidth : layout.grid.width, h = refined ? fft.gridHeight : layout.grid.height;
     ComplexPlane spectrum(w, h), out(w, h);
-    AsmPropagator& asmp = SharedPropagator();
+    AsmSettings settings;
+    settings.transferDiskBytes = 0;
+    AsmPropagator asmp(settings);
     TransferSampling sampling = refined ? TransferSampling::Refined : TransferSampling::Grid;
     double z = -kWrpDistance;
     asmp.FromSpectrum(spectrum, out, options.slm.wavelengths[1], z, options.slm.pitch, nullptr,
