@@ -11,6 +11,7 @@
 #include <filesystem>
 
 #include "holo/encode/lut.h"
+#include "holo/holo.h"
 #include "holo/io/npy.h"
 #include "holo/io/png.h"
 #include "holo/io/test_support.h"
@@ -246,6 +247,33 @@ TEST(VulkanFrame, RecordingPlanesAndRefine) {
     gpu.RenderSequence(6, 2, true, [&](int f, FrameResult& result) {
         compare(result, cpu.Render(f, true), fmt::format("sequence frame {}", f));
     });
+}
+
+// The C++ API's refine on the Vulkan backend (it used to be refused there), on two recording
+// planes (an explicit layout: "auto" is the paper's plane on Vulkan): three batches,
+// each call's phase maps within one step of the CPU backend's for 99% of pixels (measured 100%).
+TEST(VulkanApi, RefineMatchesTheCpuBackend) {
+    HOLO_REQUIRE_VULKAN();
+    const std::vector<std::string> common{"slm.width=96", "slm.height=64", "render.points=1500",
+                                          "propagate.padding=\"guard\"", "hologram.wrp=2"};
+    std::vector<std::string> vulkan = common;
+    vulkan.push_back("render.backend=\"vulkan\"");
+    holo::Renderer cpu(common), gpu(vulkan);
+    cpu.LoadScene("");
+    gpu.LoadScene("");
+    const std::size_t pixels = std::size_t(cpu.Width()) * std::size_t(cpu.Height());
+    std::array<std::vector<uint8_t>, kChannels> a, b;
+    for (int c = 0; c < kChannels; ++c) a[c].resize(pixels), b[c].resize(pixels);
+    for (int batch = 0; batch < 3; ++batch) {
+        cpu.Refine({{a[0].data(), a[1].data(), a[2].data()}});
+        gpu.Refine({{b[0].data(), b[1].data(), b[2].data()}});
+        for (int c = 0; c < kChannels; ++c) {
+            const double within = WithinOneLevel(b[c], a[c]);
+            fmt::print("refine batch {} channel {}: within one level {:.5f}\n", batch, c, within);
+            EXPECT_GE(within, 0.99) << "batch " << batch;
+        }
+    }
+    EXPECT_EQ(gpu.AccumulatedBatches(), 3);
 }
 
 // `holo render` of the demo scene at 320 x 180, --backend cpu and --backend vulkan: the
