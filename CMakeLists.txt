@@ -15,6 +15,12 @@ option(HOLO_BUILD_BENCH "Build the Google Benchmark binary" ON)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(HoloDependencies)
+# The libFuzzer targets alone, in a build folder of their own (scripts/fuzz.sh, docs/robustness.md).
+option(HOLO_FUZZ "Build only the libFuzzer targets of holo's parsers (clang; fuzz/fuzz.cmake)" OFF)
+if(HOLO_FUZZ)
+  include(fuzz/fuzz.cmake)
+  return()
+endif()
 # holo view and holo slm; without them the commands say so (exit 2) and the rest builds.
 option(HOLO_BUILD_VIEWER "Build the viewer window and the SLM output (GLFW, Dear ImGui, libepoxy)" ${HOLO_VIEWER_FOUND})
 if(HOLO_BUILD_VIEWER AND NOT HOLO_VIEWER_FOUND)
@@ -63,6 +69,11 @@ target_compile_definitions(holo_core PUBLIC HOLO_SOURCE_DIR="${CMAKE_CURRENT_SOU
                                             HOLO_VERSION="${PROJECT_VERSION}")
 target_link_libraries(holo_core PUBLIC holo::fftw3f holo::hwy TBB::tbb PNG::PNG fmt::fmt
                                        tomlplusplus::tomlplusplus Threads::Threads)
+# OpenEXR's headers for the EXR writer only (the other sources compile as before); nlohmann-json
+# is header-only, in the default include path, for util/json.cpp.
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/holo/io/exr.cpp PROPERTIES
+  INCLUDE_DIRECTORIES "${OPENEXR_INCLUDE_DIRS}")
+target_link_libraries(holo_core PUBLIC ${OPENEXR_LINK_LIBRARIES})
 if(HOLO_HAVE_EMBREE)
   target_link_libraries(holo_core PUBLIC embree)
   target_compile_definitions(holo_core PUBLIC HOLO_HAVE_EMBREE=1)

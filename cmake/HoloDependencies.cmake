@@ -68,3 +68,10 @@ if(Vulkan_FOUND AND HOLO_GLSLANG_VALIDATOR AND HOLO_VKFFT_INCLUDE_DIR AND HOLO_G
 endif()
 message(STATUS "holo: Vulkan backend dependencies found=${HOLO_VULKAN_FOUND} (loader ${Vulkan_FOUND}, "
                "glslangValidator '${HOLO_GLSLANG_VALIDATOR}', VkFFT '${HOLO_VKFFT_INCLUDE_DIR}', glslang libs ${HOLO_GLSLANG_FOUND})")
+
+# JSON (timings.json, holo bench --json, eval tables; util/json.h wraps it) and the EXR writer.
+find_package(nlohmann_json 3 REQUIRED)
+# OpenEXR through pkg-config: Debian's Imath CMake files name a Python module that is not
+# installed, and CMake warns about it on every configure.
+pkg_check_modules(OPENEXR REQUIRED IMPORTED_TARGET OpenEXR>=3)
+add_library(holo::openexr ALIAS PkgConfig::OPENEXR)

@@ -25,6 +25,7 @@ packages=(
   libfftw3-dev libtbb-dev libpng-dev libcli11-dev libtomlplusplus-dev libfmt-dev
   libhwy-dev libgtest-dev libgmock-dev libbenchmark-dev
   libembree-dev libassimp-dev
+  nlohmann-json3-dev libopenexr-dev  # JSON files; the EXR writer
   libglfw3-dev libimgui-dev libepoxy-dev libgl-dev  # holo view and holo slm
   python3-matplotlib  # holo eval's plots and image grids (scripts/plot_eval.py); optional at run time
 )
@@ -33,6 +34,8 @@ if [[ $withTest -eq 1 ]]; then
   packages+=(python3 python3-numpy assimp-testmodels xvfb xauth libgl1-mesa-dri)
   # OpenMPI: holo batch's MPI run and its tests (mpirun -np 2 and 3 on loopback).
   packages+=(libopenmpi-dev openmpi-bin)
+  # clang 14 and libFuzzer: the parsers' fuzz targets (scripts/fuzz.sh, CI).
+  packages+=(clang-14 libfuzzer-14-dev)
 fi
 
 if [[ $withVulkan -eq 1 ]]; then

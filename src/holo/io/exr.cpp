@@ -1,5 +1,12 @@
 #include "holo/io/exr.h"
 
+#include <OpenEXR/ImfChannelList.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfIO.h>
+#include <OpenEXR/ImfOutputFile.h>
+#include <OpenEXR/ImfThreading.h>
+#include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
 #include <zlib.h>
 
@@ -12,7 +19,9 @@
 #include "holo/io/file.h"
 #include "holo/util/error.h"
 
-// File layout (OpenEXR "technical introduction" and file-layout documents): magic 20000630,
+// The writer is the OpenEXR library; the reader is holo's own, bounds-checked against the
+// bytes read (docs/robustness.md says why). File layout (OpenEXR "technical introduction" and
+// file-layout documents): magic 20000630,
 // version 2 with flag bits; the header as (name, type, size, value) attributes ending with an
 // empty name; an offset table with one uint64 per scanline block; then each block as
 // int32 y, int32 byte count, and the pixels, line by line, channel by channel in name order.
@@ -31,14 +40,8 @@ constexpr int64_t kMaxPixels = int64_t(1) << 28;
 int LinesPerBlock(ExrCompression compression) { return compression == ExrCompression::Zip ? 16 : 1; }
 std::size_t SampleSize(ExrPixelType type) { return type == ExrPixelType::Half ? 2 : 4; }
 
-// Even-indexed bytes first, then odd ones; then each byte replaced by its difference from
-// the previous one, offset by 128.
-void PredictAndSplit(const uint8_t* raw, std::size_t n, uint8_t* out) {
-    const std::size_t half = (n + 1) / 2;
-    for (std::size_t i = 0; i < n; ++i) out[(i & 1) ? half + i / 2 : i / 2] = raw[i];
-    for (std::size_t i = n; i-- > 1;) out[i] = uint8_t(out[i] - out[i - 1] + 128);
-}
-
+// The inverse of the writer's split and delta coding: each byte is its difference from the
+// previous one, offset by 128, and even-indexed bytes come first, then odd ones.
 void UnpredictAndMerge(uint8_t* coded, std::size_t n, uint8_t* raw) {
     for (std::size_t i = 1; i < n; ++i) coded[i] = uint8_t(coded[i - 1] + coded[i] - 128);
     const std::size_t half = (n + 1) / 2;
@@ -64,21 +67,6 @@ bool RleDecode(const uint8_t* in, std::size_t inSize, uint8_t* out, std::size_t 
         }
     }
     return o == outSize;
-}
-
-template <typename T>
-void Append(std::vector<uint8_t>& out, T value) {
-    const std::size_t n = out.size();
-    out.resize(n + sizeof(T));
-    std::memcpy(out.data() + n, &value, sizeof(T));
-}
-
-void AppendAttribute(std::vector<uint8_t>& out, const char* name, const char* type,
-                     const std::vector<uint8_t>& value) {
-    out.insert(out.end(), name, name + std::strlen(name) + 1);
-    out.insert(out.end(), type, type + std::strlen(type) + 1);
-    Append<int32_t>(out, int32_t(value.size()));
-    out.insert(out.end(), value.begin(), value.end());
 }
 
 const char* CompressionName(uint8_t c) {
@@ -175,6 +163,29 @@ const RealPlane* ExrImage::Find(std::string_view name) const {
     return nullptr;
 }
 
+namespace {
+
+// OpenEXR writes into memory; the bytes then go to the file atomically (io/file.h), so that a
+// failed write leaves nothing behind.
+class MemoryStream : public Imf::OStream {
+  public:
+    MemoryStream() : Imf::OStream("memory") {}
+    void write(const char c[], int n) override {
+        if (pos_ + uint64_t(n) > bytes.size()) bytes.resize(std::size_t(pos_) + std::size_t(n));
+        std::memcpy(bytes.data() + pos_, c, std::size_t(n));
+        pos_ += uint64_t(n);
+    }
+    uint64_t tellp() override { return pos_; }
+    void seekp(uint64_t pos) override { pos_ = pos; }
+
+    std::vector<uint8_t> bytes;
+
+  private:
+    uint64_t pos_ = 0;
+};
+
+}  // namespace
+
 void WriteExr(const std::string& path, std::span<const ExrChannel> channels, const ExrWriteOptions& options) {
     HOLO_CHECK(!channels.empty());
     HOLO_CHECK(options.pixelType == ExrPixelType::Half || options.pixelType == ExrPixelType::Float);
@@ -186,93 +197,46 @@ void WriteExr(const std::string& path, std::span<const ExrChannel> channels, con
         HOLO_CHECK(!c.name.empty() && c.name.size() <= 31);
     }
     if (width < 1 || height < 1) ThrowInput("{}: cannot write a {} x {} EXR image", UserPath(path), width, height);
-    std::vector<ExrChannel> sorted(channels.begin(), channels.end());
-    std::sort(sorted.begin(), sorted.end(),
-              [](const ExrChannel& a, const ExrChannel& b) { return a.name < b.name; });
 
-    // Header.
-    std::vector<uint8_t> head(kMagic, kMagic + 4);
-    Append<uint32_t>(head, 2);
-    std::vector<uint8_t> chlist;
-    for (const ExrChannel& c : sorted) {
-        chlist.insert(chlist.end(), c.name.begin(), c.name.end());
-        chlist.push_back(0);
-        Append<int32_t>(chlist, int32_t(options.pixelType));
-        Append<uint32_t>(chlist, 0);  // pLinear and three reserved bytes
-        Append<int32_t>(chlist, 1);   // x sampling
-        Append<int32_t>(chlist, 1);   // y sampling
-    }
-    chlist.push_back(0);
-    AppendAttribute(head, "channels", "chlist", chlist);
-    AppendAttribute(head, "compression", "compression", {uint8_t(options.compression)});
-    std::vector<uint8_t> window;
-    for (int32_t v : {0, 0, width - 1, height - 1}) Append<int32_t>(window, v);
-    AppendAttribute(head, "dataWindow", "box2i", window);
-    AppendAttribute(head, "displayWindow", "box2i", window);
-    AppendAttribute(head, "lineOrder", "lineOrder", {0});  // increasing y
-    std::vector<uint8_t> one;
-    Append<float>(one, 1.0f);
-    AppendAttribute(head, "pixelAspectRatio", "float", one);
-    std::vector<uint8_t> centre;
-    Append<float>(centre, 0.0f), Append<float>(centre, 0.0f);
-    AppendAttribute(head, "screenWindowCenter", "v2f", centre);
-    AppendAttribute(head, "screenWindowWidth", "float", one);
-    head.push_back(0);
-
-    // Scanline blocks, encoded in parallel.
-    const int lines = LinesPerBlock(options.compression);
-    const int blocks = (height + lines - 1) / lines;
-    const std::size_t sampleSize = SampleSize(options.pixelType);
-    std::vector<std::vector<uint8_t>> chunks(blocks);
-    tbb::parallel_for(0, blocks, [&](int block) {
-        const int y0 = block * lines, y1 = std::min(height, y0 + lines);
-        std::vector<uint8_t> raw(std::size_t(y1 - y0) * sorted.size() * width * sampleSize);
-        uint8_t* out = raw.data();
-        for (int y = y0; y < y1; ++y)
-            for (const ExrChannel& c : sorted) {
-                const float* row = c.plane->data.data() + std::size_t(y) * width;
-                for (int x = 0; x < width; ++x) {
-                    if (options.pixelType == ExrPixelType::Half) {
-                        uint16_t h = FloatToHalf(row[x]);
-                        std::memcpy(out, &h, 2);
-                    } else {
-                        std::memcpy(out, &row[x], 4);
-                    }
-                    out += sampleSize;
-                }
-            }
-        std::vector<uint8_t>& chunk = chunks[block];
-        Append<int32_t>(chunk, y0);
-        Append<int32_t>(chunk, 0);  // size, filled below
-        if (options.compression == ExrCompression::None) {
-            chunk.insert(chunk.end(), raw.begin(), raw.end());
+    // The header's defaults are what holo wants: data and display window 0..w-1 x 0..h-1,
+    // increasing y, aspect ratio 1, screen window centre 0 and width 1.
+    Imf::Header header(width, height);
+    header.compression() = options.compression == ExrCompression::None   ? Imf::NO_COMPRESSION
+                           : options.compression == ExrCompression::Zips ? Imf::ZIPS_COMPRESSION
+                                                                         : Imf::ZIP_COMPRESSION;
+    const bool half = options.pixelType == ExrPixelType::Half;
+    // The library writes a slice of the channel's own type: HALF channels get holo's rounding
+    // (to nearest even, overflow to infinity) into a buffer of their own.
+    std::vector<std::vector<uint16_t>> halves(half ? channels.size() : 0);
+    Imf::FrameBuffer frame;
+    for (std::size_t k = 0; k < channels.size(); ++k) {
+        const ExrChannel& c = channels[k];
+        header.channels().insert(c.name, Imf::Channel(half ? Imf::HALF : Imf::FLOAT));
+        if (half) {
+            halves[k].resize(c.plane->data.size());
+            tbb::parallel_for(std::size_t(0), halves[k].size(), [&](std::size_t i) {
+                halves[k][i] = FloatToHalf(c.plane->data[i]);
+            });
+            char* base = reinterpret_cast<char*>(halves[k].data());
+            frame.insert(c.name, Imf::Slice(Imf::HALF, base, sizeof(uint16_t), sizeof(uint16_t) * std::size_t(width)));
         } else {
-            std::vector<uint8_t> coded(raw.size());
-            PredictAndSplit(raw.data(), raw.size(), coded.data());
-            uLongf packedSize = compressBound(uLong(coded.size()));
-            chunk.resize(8 + packedSize);
-            int status = compress2(chunk.data() + 8, &packedSize, coded.data(), uLong(coded.size()), 4);
-            HOLO_CHECK_MSG(status == Z_OK, "zlib compress2 failed");
-            // EXR stores a block raw when compression does not make it smaller.
-            if (packedSize >= raw.size()) {
-                chunk.resize(8);
-                chunk.insert(chunk.end(), raw.begin(), raw.end());
-            } else {
-                chunk.resize(8 + packedSize);
-            }
+            // The library only reads the slice; its interface takes a char*.
+            char* base = reinterpret_cast<char*>(const_cast<float*>(c.plane->data.data()));
+            frame.insert(c.name, Imf::Slice(Imf::FLOAT, base, sizeof(float), sizeof(float) * std::size_t(width)));
         }
-        int32_t size = int32_t(chunk.size() - 8);
-        std::memcpy(chunk.data() + 4, &size, 4);
-    });
-
-    std::vector<uint8_t> offsets;
-    uint64_t offset = head.size() + 8 * uint64_t(blocks);
-    for (const auto& chunk : chunks) Append<uint64_t>(offsets, offset), offset += chunk.size();
-    WriteFileAtomically(path, [&](AtomicFile& file) {
-        file.Write(head.data(), head.size());
-        file.Write(offsets.data(), offsets.size());
-        for (const auto& chunk : chunks) file.Write(chunk.data(), chunk.size());
-    });
+    }
+    MemoryStream stream;
+    try {
+        // Blocks are compressed on the library's thread pool, as many as TBB may use.
+        const int threads = int(tbb::global_control::active_value(tbb::global_control::max_allowed_parallelism));
+        if (Imf::globalThreadCount() != threads) Imf::setGlobalThreadCount(threads);
+        Imf::OutputFile file(stream, header, threads);
+        file.setFrameBuffer(frame);
+        file.writePixels(height);
+    } catch (const std::exception& e) {
+        ThrowInput("{}: cannot encode the EXR image ({})", UserPath(path), e.what());
+    }
+    WriteFileAtomically(path, [&](AtomicFile& file) { file.Write(stream.bytes.data(), stream.bytes.size()); });
 }
 
 void WriteExrRgb(const std::string& path, const RealPlane& r, const RealPlane& g, const RealPlane& b,

@@ -1,6 +1,7 @@
-// OpenEXR, written by holo itself (no OpenEXR library): single-part scanline files with HALF
-// or FLOAT channels, uncompressed or ZIP (zlib), so that linear reconstructions open in image
-// tools (DESIGN.md "Reconstruction and metrics"). The reader takes what the writer makes and
+// OpenEXR files: single-part scanline files with HALF or FLOAT channels, uncompressed or ZIP
+// (zlib), written by the OpenEXR library, so that linear reconstructions open in image tools
+// (DESIGN.md "Reconstruction and metrics"). The reader, holo's own and bounds-checked against
+// the bytes read (docs/robustness.md), takes what the writer makes and
 // the other simple scanline files: NONE, RLE, ZIPS and ZIP compression, HALF, FLOAT and UINT
 // channels, any data window; tiled, deep and multi-part files are refused.
 #pragma once

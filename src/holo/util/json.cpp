@@ -1,11 +1,11 @@
 #include "holo/util/json.h"
 
-#include <cctype>
+#include <cstdint>
 #include <cmath>
 #include <cstdlib>
 #include <string>
 
-#include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "holo/util/error.h"
 
@@ -35,67 +35,19 @@ void Json::Push(Json value) {
 }
 
 namespace {
-void Escape(std::string& out, const std::string& s) {
-    out += '"';
-    for (char c : s) {
-        switch (c) {
-            case '"': out += "\\\""; break;
-            case '\\': out += "\\\\"; break;
-            case '\n': out += "\\n"; break;
-            case '\t': out += "\\t"; break;
-            default:
-                if (static_cast<unsigned char>(c) < 0x20) out += fmt::format("\\u{:04x}", int(c));
-                else out += c;
-        }
-    }
-    out += '"';
-}
+
+using Ordered = nlohmann::ordered_json;
+
+// holo's tree to the library's, for printing. A double with an integral value below 2^53 is
+// printed as an integer ("2", not "2.0"), as holo has always written it (readers and the batch
+// manifest's comparison of re-read inputs rely on it); a non-finite double is null.
+Ordered ToOrdered(const Json& value);
+
 }  // namespace
 
-void Json::DumpTo(std::string& out, int indent, int depth) const {
-    auto newline = [&](int d) {
-        if (indent > 0) {
-            out += '\n';
-            out.append(size_t(indent * d), ' ');
-        }
-    };
-    std::visit(
-        [&](auto&& v) {
-            using T = std::decay_t<decltype(v)>;
-            if constexpr (std::is_same_v<T, std::nullptr_t>) out += "null";
-            else if constexpr (std::is_same_v<T, bool>) out += v ? "true" : "false";
-            else if constexpr (std::is_same_v<T, int64_t>) out += fmt::format("{}", v);
-            else if constexpr (std::is_same_v<T, double>) out += std::isfinite(v) ? fmt::format("{}", v) : "null";
-            else if constexpr (std::is_same_v<T, std::string>) Escape(out, v);
-            else if constexpr (std::is_same_v<T, std::shared_ptr<Array>>) {
-                out += '[';
-                for (size_t i = 0; i < v->size(); ++i) {
-                    if (i) out += ',';
-                    newline(depth + 1);
-                    (*v)[i].DumpTo(out, indent, depth + 1);
-                }
-                if (!v->empty()) newline(depth);
-                out += ']';
-            } else {
-                out += '{';
-                for (size_t i = 0; i < v->size(); ++i) {
-                    if (i) out += ',';
-                    newline(depth + 1);
-                    Escape(out, (*v)[i].first);
-                    out += indent > 0 ? ": " : ":";
-                    (*v)[i].second.DumpTo(out, indent, depth + 1);
-                }
-                if (!v->empty()) newline(depth);
-                out += '}';
-            }
-        },
-        value_);
-}
-
 std::string Json::Dump(int indent) const {
-    std::string out;
-    DumpTo(out, indent, 0);
-    return out;
+    // Invalid UTF-8 (a file name from a hostile folder) becomes U+FFFD instead of an exception.
+    return ToOrdered(*this).dump(indent > 0 ? indent : -1, ' ', false, Ordered::error_handler_t::replace);
 }
 
 void SetPath(Json& root, const std::string& dottedPath, Json value) {
@@ -131,155 +83,114 @@ const Json::Array& Json::Items() const {
 
 namespace {
 
-class JsonParser {
-  public:
-    JsonParser(const std::string& text, const std::string& where) : text_(text), where_(where) {}
+Ordered ToOrdered(const Json& value) {
+    return std::visit(
+        [](auto&& v) -> Ordered {
+            using T = std::decay_t<decltype(v)>;
+            if constexpr (std::is_same_v<T, double>) {
+                if (!std::isfinite(v)) return nullptr;
+                if (std::abs(v) < 9007199254740992.0 && v == std::trunc(v)) return int64_t(v);
+                return v;
+            } else if constexpr (std::is_same_v<T, std::shared_ptr<Json::Array>>) {
+                Ordered array = Ordered::array();
+                for (const Json& item : *v) array.push_back(ToOrdered(item));
+                return array;
+            } else if constexpr (std::is_same_v<T, std::shared_ptr<Json::Object>>) {
+                Ordered object = Ordered::object();
+                for (const auto& [key, item] : *v) object[key] = ToOrdered(item);
+                return object;
+            } else {
+                return v;
+            }
+        },
+        value.Value());
+}
 
-    Json Document() {
-        Json value = Value(0);
-        Space();
-        if (at_ != text_.size()) Fail("text after the JSON value");
-        return value;
-    }
-
-  private:
-    [[noreturn]] void Fail(const char* reason) const { ThrowInput("{}: offset {}: {}", where_, at_, reason); }
-    void Space() {
-        while (at_ < text_.size() && (text_[at_] == ' ' || text_[at_] == '\n' || text_[at_] == '\r' || text_[at_] == '\t'))
-            ++at_;
-    }
-    bool Eat(char c) {
-        Space();
-        if (at_ < text_.size() && text_[at_] == c) return ++at_, true;
-        return false;
-    }
-    void Expect(char c, const char* reason) {
-        if (!Eat(c)) Fail(reason);
-    }
-    bool Word(const char* word) {
-        const std::size_t n = std::char_traits<char>::length(word);
-        if (text_.compare(at_, n, word) != 0) return false;
-        at_ += n;
-        return true;
-    }
-
-    Json Value(int depth) {
-        if (depth > 64) Fail("nested too deeply");
-        Space();
-        if (at_ >= text_.size()) Fail("unexpected end");
-        const char c = text_[at_];
-        if (c == '{') {
-            ++at_;
-            Json object = Json::MakeObject();
-            if (Eat('}')) return object;
-            do {
-                Space();
-                if (at_ >= text_.size() || text_[at_] != '"') Fail("expected a string key");
-                std::string key = String();
-                Expect(':', "expected ':'");
-                object[key] = Value(depth + 1);
-            } while (Eat(','));
-            Expect('}', "expected ',' or '}'");
-            return object;
+Json FromOrdered(const Ordered& value) {
+    switch (value.type()) {
+        case Ordered::value_t::boolean: return Json(value.get<bool>());
+        case Ordered::value_t::number_integer: return Json(value.get<int64_t>());
+        case Ordered::value_t::number_unsigned: {
+            const uint64_t u = value.get<uint64_t>();
+            return u <= uint64_t(INT64_MAX) ? Json(int64_t(u)) : Json(double(u));
         }
-        if (c == '[') {
-            ++at_;
+        case Ordered::value_t::number_float: return Json(value.get<double>());
+        case Ordered::value_t::string: return Json(value.get<std::string>());
+        case Ordered::value_t::array: {
             Json array = Json::MakeArray();
-            if (Eat(']')) return array;
-            do array.Push(Value(depth + 1));
-            while (Eat(','));
-            Expect(']', "expected ',' or ']'");
+            for (const Ordered& item : value) array.Push(FromOrdered(item));
             return array;
         }
-        if (c == '"') return Json(String());
-        if (Word("true")) return Json(true);
-        if (Word("false")) return Json(false);
-        if (Word("null")) return Json(nullptr);
-        return Number();
+        case Ordered::value_t::object: {
+            Json object = Json::MakeObject();
+            for (const auto& [key, item] : value.items()) object[key] = FromOrdered(item);
+            return object;
+        }
+        default: return Json(nullptr);
     }
+}
 
-    std::string String() {
-        ++at_;  // the opening quote
-        std::string out;
-        while (true) {
-            if (at_ >= text_.size()) Fail("unterminated string");
-            const char c = text_[at_++];
-            if (c == '"') return out;
-            if (static_cast<unsigned char>(c) < 0x20) Fail("control character in a string");
-            if (c != '\\') {
-                out += c;
-                continue;
-            }
-            if (at_ >= text_.size()) Fail("unterminated escape");
-            const char e = text_[at_++];
-            switch (e) {
-                case '"': out += '"'; break;
-                case '\\': out += '\\'; break;
-                case '/': out += '/'; break;
-                case 'b': out += '\b'; break;
-                case 'f': out += '\f'; break;
-                case 'n': out += '\n'; break;
-                case 'r': out += '\r'; break;
-                case 't': out += '\t'; break;
-                case 'u': {
-                    if (at_ + 4 > text_.size()) Fail("short \\u escape");
-                    unsigned code = 0;
-                    for (int k = 0; k < 4; ++k) {
-                        const char h = text_[at_++];
-                        code = code * 16 + unsigned(std::isdigit(static_cast<unsigned char>(h)) ? h - '0'
-                                                    : (h >= 'a' && h <= 'f')                  ? h - 'a' + 10
-                                                    : (h >= 'A' && h <= 'F')                  ? h - 'A' + 10
-                                                                                              : 99);
-                        if (code > 0xFFFF) Fail("bad \\u escape");
-                    }
-                    // UTF-8 of the code unit (surrogate pairs are kept as two units: holo
-                    // writes none).
-                    if (code < 0x80) out += char(code);
-                    else if (code < 0x800) out += char(0xC0 | (code >> 6)), out += char(0x80 | (code & 0x3F));
-                    else
-                        out += char(0xE0 | (code >> 12)), out += char(0x80 | ((code >> 6) & 0x3F)),
-                            out += char(0x80 | (code & 0x3F));
-                    break;
-                }
-                default: Fail("bad escape");
-            }
+// "syntax error while parsing value - unexpected end of input; ..." without the library's
+// "[json.exception.parse_error.101] parse error at line 1, column 2: " in front.
+std::string Reason(const std::string& what) {
+    const std::size_t column = what.find("column ");
+    const std::size_t colon = what.find(": ", column == std::string::npos ? 0 : column);
+    std::string reason = colon == std::string::npos ? what : what.substr(colon + 2);
+    const std::size_t bracket = reason.find("] ");
+    if (reason.starts_with("[json.exception") && bracket != std::string::npos) reason = reason.substr(bracket + 2);
+    // "; last read: '...'" would quote the file's bytes, which may be anything.
+    const std::size_t quoted = reason.find("; last read:");
+    return quoted == std::string::npos ? reason : reason.substr(0, quoted);
+}
+
+constexpr int kMaxDepth = 64;
+
+// Where the nesting first goes past kMaxDepth (outside strings), for the message.
+std::size_t DepthOffset(const std::string& text) {
+    int depth = 0;
+    bool inString = false;
+    for (std::size_t k = 0; k < text.size(); ++k) {
+        const char c = text[k];
+        if (inString) {
+            if (c == '\\') ++k;
+            else if (c == '"') inString = false;
+        } else if (c == '"') {
+            inString = true;
+        } else if ((c == '[' || c == '{') && ++depth > kMaxDepth) {
+            return k;
+        } else if (c == ']' || c == '}') {
+            --depth;
         }
     }
-
-    Json Number() {
-        const std::size_t start = at_;
-        auto digits = [&] {
-            const std::size_t from = at_;
-            while (at_ < text_.size() && std::isdigit(static_cast<unsigned char>(text_[at_]))) ++at_;
-            return at_ > from;
-        };
-        if (at_ < text_.size() && text_[at_] == '-') ++at_;
-        if (at_ < text_.size() && text_[at_] == '0') ++at_;
-        else if (!digits()) Fail("expected a value");
-        bool integer = true;
-        if (at_ < text_.size() && text_[at_] == '.') {
-            ++at_, integer = false;
-            if (!digits()) Fail("expected digits after '.'");
-        }
-        if (at_ < text_.size() && (text_[at_] == 'e' || text_[at_] == 'E')) {
-            ++at_, integer = false;
-            if (at_ < text_.size() && (text_[at_] == '+' || text_[at_] == '-')) ++at_;
-            if (!digits()) Fail("expected exponent digits");
-        }
-        const std::string number = text_.substr(start, at_ - start);
-        if (integer && number.size() <= 18) return Json(int64_t(std::stoll(number)));
-        const double v = std::strtod(number.c_str(), nullptr);
-        if (!std::isfinite(v)) Fail("number out of range");
-        return Json(v);
-    }
-
-    const std::string& text_;
-    const std::string& where_;
-    std::size_t at_ = 0;
-};
+    return text.size();
+}
 
 }  // namespace
 
-Json Json::Parse(const std::string& text, const std::string& where) { return JsonParser(text, where).Document(); }
+// Strict RFC 8259 through the library (no comments, no trailing commas, valid UTF-8, numbers
+// in double's range), nesting at most kMaxDepth deep (checked as the parser descends, so a
+// hostile file cannot build a deep tree first).
+Json Json::Parse(const std::string& text, const std::string& where) {
+    struct TooDeep {};
+    try {
+        Ordered doc = Ordered::parse(text, [](int depth, Ordered::parse_event_t event, Ordered&) {
+            if (depth >= kMaxDepth && (event == Ordered::parse_event_t::object_start ||
+                                       event == Ordered::parse_event_t::array_start))
+                throw TooDeep{};
+            return true;
+        });
+        return FromOrdered(doc);
+    } catch (const Ordered::parse_error& e) {
+        ThrowInput("{}: offset {}: {}", where, e.byte, Reason(e.what()));
+    } catch (const Ordered::out_of_range& e) {  // 406: a number beyond double's range
+        // The message quotes the number: its first place in the text.
+        const std::string what = e.what();
+        const std::size_t open = what.find('\''), close = what.rfind('\'');
+        const std::size_t at = open < close ? text.find(what.substr(open + 1, close - open - 1)) : std::string::npos;
+        ThrowInput("{}: offset {}: number out of range", where, at == std::string::npos ? 0 : at);
+    } catch (const TooDeep&) {
+        ThrowInput("{}: offset {}: nested more than {} deep", where, DepthOffset(text), kMaxDepth);
+    }
+}
 
 }  // namespace holo

@@ -1,5 +1,7 @@
 // A small JSON value for what holo writes (timings.json, holo bench --json, eval tables):
-// objects keep insertion order; numbers are printed with enough digits to round-trip.
+// objects keep insertion order; numbers are printed with enough digits to round-trip. Printing
+// and parsing go through the nlohmann-json library (json.cpp); this tree is what call sites
+// build and read.
 #pragma once
 
 #include <cstdint>
@@ -53,10 +55,12 @@ class Json {
     const std::string& AsString() const; // strings; CHECKs the type
     const Array& Items() const;          // arrays; CHECKs the type
 
+    using Variant =
+        std::variant<std::nullptr_t, bool, int64_t, double, std::string, std::shared_ptr<Array>, std::shared_ptr<Object>>;
+    const Variant& Value() const { return value_; }
+
   private:
-    void DumpTo(std::string& out, int indent, int depth) const;
-    std::variant<std::nullptr_t, bool, int64_t, double, std::string, std::shared_ptr<Array>, std::shared_ptr<Object>>
-        value_;
+    Variant value_;
 };
 
 // Sets root["a"]["b"]["c"] for the dotted path "a.b.c", creating objects on the way.
