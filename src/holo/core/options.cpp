@@ -303,8 +303,9 @@ RunOptions ParseRunOptions(Config& config) {
             const toml::table* t = item.as_table();
             if (!t) BadValue(config.Source(), key, "?", "expected a table");
             LightOptions light;
-            for (auto&& [k, v] : *t) {
+            for (auto&& [k, node] : *t) {
                 std::string name(k.str());
+                const toml::node& v = node;  // a lambda may not capture a structured binding in clang 14
                 auto vec = [&](std::array<double, 3>& out) {
                     const toml::array* a = v.as_array();
                     if (!a || a->size() != 3) BadValue(config.Source(), key + "." + name, "?", "expected 3 numbers");
