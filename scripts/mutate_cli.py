@@ -1,14 +1,18 @@
 #!/usr/bin/env python3
-"""Mutation run of the holo executable, as a hostile user would: seeded mutations of valid PLY,
-OBJ and glTF scenes, TOML configs and --set overrides, each run with `holo points` under a time
-limit, tallied by exit status (0, 2, anything else). The contract (DESIGN.md) allows only 0 and
-2; every other outcome is listed with the input that caused it.
+"""Mutation run of the holo executable, as a hostile user would: seeded mutations of every
+input format the executable reads, each run under a time limit and tallied by exit status (0,
+2, anything else). PLY, OBJ and glTF scenes, TOML configs and --set overrides go through
+`holo points`; hologram point files through `holo field --points`; a render folder's phase map
+(PNG), channel_power.json and holo.toml, and a LUT file, through `holo reconstruct`. The
+contract (DESIGN.md) allows only 0 and 2, and no output file after 2; every other outcome is
+listed with the input that caused it.
 
     scripts/mutate_cli.py build/release/holo [--cases 100] [--seed 1] [--keep DIR]
 """
 import argparse
 import os
 import random
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -68,28 +72,72 @@ def main():
     parser.add_argument("--keep", help="folder for inputs with an outcome other than 0 or 2")
     args = parser.parse_args()
     rng = random.Random(args.seed)
-    formats = [("ply", ".ply", [PLY]), ("obj", ".obj", [OBJ]), ("gltf", ".gltf", [GLTF]),
-               ("toml", ".toml", [TOML]), ("set", "", SETS)]
     bad = 0
     with tempfile.TemporaryDirectory() as work:
-        for name, ext, seeds in formats:
+        # A small render folder (2 frames) and a hologram point file, the seeds of the rest.
+        run = os.path.join(work, "run")
+        subprocess.run([args.holo, "render"] + SMALL + ["--input", "builtin", "--frames", "2", "--out", run],
+                       check=True, stdout=subprocess.DEVNULL)
+        points = os.path.join(work, "points.ply")
+        subprocess.run([args.holo, "points"] + SMALL + ["--out", points], check=True, stdout=subprocess.DEVNULL)
+        lut = "".join(f"{g} {6.283185307179586 * g / 256:.6f}\n" for g in range(256)).encode()
+
+        def read(path):
+            with open(path, "rb") as f:
+                return f.read()
+
+        def write(path, data):
+            with open(path, "wb") as f:
+                f.write(data)
+
+        def points_command(data, name, ext, out):
+            command = [args.holo, "points"] + SMALL + ["--out", out]
+            if name == "toml":
+                path = os.path.join(work, "run.toml")
+                write(path, data)
+                command.insert(2, path)
+            elif name == "set":
+                command += ["--set", os.fsdecode(data.replace(b"\0", b"?"))]  # argv cannot hold NUL
+            else:
+                path = os.path.join(work, "scene" + ext)
+                write(path, data)
+                command += ["--scene", path]
+            return command
+
+        def field_command(data, name, ext, out):
+            path = os.path.join(work, "hologram.ply")
+            write(path, data)
+            return [args.holo, "field"] + SMALL[:-2] + ["--points", path, "--out", out]
+
+        def reconstruct_command(data, name, ext, out):
+            folder = os.path.join(work, "case")
+            shutil.rmtree(folder, ignore_errors=True)
+            shutil.copytree(run, folder)
+            command = [args.holo, "reconstruct", folder, "--focus", "1mm", "--out", out]
+            if name == "lut":
+                path = os.path.join(work, "phase.lut")
+                write(path, data)
+                command += ["--set", f'encode.lut=["{path}","",""]']
+            else:
+                write(os.path.join(folder, {"png": "phase_g_000.png", "json": "channel_power.json",
+                                            "holo.toml": "holo.toml"}[name]), data)
+            return command
+
+        formats = [("ply", ".ply", [PLY], points_command), ("obj", ".obj", [OBJ], points_command),
+                   ("gltf", ".gltf", [GLTF], points_command), ("toml", ".toml", [TOML], points_command),
+                   ("set", "", SETS, points_command),
+                   ("hologram-ply", ".ply", [read(points)], field_command),
+                   ("png", ".png", [read(os.path.join(run, "phase_g_000.png"))], reconstruct_command),
+                   ("json", ".json", [read(os.path.join(run, "channel_power.json"))], reconstruct_command),
+                   ("holo.toml", ".toml", [read(os.path.join(run, "holo.toml"))], reconstruct_command),
+                   ("lut", ".lut", [lut], reconstruct_command)]
+        for name, ext, seeds, make_command in formats:
             counts = {}
+            out = os.path.join(work, "out" + (".npy" if make_command is field_command else
+                                              ".png" if make_command is reconstruct_command else ".ply"))
             for case in range(args.cases):
                 data = mutate(rng.choice(seeds), rng)
-                out = os.path.join(work, "p.ply")
-                command = [args.holo, "points"] + SMALL + ["--out", out]
-                if name == "toml":
-                    path = os.path.join(work, "run.toml")
-                    open(path, "wb").write(data)
-                    command.insert(2, path)
-                elif name == "set":
-                    if b"\0" in data:
-                        data = data.replace(b"\0", b"?")  # argv cannot hold NUL
-                    command += ["--set", os.fsdecode(data)]
-                else:
-                    path = os.path.join(work, "scene" + ext)
-                    open(path, "wb").write(data)
-                    command += ["--scene", path]
+                command = make_command(data, name, ext, out)
                 try:
                     status = subprocess.run(command, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
                                             timeout=args.timeout).returncode
@@ -105,9 +153,9 @@ def main():
                     print(f"{name} case {case}: {status}", file=sys.stderr)
                     if args.keep:
                         os.makedirs(args.keep, exist_ok=True)
-                        open(os.path.join(args.keep, f"{name}-{case}{ext or '.txt'}"), "wb").write(data)
+                        write(os.path.join(args.keep, f"{name}-{case}{ext or '.txt'}"), data)
             other = sum(v for k, v in counts.items() if k not in (0, 2))
-            print(f"{name:5} {args.cases} cases: exit 0 {counts.get(0, 0)}, exit 2 {counts.get(2, 0)}, other {other}")
+            print(f"{name:12} {args.cases} cases: exit 0 {counts.get(0, 0)}, exit 2 {counts.get(2, 0)}, other {other}")
     return 1 if bad else 0
 
 

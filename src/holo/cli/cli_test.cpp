@@ -334,6 +334,11 @@ TEST(CliHostile, SizesAreRangeCheckedNamingTheKey) {
                           "slm.width x slm.height", "HOLO_MEMORY_BYTES=100000000");
     ExpectBoundedBadInput("points " + kSmall + " --points 1000000 --out " + dir.File("p.ply"), "render.points",
                           "HOLO_MEMORY_BYTES=100000000");
+    // holo eval: its largest frame, before DIR is made; holo view: before any window opens.
+    ExpectBoundedBadInput("eval --quick --no-plots --out " + dir.File("eval"), "eval.slm_scale",
+                          "HOLO_MEMORY_BYTES=1000000");
+    ExpectBoundedBadInput("view " + kSmall + " --input builtin --points 1000000", "render.points",
+                          "HOLO_MEMORY_BYTES=1000000");
     EXPECT_TRUE(dir.Entries().empty());
 }
 

@@ -6,14 +6,17 @@
 #include <fmt/core.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 
 #include "holo/cli/cli.h"
 #include "holo/io/cleanup.h"
 #include "holo/pipeline/sources.h"
+#include "holo/eval/eval_options.h"
 #include "holo/eval/evaluation.h"
 #include "holo/io/file.h"
+#include "holo/pipeline/render.h"
 #include "holo/propagate/asm.h"
 #include "holo/util/config.h"
 #include "holo/util/error.h"
@@ -55,6 +58,19 @@ std::string PlotScript() {
     return (fs::path(HOLO_SOURCE_DIR) / "scripts" / "plot_eval.py").string();
 }
 
+// The largest frame any experiment renders (the miniature SLM with the most points of any
+// sweep) and its reconstructions, checked before DIR is created (docs/robustness.md).
+void CheckEvalMemory(const RunOptions& options, const EvalOptions& eval) {
+    RunOptions largest = MiniatureOptions(options, eval);
+    int64_t paperPoints = std::max({eval.convergedPoints, eval.radiusPoints, eval.viewportPoints, eval.channelPoints,
+                                    eval.offAxisPoints, eval.depthPoints});
+    for (int64_t n : eval.points) paperPoints = std::max(paperPoints, n);
+    largest.render.points = ScaledPoints(paperPoints, eval);
+    CheckMemoryNeed(double(EstimateFrameBytes(largest)) + EstimateReconstructBytes(largest, 1, 2),
+                    fmt::format("eval.slm_scale = {} ({} x {}) with eval.points_scale = {} ({} points)", eval.slmScale,
+                                largest.slm.width, largest.slm.height, eval.pointsScale, largest.render.points));
+}
+
 void RunEval(const EvalArgs& args) {
     Config config = args.common.configPath.empty() ? Config() : Config::FromFile(args.common.configPath);
     for (const std::string& s : args.common.sets) config.Set(s);
@@ -76,6 +92,7 @@ void RunEval(const EvalArgs& args) {
     EvalOptions eval = ParseEvalOptions(config, args.full);
     if (args.noPlots) eval.plots = false;
     config.CheckAllRead();
+    CheckEvalMemory(options, eval);
     ThreadLimit threads(options.render.threads);
     SharedPropagator().Configure(AsmSettings::From(options.propagate, options.render.threads));
 
