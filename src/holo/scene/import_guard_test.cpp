@@ -62,6 +62,12 @@ TEST(Limits, PlySceneGuardRefusesWhatAssimpMishandles) {
     testing::WriteText(dir.File("h.mesh"), "ply\nformat ascii 1.0\n");
     ExpectInputError([&] { LoadScene(dir.File("h.mesh"), LoadOptions{false}); }, {"h.mesh"});
     ExpectInputError([&] { LoadScene("/dev/zero", LoadOptions{false}); }, {"/dev/zero", "regular"});
+    // A short ".gltf" file that the glTF readers refuse: assimp then tried its other readers on
+    // the bytes, one of which read past the end (a heap overflow under ASan, found by
+    // fuzz/scene.cpp; kept in fuzz/corpus/scene_gltf). Only the extension's readers see it now.
+    const std::string shortFile = "irrmesmd5indexarray\x84\x10;{\"as";
+    testing::WriteBytes(dir.File("short.gltf"), std::vector<uint8_t>(shortFile.begin(), shortFile.end()));
+    ExpectInputError([&] { LoadScene(dir.File("short.gltf"), LoadOptions{false}); }, {"short.gltf"});
 #endif
     EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(10));
 }

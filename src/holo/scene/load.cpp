@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
 
+#include <assimp/BaseImporter.h>
 #include <assimp/Importer.hpp>
 #endif
 
@@ -54,6 +56,37 @@ void CheckReadable(const std::string& path) {
 }
 
 #if HOLO_HAVE_ASSIMP
+
+// assimp picks the reader for a file by its extension; when that reader refuses the file, it
+// tries every one of its ~40 readers on the bytes, and some of those read past a short buffer
+// (a 26-byte ".gltf" file starting "irrmes": a heap overflow found by fuzz/scene.cpp). So only
+// the readers that claim the file's extension stay registered; for an extension none claims,
+// the readers of the formats holo documents (docs/scene.md). The others are unregistered and,
+// no longer owned by the importer, deleted here.
+void KeepOnlyReadersFor(Assimp::Importer& importer, const std::string& path) {
+    std::string ext = fs::path(path).extension().string();
+    if (!ext.empty()) ext.erase(0, 1);
+    for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+    auto claims = [](Assimp::BaseImporter* reader, const std::string& extension) {
+        std::set<std::string> extensions;
+        reader->GetExtensionList(extensions);
+        return extensions.count(extension) > 0;
+    };
+    bool claimed = false;
+    for (std::size_t i = 0; i < importer.GetImporterCount(); ++i) claimed |= claims(importer.GetImporter(i), ext);
+    const std::vector<std::string> documented = {"gltf", "glb", "obj", "ply", "dae"};
+    std::vector<Assimp::BaseImporter*> removed;
+    for (std::size_t i = 0; i < importer.GetImporterCount(); ++i) {
+        Assimp::BaseImporter* reader = importer.GetImporter(i);
+        const bool keep = claimed ? claims(reader, ext)
+                                  : std::any_of(documented.begin(), documented.end(),
+                                                [&](const std::string& e) { return claims(reader, e); });
+        if (!keep) removed.push_back(reader);
+    }
+    for (Assimp::BaseImporter* reader : removed) {
+        if (importer.UnregisterLoader(reader) == aiReturn_SUCCESS) delete reader;
+    }
+}
 
 std::array<double, 16> ToArray(const aiMatrix4x4& m) {
     return {m.a1, m.a2, m.a3, m.a4, m.b1, m.b2, m.b3, m.b4, m.c1, m.c2, m.c3, m.c4, m.d1, m.d2, m.d3, m.d4};
@@ -373,6 +406,7 @@ std::vector<SceneAnimation> ListAnimations(const std::string& path) {
     CheckReadable(path);
 #if HOLO_HAVE_ASSIMP
     Assimp::Importer importer;
+    KeepOnlyReadersFor(importer, path);
     const aiScene* ai = importer.ReadFile(path, 0);
     if (!ai) ThrowInput("{}: cannot read the scene: {}", path, importer.GetErrorString());
     std::vector<SceneAnimation> animations;
@@ -391,6 +425,7 @@ Scene LoadScene(const std::string& path, const LoadOptions& options) {
     CheckReadable(path);
 #if HOLO_HAVE_ASSIMP
     Assimp::Importer importer;
+    KeepOnlyReadersFor(importer, path);
     // Read without post-processing first: joining identical vertices would hide a NaN
     // vertex, and removing lines and points would leave assimp's own error message.
     const aiScene* raw = importer.ReadFile(path, 0);
