@@ -83,6 +83,7 @@ PlyHeader ParseHeader(const std::string& path, const std::vector<uint8_t>& bytes
             ThrowInput("{}: line {}: {} in PLY header: '{}'", path, line, what, Printable(current));
         };
         if (keyword == "format") {
+            if (haveFormat) bad("second format line");
             if (words.size() != 3) bad("malformed format line");
             if (words[1] == "ascii")
                 header.format = PlyFormat::Ascii;
@@ -103,6 +104,9 @@ PlyHeader ParseHeader(const std::string& path, const std::vector<uint8_t>& bytes
             PlyElement element;
             if (words.size() != 3 || !ParseCount(words[2], element.count)) bad("malformed element line");
             element.name = std::string(words[1]);
+            // A second element of a name: readers would take the first, the writer meant either.
+            for (const PlyElement& e : header.elements)
+                if (e.name == element.name) bad("duplicate element");
             header.elements.push_back(std::move(element));
         } else if (keyword == "property") {
             if (header.elements.empty()) bad("property before any element");
@@ -215,6 +219,7 @@ class BodyReader {
             rowSize += p.isList ? 0 : Info(p.type).size;
         }
         const std::size_t remaining = bytes_.size() - pos_;
+        if (element.properties.empty()) return;  // no data, whatever the count (as ReadAscii)
         if (!hasList) {
             // Fixed-size rows: one bounds check for the whole element.
             if (rowSize > 0 && element.count > remaining / rowSize) Truncated(element, remaining / rowSize);
@@ -295,9 +300,12 @@ class BodyReader {
 
     template <typename Store>
     void ReadAscii(const PlyElement& element, const std::vector<int>* slots, Store& store) {
+        // An element without properties holds no data, whatever its count (a count of 4e18
+        // walked for ever: found by fuzz/ply_points.cpp).
+        const std::size_t tokens = element.properties.size();
+        if (tokens == 0) return;
         // Every value takes at least two bytes (digit and separator): a count beyond that is a
         // truncated or hostile file, caught before anything is allocated for it.
-        const std::size_t tokens = element.properties.size();
         if (tokens > 0 && element.count > (bytes_.size() - pos_ + 1) / (2 * tokens))
             ThrowInput(
                 "{}: PLY data truncated: element '{}' declares {} items, the file has room for at most {}",

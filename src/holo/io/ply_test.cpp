@@ -215,6 +215,33 @@ TEST(Ply, BadInputNamesFileAndProperty) {
     std::string overflowCount =
         file("ovf.ply", "ply\nformat ascii 1.0\nelement vertex 99999999999999999999999\nend_header\n");
     ExpectInputError([&] { ReadPlyElement(overflowCount); }, {overflowCount, "malformed element"});
+    // An element without properties and a count of 4e18 was walked item by item for ever (found
+    // by fuzz/ply_points.cpp; in its corpus): it holds no data and is skipped. A second format
+    // line or a second element of a name is refused.
+    const std::string pointless = "ply\nformat ascii 1.0\nelement junk 4222222222222222222\nelement vertex 1\n"
+                                  "property float x\nend_header\n1\n";
+    for (PlyFormat format : {PlyFormat::Ascii, PlyFormat::BinaryLittleEndian}) {
+        std::string text = pointless;
+        std::vector<uint8_t> bytes;
+        if (format == PlyFormat::BinaryLittleEndian) {
+            text.replace(text.find("ascii"), 5, "binary_little_endian");
+            text.resize(text.size() - 2);
+            bytes = Text(text);
+            Put<float>(bytes, 1.0f);
+        } else {
+            bytes = Text(text);
+        }
+        std::string path = dir.File("pointless.ply");
+        testing::WriteBytes(path, bytes);
+        const PlyColumns columns = ReadPlyElement(path);
+        ASSERT_EQ(columns.count, 1u);
+        EXPECT_EQ(columns.values[0][0], 1.0);
+    }
+    std::string twoFormats = file("fmt2.ply", "ply\nformat ascii 1.0\nformat ascii 1.0\nend_header\n");
+    ExpectInputError([&] { ReadPlyElement(twoFormats); }, {twoFormats, "line 3", "second format"});
+    std::string twoVertex = file("vert2.ply", "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+                                              "element vertex 1\nproperty float y\nend_header\n1\n2\n");
+    ExpectInputError([&] { ReadPlyElement(twoVertex); }, {twoVertex, "line 5", "duplicate element"});
 
     // Binary: a truncated body at every length, a list running past the end, a hostile count.
     HologramPoints points;
