@@ -18,12 +18,18 @@
 
 namespace holo::fuzz {
 
-// This process's own folder, removed at exit: in /dev/shm when there is one (rewriting a file
-// on ext4 flushes it: 200 inputs a second instead of thousands), else under TMPDIR or /tmp.
+// This process's own folder, removed at a normal exit: under HOLO_FUZZ_TMPDIR when set
+// (scripts/fuzz.sh sets one and removes it, as a crash or timeout skips the removal), else in
+// /dev/shm when there is one (rewriting a file on ext4 flushes it: 200 inputs a second instead
+// of thousands), else under TMPDIR or /tmp.
 inline const std::filesystem::path& Folder() {
     static const std::filesystem::path folder = [] {
+        const char* own = std::getenv("HOLO_FUZZ_TMPDIR");
         const char* tmp = std::getenv("TMPDIR");
-        std::string base = ::access("/dev/shm", W_OK) == 0 ? "/dev/shm" : tmp && *tmp ? tmp : "/tmp";
+        std::string base = own && *own                        ? own
+                           : ::access("/dev/shm", W_OK) == 0 ? "/dev/shm"
+                           : tmp && *tmp                      ? tmp
+                                                              : "/tmp";
         std::string pattern = base + "/holo-fuzz-XXXXXX";
         if (!::mkdtemp(pattern.data())) {
             std::perror("holo fuzz: mkdtemp");

@@ -18,6 +18,10 @@ targets=("$@")
 if [[ ${#targets[@]} -eq 0 ]]; then
   for dir in fuzz/corpus/*/; do targets+=("$(basename "$dir")"); done
 fi
+# The targets' input files, in memory where there is /dev/shm; removed at the end.
+HOLO_FUZZ_TMPDIR=$(mktemp -d /dev/shm/holo-fuzz-run.XXXXXX 2>/dev/null || mktemp -d)
+export HOLO_FUZZ_TMPDIR
+trap 'rm -rf "$HOLO_FUZZ_TMPDIR"' EXIT
 export ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=print_stacktrace=1
 export LSAN_OPTIONS="suppressions=$PWD/cmake/lsan.supp"
 # One target: its log, summary line and status go to build/fuzz/runs/TARGET/.
