@@ -12,7 +12,7 @@ set(HOLO_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined
 
 set(HOLO_FUZZ_PARSER_SOURCES
   core/options.cpp core/slm.cpp encode/lut.cpp io/cleanup.cpp io/exr.cpp io/file.cpp io/hologram_ply.cpp
-  io/image.cpp io/npy.cpp io/phase_maps.cpp io/ply.cpp io/png.cpp scene/camera.cpp scene/demo.cpp scene/load.cpp
+  io/image.cpp io/npy.cpp io/phase_maps.cpp io/ply.cpp io/png.cpp scene/camera.cpp scene/demo.cpp scene/import_guard.cpp scene/load.cpp
   scene/png_texture.cpp scene/scene.cpp util/config.cpp util/error.cpp util/json.cpp)
 list(TRANSFORM HOLO_FUZZ_PARSER_SOURCES PREPEND ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/)
 add_library(holo_fuzz_parsers STATIC ${HOLO_FUZZ_PARSER_SOURCES})

@@ -7,6 +7,8 @@
 
 #include "holo/cli/cli.h"
 #include "holo/io/cleanup.h"
+#include "holo/scene/import_guard.h"
+#include "holo/util/limits.h"
 #include "holo/util/error.h"
 
 namespace holo::cli {
@@ -26,6 +28,8 @@ std::string OneLine(std::string message) {
 int Main(int argc, char** argv) {
     // Ctrl-C or a kill (SIGTERM) must not leave staging files behind (DESIGN.md contract).
     InstallPartialCleanupOnSignals();
+    // A crash or hang inside the scene importer: one line naming the file, exit status 2.
+    EnableImportGuard(kImportSeconds);
     CLI::App app{"holo: phase-only holograms for spatial light modulators, rendered from 3D scenes", "holo"};
     app.set_version_flag("--version", std::string("holo ") + HOLO_VERSION);
     app.require_subcommand(1);

@@ -3,6 +3,7 @@
 // claims gigabytes. Each is refused quickly with a message naming the file.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 
@@ -12,6 +13,8 @@
 #include "holo/scene/load.h"
 #include "holo/scene/png_texture.h"
 #include "holo/util/error.h"
+
+#include <fmt/format.h>
 
 namespace holo {
 namespace {
@@ -103,6 +106,39 @@ TEST(Limits, PngTextureDeclaringFarMorePixelsThanItsSizeIsRefusedBeforeDecoding)
     EXPECT_TRUE(texture.srgb.empty());  // nothing allocated for the claim
     EXPECT_FALSE(DecodePngMemory(bytes.data(), bytes.size(), texture, error));
     EXPECT_TRUE(DecodePngFile(dir.File("tiny.png"), texture, error)) << error;
+}
+
+// The guard around the import itself, through the executable (the library leaves signals
+// alone): a crash inside the importer, or an import past its time limit, ends holo with one
+// line naming the file and exit status 2, and no output file. The faults are simulated
+// ($HOLO_TEST_IMPORT_FAULT): no file is known to crash or hang assimp behind the checks above.
+TEST(ImportGuard, CrashOrHangInTheImporterIsOneLineAndExitTwo) {
+    ScopedTempDir dir;
+    const fs::path scene = dir.Path() / "box.obj";
+    testing::WriteText(scene.string(), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+    const fs::path out = dir.Path() / "points.ply";
+    const std::string command = fmt::format("points --scene {} --points 100 --out {}", scene.string(), out.string());
+    {
+        const testing::CommandRun run = testing::RunCommand("HOLO_TEST_IMPORT_FAULT=crash " +
+                                                            std::string(HOLO_BINARY) + " " + command);
+        EXPECT_EQ(run.status, 2) << run.out;
+        EXPECT_NE(run.out.find(scene.string() + ": the scene importer crashed"), std::string::npos) << run.out;
+        EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 1) << run.out;
+    }
+    {
+        const auto start = std::chrono::steady_clock::now();
+        const testing::CommandRun run = testing::RunCommand("HOLO_TEST_IMPORT_FAULT=hang HOLO_IMPORT_SECONDS=1 " +
+                                                            std::string(HOLO_BINARY) + " " + command);
+        const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        EXPECT_EQ(run.status, 2) << run.out;
+        EXPECT_NE(run.out.find("did not finish within 1 s"), std::string::npos) << run.out;
+        EXPECT_LT(seconds, 30.0);
+    }
+    EXPECT_FALSE(fs::exists(out));
+    // Without a fault the same import runs (the guard is restored after it).
+    const testing::CommandRun run = testing::RunHolo(command);
+    EXPECT_EQ(run.status, 0) << run.out;
+    EXPECT_TRUE(fs::exists(out));
 }
 
 }  // namespace

@@ -23,6 +23,8 @@
 #include <assimp/Importer.hpp>
 #endif
 
+#include "holo/scene/import_guard.h"
+
 namespace holo {
 namespace {
 
@@ -407,6 +409,7 @@ std::vector<SceneAnimation> ListAnimations(const std::string& path) {
 #if HOLO_HAVE_ASSIMP
     Assimp::Importer importer;
     KeepOnlyReadersFor(importer, path);
+    GuardedImport guard(path);
     const aiScene* ai = importer.ReadFile(path, 0);
     if (!ai) ThrowInput("{}: cannot read the scene: {}", path, importer.GetErrorString());
     std::vector<SceneAnimation> animations;
@@ -426,6 +429,8 @@ Scene LoadScene(const std::string& path, const LoadOptions& options) {
 #if HOLO_HAVE_ASSIMP
     Assimp::Importer importer;
     KeepOnlyReadersFor(importer, path);
+    // A crash or hang inside assimp ends the executable with a message naming the file.
+    GuardedImport guard(path);
     // Read without post-processing first: joining identical vertices would hide a NaN
     // vertex, and removing lines and points would leave assimp's own error message.
     const aiScene* raw = importer.ReadFile(path, 0);

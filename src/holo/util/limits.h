@@ -31,4 +31,9 @@ inline constexpr double kMaxLightIntensity = 1e30;
 // deflate's best ratio (1032:1) allows for its file size, plus a page of slack for the chunks.
 inline constexpr uint64_t kMaxDeflateRatio = 1032;
 
+// The time one scene import may take in the executable before it is ended with a message
+// (scene/import_guard.h; $HOLO_IMPORT_SECONDS overrides): the largest test models import in
+// well under a second, a hang is never legitimate.
+inline constexpr unsigned kImportSeconds = 300;
+
 }  // namespace holo
