@@ -73,12 +73,17 @@ if(HOLO_HAVE_ASSIMP)
 endif()
 if(HOLO_VULKAN)
   # Shaders to SPIR-V at build time, embedded as generated headers (holo/gpu/shaders/NAME.spv.h,
-  # an array kNAMESpirv). Vulkan 1.2 SPIR-V: glslang 12's vulkan1.3 output uses LocalSizeId,
-  # which would need maintenance4.
-  file(GLOB HOLO_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.comp)
+  # an array kNAMESpirv; NAME is the file's name without its extension, so no two shaders share
+  # one). Vulkan 1.2 SPIR-V (version 1.5, as the mesh stages need): glslang 12's vulkan1.3
+  # output uses LocalSizeId, which would need maintenance4. Compute kernels (.comp) and the
+  # mesh splat's stages (.mesh, .frag); the .glsl files are included by them.
+  file(GLOB HOLO_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.comp
+       ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.mesh ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.frag)
+  file(GLOB HOLO_SHADER_INCLUDES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.glsl)
   set(HOLO_SHADER_HEADERS)
   foreach(shader ${HOLO_SHADERS})
     get_filename_component(name ${shader} NAME_WE)
+    get_filename_component(shader_file ${shader} NAME)
     set(header ${CMAKE_BINARY_DIR}/generated/holo/gpu/shaders/${name}.spv.h)
     string(SUBSTRING ${name} 0 1 first)
     string(TOUPPER ${first} first)
@@ -87,8 +92,8 @@ if(HOLO_VULKAN)
       COMMAND ${HOLO_GLSLANG_VALIDATOR} --quiet --target-env vulkan1.2 -I${CMAKE_CURRENT_SOURCE_DIR}/src
               --vn k${first}${rest}Spirv -o ${header} ${shader}
       DEPENDS ${shader} ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/splat/fragment_math.h
-              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_disk.h
-      COMMENT "glslangValidator ${name}.comp"
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_disk.h ${HOLO_SHADER_INCLUDES}
+      COMMENT "glslangValidator ${shader_file}"
       VERBATIM)
     list(APPEND HOLO_SHADER_HEADERS ${header})
   endforeach()

@@ -74,6 +74,21 @@ run)
             grep -E '"(device|recording_planes|fragments|gpu_[a-z]+|splat|propagate|encode|total)"' "/tmp/render-$name/timings.json" | head -14
         done
     done
+    # The mesh path (render.splat = "mesh", docs/gpu.md "The mesh path") beside the compute
+    # splat on the same frames; a device without VK_EXT_mesh_shader says so (exit 2) and is skipped.
+    for n in 100000 4000000; do
+        for splat in compute mesh; do
+            name="$n-splat-$splat"
+            if ! timeout 90 "$holo" render --backend vulkan --points "$n" --frames 6 --set hologram.wrp=2 \
+                --set "render.splat=$splat" --out "/tmp/render-$name" >"/tmp/render-$name.log" 2>&1; then
+                echo "render n_p $n, render.splat $splat: $(tail -1 "/tmp/render-$name.log")"
+                continue
+            fi
+            cp "/tmp/render-$name/timings.json" "$out/timings-$name.json"
+            echo "render n_p $n, hologram.wrp 2, render.splat $splat:"
+            grep -E '"(device|fragments|gpu_splat|gpu_total|splat|total)"' "/tmp/render-$name/timings.json" | head -8
+        done
+    done
     ;;
 *)
     echo "usage: bench/gpu.sh prepare | run" >&2

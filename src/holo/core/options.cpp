@@ -260,6 +260,10 @@ RunOptions ParseRunOptions(Config& config) {
     if (backend == "cpu") r.backend = RenderBackend::Cpu;
     else if (backend == "vulkan") r.backend = RenderBackend::Vulkan;
     else BadValue(config.Where("render.backend"), "render.backend", backend, "expected \"cpu\" or \"vulkan\"");
+    const std::string splat = config.GetString("render.splat", "compute");
+    if (splat == "compute") r.splat = SplatPath::Compute;
+    else if (splat == "mesh") r.splat = SplatPath::Mesh;
+    else BadValue(config.Where("render.splat"), "render.splat", splat, "expected \"compute\" or \"mesh\"");
 
     SceneOptions& s = o.scene;
     s.file = ResolvePath(config, config.GetString("scene.file", ""));
@@ -379,6 +383,7 @@ std::string ToToml(const RunOptions& o) {
     t += fmt::format("channel_select = \"{}\"\n", r.channelSelect == ChannelSelect::Even ? "even" : "importance");
     t += fmt::format("visibility_weight = {}\n", r.visibilityWeight);
     t += fmt::format("backend = \"{}\"\n", r.backend == RenderBackend::Vulkan ? "vulkan" : "cpu");
+    t += fmt::format("splat = \"{}\"\n", r.splat == SplatPath::Mesh ? "mesh" : "compute");
     const SceneOptions& s = o.scene;
     t += "\n[scene]\n";
     if (!s.file.empty()) t += fmt::format("file = {}\n", TomlQuote(s.file));

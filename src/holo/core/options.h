@@ -86,6 +86,9 @@ struct SceneOptions {
 };
 
 enum class RenderBackend { Cpu, Vulkan };
+// render.splat: how the Vulkan backend splats (docs/gpu.md): the compute kernel over 16 x 16
+// tiles, or the paper's path, each disk 16 triangles from a mesh shader, blended additively.
+enum class SplatPath { Compute, Mesh };
 
 struct RenderOptions {
     int64_t points = 100000;  // n_p per frame, all channels together
@@ -104,6 +107,7 @@ struct RenderOptions {
     int threads = 0;  // 0: all cores
     // render.backend: where splat, propagation and encoding run (docs/gpu.md).
     RenderBackend backend = RenderBackend::Cpu;
+    SplatPath splat = SplatPath::Compute;  // render.splat; the CPU backend has only its kernel
     // Parsed from `scatter`: the method, and K of "viewports:K".
     ScatterMethod scatterMethod = ScatterMethod::Raycast;
     int viewportGrid = 0;

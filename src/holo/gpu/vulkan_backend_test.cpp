@@ -130,6 +130,46 @@ struct Variant {
 
 class VulkanAgainstCpu : public ::testing::TestWithParam<Variant> {};
 
+// A comparison's inputs: a 96 x 64 SLM with the variant's keys, linear LUTs, 600 points.
+struct Comparison {
+    Comparison(const Variant& variant, uint64_t seed)
+        : options(Options(96, 64, variant.sets)),
+          layout(ChooseWrpLayout(options)),
+          points(MakePoints(options, layout, 600, seed)) {}
+    RunOptions options;
+    WrpLayout layout;
+    std::array<Lut, kChannels> luts{Lut::Linear(), Lut::Linear(), Lut::Linear()};
+    TestPoints points;
+};
+
+// Runs both backends on the same points, without propagation (the WRP window) and with (the
+// SLM field): the fragment counts equal, every channel's field within 1e-4 relative L2 and
+// 99% of the levels within one step; prints each error, which is also recorded as a property
+// named after `name`.
+void CompareFrames(FrameBackend& reference, FrameBackend& tested, const TestPoints& t, const std::string& name) {
+    for (bool propagate : {false, true}) {
+        const Frame expected = RunBackend(reference, t, propagate);
+        const Frame test = RunBackend(tested, t, propagate);
+        // The fragments the shader counted per workgroup, against the reference's count:
+        // the same row spans and segment boundaries, in double on both sides.
+        EXPECT_EQ(test.kernel.fragments, expected.kernel.fragments);
+        EXPECT_GT(expected.kernel.fragments, 0u);
+        for (int c = 0; c < kChannels; ++c) {
+            const double error = RelativeL2(test.fields[c], expected.fields[c]);
+            ::testing::Test::RecordProperty(fmt::format("{}_{}_channel{}", name, propagate ? "slm" : "wrp", c),
+                                          fmt::format("{:.3g}", error));
+            fmt::print("{} {} channel {}: relative L2 {:.3g}\n", name, propagate ? "SLM" : "WRP", c, error);
+            EXPECT_LT(error, 1e-4) << (propagate ? "SLM" : "WRP") << " channel " << c;
+            if (propagate) {
+                const double within = WithinOneLevel(test.levels[c], expected.levels[c]);
+                fmt::print("  levels within one step: {:.5f}\n", within);
+                EXPECT_GE(within, 0.99) << "channel " << c;
+            }
+        }
+        EXPECT_EQ(test.stats.labels.count("device"), 1u);
+    }
+}
+
 // WRP (the SLM window of it, before propagation) and SLM field, all three channels, 600
 // points with masks. Tolerance 1e-4 relative L2 (the issue's); measured on lavapipe
 // (llvmpipe, Mesa 25.0.7, LLVM 15): at most 3.2e-6 on the WRP and 5.0e-6 on the SLM over
@@ -139,10 +179,11 @@ class VulkanAgainstCpu : public ::testing::TestWithParam<Variant> {};
 // fields are read back and coded on the host (docs/gpu.md).
 TEST_P(VulkanAgainstCpu, FieldsAndLevels) {
     HOLO_REQUIRE_VULKAN();
-    const RunOptions options = Options(96, 64, GetParam().sets);
-    const WrpLayout layout = ChooseWrpLayout(options);
-    const std::array<Lut, kChannels> luts{Lut::Linear(), Lut::Linear(), Lut::Linear()};
-    const TestPoints t = MakePoints(options, layout, 600, 7);
+    const Comparison setup(GetParam(), 7);
+    const RunOptions& options = setup.options;
+    const WrpLayout& layout = setup.layout;
+    const auto& luts = setup.luts;
+    const TestPoints& t = setup.points;
     std::unique_ptr<FrameBackend> cpu = MakeCpuFrameBackend(options, layout, luts);
     std::unique_ptr<FrameBackend> gpu = MakeFrameBackend(
         [&] {
@@ -154,28 +195,7 @@ TEST_P(VulkanAgainstCpu, FieldsAndLevels) {
     const RecordingPlanes planes = PlanesFor(options, GetParam().planes);
     cpu->UsePlanes(planes);
     gpu->UsePlanes(planes);
-    for (bool propagate : {false, true}) {
-        const Frame reference = RunBackend(*cpu, t, propagate);
-        const Frame test = RunBackend(*gpu, t, propagate);
-        // The fragments the shader counted per workgroup, against the CPU kernel's count:
-        // the same row spans and segment boundaries, in double on both sides.
-        EXPECT_EQ(test.kernel.fragments, reference.kernel.fragments);
-        EXPECT_GT(reference.kernel.fragments, 0u);
-        for (int c = 0; c < kChannels; ++c) {
-            const double error = RelativeL2(test.fields[c], reference.fields[c]);
-            RecordProperty(fmt::format("{}_{}_channel{}", GetParam().name, propagate ? "slm" : "wrp", c),
-                           fmt::format("{:.3g}", error));
-            fmt::print("{} {} channel {}: relative L2 {:.3g}\n", GetParam().name, propagate ? "SLM" : "WRP", c, error);
-            EXPECT_LT(error, 1e-4) << (propagate ? "SLM" : "WRP") << " channel " << c;
-            if (propagate) {
-                // Measured: 100% of pixels within one step.
-                const double within = WithinOneLevel(test.levels[c], reference.levels[c]);
-                fmt::print("  levels within one step: {:.5f}\n", within);
-                EXPECT_GE(within, 0.99) << "channel " << c;
-            }
-        }
-        EXPECT_EQ(test.stats.labels.count("device"), 1u);
-    }
+    CompareFrames(*cpu, *gpu, t, GetParam().name);
 }
 
 INSTANTIATE_TEST_SUITE_P(Vulkan, VulkanAgainstCpu,
@@ -306,6 +326,72 @@ TEST(VulkanCli, UnknownBackendIsAnInputError) {
     const testing::CommandRun run = testing::RunHolo("render --backend metal --out /nonexistent/x");
     EXPECT_EQ(run.status, 2) << run.out;
     EXPECT_NE(run.out.find("render.backend"), std::string::npos) << run.out;
+}
+
+// render.splat = "mesh" (docs/gpu.md "The mesh path"): tested where the device has
+// VK_EXT_mesh_shader and its features, skipped with the reason elsewhere.
+#define HOLO_REQUIRE_MESH_SPLAT()                                                            \
+    do {                                                                                     \
+        HOLO_REQUIRE_VULKAN();                                                               \
+        const std::string problem = VulkanMeshProblem();                                     \
+        if (!problem.empty()) GTEST_SKIP() << "no mesh splat on this device: " << problem; \
+    } while (0)
+
+class VulkanMeshAgainstCompute : public ::testing::TestWithParam<Variant> {};
+
+// The mesh path against the compute path on the same points and masks (600 points, every
+// mask kind): the same fragments (counted per tile on both). Vulkan blends in primitive order,
+// which the draw list keeps in point order per slot, so each pixel adds its disks in the
+// compute path's order; what may differ is FMA contraction of the sum. Tolerance 1e-4 relative
+// L2 on the WRP and the SLM, levels 99% within one step; measured on lavapipe (llvmpipe, Mesa
+// 25): 0 (the same bits), levels 100%.
+TEST_P(VulkanMeshAgainstCompute, FieldsAndLevels) {
+    HOLO_REQUIRE_MESH_SPLAT();
+    const Comparison setup(GetParam(), 11);
+    RunOptions computeOptions = setup.options, meshOptions = setup.options;
+    computeOptions.render.backend = meshOptions.render.backend = RenderBackend::Vulkan;
+    meshOptions.render.splat = SplatPath::Mesh;
+    std::unique_ptr<FrameBackend> compute = MakeFrameBackend(computeOptions, setup.layout, setup.luts);
+    std::unique_ptr<FrameBackend> mesh = MakeFrameBackend(meshOptions, setup.layout, setup.luts);
+    const RecordingPlanes planes = PlanesFor(setup.options, GetParam().planes);
+    compute->UsePlanes(planes);
+    mesh->UsePlanes(planes);
+    CompareFrames(*compute, *mesh, setup.points, std::string("mesh_") + GetParam().name);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vulkan, VulkanMeshAgainstCompute,
+                         ::testing::Values(Variant{"accurate", {}}, Variant{"fast", {"hologram.trig=\"fast\""}},
+                                           Variant{"inverse_r", {"hologram.inverse_r=true"}},
+                                           Variant{"two_planes", {}, "28"}),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+// `holo render --set render.splat=mesh`: where the device has mesh shaders, the run succeeds
+// and timings.json has the device's splat time; where it has not, exit status 2 and one line
+// naming render.splat (so this test passes on both kinds of device and says which it saw).
+TEST(VulkanCli, RenderWithTheMeshSplat) {
+    HOLO_REQUIRE_VULKAN();
+    const std::filesystem::path root = testing::TestTempRoot() / "vulkan_mesh_render";
+    std::filesystem::remove_all(root);
+    const testing::CommandRun run = testing::RunHolo(fmt::format(
+        "render --set slm.width=160 --set slm.height=90 --set hologram.wrp=paper --set render.splat=mesh "
+        "--points 500 --backend vulkan --out {}",
+        root.string()));
+    const std::string problem = VulkanMeshProblem();
+    fmt::print("mesh splat on this device: {}\n", problem.empty() ? "available" : problem);
+    if (problem.empty()) {
+        ASSERT_EQ(run.status, 0) << run.out;
+        EXPECT_NE(testing::ReadText((root / "timings.json").string()).find("\"gpu_splat\""), std::string::npos);
+    } else {
+        EXPECT_EQ(run.status, 2) << run.out;
+        EXPECT_NE(run.out.find("render.splat"), std::string::npos) << run.out;
+    }
+}
+
+// Bad input: an unknown splat path names the key; exit status 2.
+TEST(VulkanCli, UnknownSplatIsAnInputError) {
+    const testing::CommandRun run = testing::RunHolo("render --set render.splat=triangles --out /nonexistent/x");
+    EXPECT_EQ(run.status, 2) << run.out;
+    EXPECT_NE(run.out.find("render.splat"), std::string::npos) << run.out;
 }
 
 }  // namespace

@@ -135,8 +135,26 @@ VulkanContext::VulkanContext() {
         deviceInfo.queueCreateInfoCount = 1;
         deviceInfo.pQueueCreateInfos = &queueInfo;
         deviceInfo.pEnabledFeatures = &features;
+        // The mesh splat (render.splat = "mesh"), only where the device has all it needs.
+        VkPhysicalDeviceMeshShaderFeaturesEXT meshFeatures{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MESH_SHADER_FEATURES_EXT};
+        VkPhysicalDeviceVulkan13Features features13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
+        const char* meshExtension = VK_EXT_MESH_SHADER_EXTENSION_NAME;
+        meshProblem_ = MeshShaderSupport();
+        if (meshProblem_.empty()) {
+            meshFeatures.meshShader = meshFeatures.taskShader = VK_TRUE;
+            features13.dynamicRendering = VK_TRUE;
+            features13.pNext = &meshFeatures;
+            meshFeatures.pNext = const_cast<void*>(deviceInfo.pNext);
+            deviceInfo.pNext = &features13;
+            features.fragmentStoresAndAtomics = VK_TRUE;
+            deviceInfo.enabledExtensionCount = 1;
+            deviceInfo.ppEnabledExtensionNames = &meshExtension;
+        }
         CheckVulkan(vkCreateDevice(physical_, &deviceInfo, nullptr, &device_), "vkCreateDevice");
         vkGetDeviceQueue(device_, queueFamily_, 0, &queue_);
+        if (meshProblem_.empty())
+            drawMeshTasks_ = reinterpret_cast<PFN_vkCmdDrawMeshTasksEXT>(
+                vkGetDeviceProcAddr(device_, "vkCmdDrawMeshTasksEXT"));
         VkCommandPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
         poolInfo.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
         poolInfo.queueFamilyIndex = queueFamily_;
@@ -156,6 +174,44 @@ VulkanContext::VulkanContext() {
 }
 
 VulkanContext::~VulkanContext() { Release(); }
+
+std::string VulkanContext::MeshShaderSupport() const {
+    uint32_t count = 0;
+    vkEnumerateDeviceExtensionProperties(physical_, nullptr, &count, nullptr);
+    std::vector<VkExtensionProperties> extensions(count);
+    vkEnumerateDeviceExtensionProperties(physical_, nullptr, &count, extensions.data());
+    bool present = false;
+    for (const VkExtensionProperties& e : extensions)
+        present = present || std::string(e.extensionName) == VK_EXT_MESH_SHADER_EXTENSION_NAME;
+    if (!present) return fmt::format("the Vulkan device {} has no {}", deviceName_, VK_EXT_MESH_SHADER_EXTENSION_NAME);
+    VkPhysicalDeviceMeshShaderFeaturesEXT mesh{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MESH_SHADER_FEATURES_EXT};
+    VkPhysicalDeviceVulkan13Features features13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
+    features13.pNext = &mesh;
+    VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+    features.pNext = &features13;
+    vkGetPhysicalDeviceFeatures2(physical_, &features);
+    VkPhysicalDeviceMeshShaderPropertiesEXT limits{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MESH_SHADER_PROPERTIES_EXT};
+    VkPhysicalDeviceProperties2 properties{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    properties.pNext = &limits;
+    vkGetPhysicalDeviceProperties2(physical_, &properties);
+    VkFormatProperties format;
+    vkGetPhysicalDeviceFormatProperties(physical_, VK_FORMAT_R32G32_SFLOAT, &format);
+    const VkFormatFeatureFlags blend = VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT | VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BLEND_BIT;
+    std::string missing;
+    auto need = [&](bool ok, const char* what) {
+        if (!ok) missing += fmt::format("{}{}", missing.empty() ? "" : ", ", what);
+    };
+    need(mesh.meshShader && mesh.taskShader, "the meshShader and taskShader features");
+    need(features13.dynamicRendering, "dynamicRendering");
+    need(features.features.fragmentStoresAndAtomics, "fragmentStoresAndAtomics");
+    need((format.optimalTilingFeatures & blend) == blend, "blending into R32G32_SFLOAT");
+    // diskfan.mesh: 80 invocations, 240 vertices, 80 triangles per workgroup.
+    need(limits.maxMeshWorkGroupInvocations >= 80 && limits.maxMeshOutputVertices >= 240 &&
+             limits.maxMeshOutputPrimitives >= 80,
+         "80 mesh invocations, 240 vertices and 80 primitives per workgroup");
+    if (!missing.empty()) return fmt::format("the Vulkan device {} lacks {}", deviceName_, missing);
+    return "";
+}
 
 void VulkanContext::Release() {
     if (device_ != VK_NULL_HANDLE) {

@@ -62,7 +62,15 @@ class VulkanContext {
     std::mutex& QueueMutex() { return queueMutex_; }
 
     VulkanBuffer CreateBuffer(VkDeviceSize size, VkBufferUsageFlags usage, MemoryUse use);
+    // The memory type for a resource that may use `allowed` types (an image's, say).
+    uint32_t MemoryTypeFor(uint32_t allowed, MemoryUse use) const { return MemoryType(allowed, use); }
     void DestroyBuffer(VulkanBuffer& buffer);
+
+    // The mesh splat (render.splat = "mesh", vulkan_mesh_splat.h): why the device cannot run
+    // it (no VK_EXT_mesh_shader, a missing feature), empty where it can; the extension's draw
+    // command, loaded where it can.
+    const std::string& MeshShaderProblem() const { return meshProblem_; }
+    PFN_vkCmdDrawMeshTasksEXT DrawMeshTasks() const { return drawMeshTasks_; }
 
     const ComputeKernel& SplatKernel() const { return splat_; }
     const ComputeKernel& MultiplyKernel() const { return multiply_; }
@@ -81,6 +89,7 @@ class VulkanContext {
     ComputeKernel MakeKernel(const uint32_t* code, std::size_t bytes, int bindings, uint32_t pushBytes);
     void DestroyKernel(ComputeKernel& kernel);
     uint32_t MemoryType(uint32_t allowed, MemoryUse use) const;
+    std::string MeshShaderSupport() const;
     VkCommandBuffer BeginOneOff();
     void EndOneOff(VkCommandBuffer commands);
 
@@ -95,6 +104,8 @@ class VulkanContext {
     float timestampPeriod_ = 1.0f;
     uint32_t timestampBits_ = 0;
     std::mutex queueMutex_;
+    std::string meshProblem_;
+    PFN_vkCmdDrawMeshTasksEXT drawMeshTasks_ = nullptr;
     ComputeKernel splat_, multiply_, encode_, spectrumSum_, embed_, accumulate_;
 };
 

@@ -13,6 +13,7 @@
 #include "holo/gpu/gpu_disk.h"
 #include "holo/gpu/vulkan_context.h"
 #include "holo/gpu/vulkan_fft.h"
+#include "holo/gpu/vulkan_mesh_splat.h"
 #include "holo/pipeline/recording_planes.h"
 #include "holo/propagate/asm.h"
 #include "holo/splat/psf.h"
@@ -119,6 +120,7 @@ class VulkanFrameBackend final : public FrameBackend {
         : options_(options), wrpLayout_(layout), luts_(luts), context_(VulkanContext::Shared()) {
         for (int c = 0; c < kChannels; ++c) optics_[c] = MakeDiskOptics(FieldSettings(options, c));
         Configure(PaperPlanes());  // until the frame renderer chooses
+        if (options.render.splat == SplatPath::Mesh) RequireMeshSplat(context_);
     }
 
     ~VulkanFrameBackend() override { Destroy(); }
@@ -148,6 +150,7 @@ class VulkanFrameBackend final : public FrameBackend {
         // pipeline/hologram.cpp SplatPlanes): whatever it computes reaches the shader unchanged.
         prepared_.resize(n);
         planeOf_.resize(n);
+        if (mesh_) meshSlot_.resize(n);
         EnsureDisks(n);
         auto* gpuDisks = static_cast<GpuDisk*>(disks_.mapped);
         const std::size_t planeCount = planes_.depths.size();
@@ -175,12 +178,13 @@ class VulkanFrameBackend final : public FrameBackend {
                 any = true;
             });
             binnedPoints += any;
+            if (mesh_) meshSlot_[i] = any ? planeOf_[i] : kNotDrawn;
         }
         for (std::size_t b = 0; b < bins; ++b) offsets[b + 1] += offsets[b];
         EnsureTileDisks(offsets[bins]);
         cursor_.assign(offsets, offsets + bins);
         auto* tileDisks = static_cast<uint32_t*>(tileDisks_.mapped);
-        for (std::size_t i = 0; i < n; ++i) {
+        for (std::size_t i = 0; i < n && !mesh_; ++i) {
             const std::size_t base = std::size_t(planeOf_[i]) * std::size_t(tileCount_);
             ForEachTile(prepared_[i], width_, height_, tilesX_,
                         [&](int tile) { tileDisks[cursor_[base + std::size_t(tile)]++] = uint32_t(i); });
@@ -207,8 +211,11 @@ class VulkanFrameBackend final : public FrameBackend {
                              kCotEighthPi,
                              kCotQuarterPi,
                              kCotThreeEighthsPi};
-        Dispatch(context_.SplatKernel(), splatSet_, &push, sizeof(push), uint32_t(tileCount_),
-                 uint32_t(planeSlots_));
+        if (mesh_)  // render.splat = "mesh": the same disks, drawn (vulkan_mesh_splat.h)
+            mesh_->Record(commands_, disks_, meshSlot_, push.fastTrig != 0, fragments_, wrp_);
+        else
+            Dispatch(context_.SplatKernel(), splatSet_, &push, sizeof(push), uint32_t(tileCount_),
+                     uint32_t(planeSlots_));
         recording_ = true;
         splatMarked_ = propagated_ = false;
     }
@@ -550,6 +557,8 @@ class VulkanFrameBackend final : public FrameBackend {
         }
         // The transforms: in place on the planes (all of them forward, plane 0's three inverse),
         // or on the linear padding's grid (three at a time, the inverse on the sum).
+        if (options_.render.splat == SplatPath::Mesh)
+            mesh_ = std::make_unique<MeshSplat>(context_, width_, height_, planeSlots_);
         if (linear_) {
             forward_ = std::make_unique<VulkanFft>(context_, fftLayout_.gridWidth, fftLayout_.gridHeight, kChannels,
                                                    &work_.buffer, work_.size);
@@ -568,6 +577,7 @@ class VulkanFrameBackend final : public FrameBackend {
         submitted_ = false;
         forward_.reset();
         inverse_.reset();
+        mesh_.reset();
         if (queries_) vkDestroyQueryPool(device, queries_, nullptr);
         if (fence_) vkDestroyFence(device, fence_, nullptr);
         if (commandPool_) vkDestroyCommandPool(device, commandPool_, nullptr);  // frees commands_
@@ -613,7 +623,10 @@ class VulkanFrameBackend final : public FrameBackend {
     void MarkSplatDone() {
         if (splatMarked_) return;
         splatMarked_ = true;
-        if (queries_) vkCmdWriteTimestamp(commands_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, kSplatDone);
+        // The mesh path's last splat command is a copy.
+        if (queries_)
+            vkCmdWriteTimestamp(commands_, mesh_ ? VK_PIPELINE_STAGE_ALL_COMMANDS_BIT : VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                                queries_, kSplatDone);
     }
 
     // Grows a per-frame upload buffer to hold `count` items (doubling, so that frames of a
@@ -680,12 +693,15 @@ class VulkanFrameBackend final : public FrameBackend {
     VkFence fence_ = VK_NULL_HANDLE;
     VkQueryPool queries_ = VK_NULL_HANDLE;
     std::unique_ptr<VulkanFft> forward_, inverse_;
+    std::unique_ptr<MeshSplat> mesh_;  // render.splat = "mesh"
     bool recording_ = false, propagated_ = false, splatMarked_ = false, submitted_ = false, readFields_ = false;
     KernelStats* pendingKernel_ = nullptr;
 
     // Host scratch, reused across frames.
     std::vector<PreparedDisk> prepared_;
     std::vector<uint32_t> planeOf_, cursor_;
+    std::vector<uint32_t> meshSlot_;  // the mesh path's: planeOf_, or kNotDrawn for disks no tile has
+    static constexpr uint32_t kNotDrawn = ~0u;
 };
 
 }  // namespace
@@ -697,6 +713,11 @@ std::string VulkanProblem() {
     } catch (const InputError& e) {
         return e.what();
     }
+}
+
+std::string VulkanMeshProblem() {
+    const std::string problem = VulkanProblem();
+    return problem.empty() ? VulkanContext::Shared().MeshShaderProblem() : problem;
 }
 
 std::unique_ptr<FrameBackend> MakeVulkanFrameBackend(const RunOptions& options, const WrpLayout& layout,

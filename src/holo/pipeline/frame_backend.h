@@ -69,6 +69,9 @@ std::unique_ptr<FrameBackend> MakeCpuFrameBackend(const RunOptions& options, con
 // Why render.backend = "vulkan" cannot run here ("" when it can): no HOLO_VULKAN build, no
 // loader, no usable device. Makes the shared Vulkan device on first use.
 std::string VulkanProblem();
+// Why render.splat = "mesh" cannot run here ("" when it can): VulkanProblem(), or a device
+// without VK_EXT_mesh_shader or a feature that path needs (docs/gpu.md "The mesh path").
+std::string VulkanMeshProblem();
 
 #if HOLO_HAVE_VULKAN
 // gpu/vulkan_frame.cpp.
