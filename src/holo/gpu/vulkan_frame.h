@@ -5,6 +5,8 @@
 //    amplitude terms, segment mask) and bins the disks into 16 x 16 tiles per plane in point
 //    order; shaders/splat.comp runs one workgroup per tile and plane (K planes x 3 channels)
 //    and evaluates psf.h's per-row and per-fragment formulas (no atomics), counting fragments;
+//    with render.splat = "mesh" the same disks are drawn instead, 16 segment triangles each
+//    from a mesh shader with additive blending (vulkan_mesh_splat.h);
 //  - accumulate (refine): shaders/accumulate.comp adds the planes to a running sum;
 //  - propagate: VkFFT forward on every plane (embedded in the larger grid first under the
 //    linear padding, shaders/embed.comp), the band-limited ASM transfer functions (the CPU
