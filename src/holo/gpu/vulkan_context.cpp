@@ -152,9 +152,11 @@ VulkanContext::VulkanContext() {
         }
         CheckVulkan(vkCreateDevice(physical_, &deviceInfo, nullptr, &device_), "vkCreateDevice");
         vkGetDeviceQueue(device_, queueFamily_, 0, &queue_);
-        if (meshProblem_.empty())
+        if (meshProblem_.empty()) {
             drawMeshTasks_ = reinterpret_cast<PFN_vkCmdDrawMeshTasksEXT>(
                 vkGetDeviceProcAddr(device_, "vkCmdDrawMeshTasksEXT"));
+            if (!drawMeshTasks_) meshProblem_ = fmt::format("the Vulkan driver of {} has no vkCmdDrawMeshTasksEXT", deviceName_);
+        }
         VkCommandPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
         poolInfo.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
         poolInfo.queueFamilyIndex = queueFamily_;
