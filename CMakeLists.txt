@@ -73,22 +73,35 @@ if(HOLO_HAVE_ASSIMP)
 endif()
 if(HOLO_VULKAN)
   # Shaders to SPIR-V at build time, embedded as generated headers (holo/gpu/shaders/NAME.spv.h,
-  # an array kNAMESpirv). Vulkan 1.2 SPIR-V: glslang 12's vulkan1.3 output uses LocalSizeId,
-  # which would need maintenance4.
-  file(GLOB HOLO_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.comp)
+  # an array kNAMESpirv; for the ray-tracing stages NAME_STAGE.spv.h, kNAMEStageSpirv).
+  # Vulkan 1.2 SPIR-V: glslang 12's vulkan1.3 output uses LocalSizeId, which would need
+  # maintenance4; ray tracing needs SPIR-V 1.4 or later, which vulkan1.2 gives.
+  file(GLOB HOLO_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.comp
+       ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.rgen ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.rmiss)
   set(HOLO_SHADER_HEADERS)
   foreach(shader ${HOLO_SHADERS})
     get_filename_component(name ${shader} NAME_WE)
-    set(header ${CMAKE_BINARY_DIR}/generated/holo/gpu/shaders/${name}.spv.h)
+    get_filename_component(stage ${shader} LAST_EXT)
     string(SUBSTRING ${name} 0 1 first)
     string(TOUPPER ${first} first)
     string(SUBSTRING ${name} 1 -1 rest)
+    if(NOT stage STREQUAL ".comp")
+      string(SUBSTRING ${stage} 1 1 stageFirst)
+      string(TOUPPER ${stageFirst} stageFirst)
+      string(SUBSTRING ${stage} 2 -1 stageRest)
+      set(name ${name}_${stageFirst}${stageRest})
+      set(rest ${rest}${stageFirst}${stageRest})
+      string(TOLOWER ${name} name)
+    endif()
+    set(header ${CMAKE_BINARY_DIR}/generated/holo/gpu/shaders/${name}.spv.h)
     add_custom_command(OUTPUT ${header}
       COMMAND ${HOLO_GLSLANG_VALIDATOR} --quiet --target-env vulkan1.2 -I${CMAKE_CURRENT_SOURCE_DIR}/src
               --vn k${first}${rest}Spirv -o ${header} ${shader}
       DEPENDS ${shader} ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/splat/fragment_math.h
-              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_disk.h
-      COMMENT "glslangValidator ${name}.comp"
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_disk.h ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_rays.h
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/splat/occlusion_math.h
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/util/random_math.h
+      COMMENT "glslangValidator ${name}${stage}"
       VERBATIM)
     list(APPEND HOLO_SHADER_HEADERS ${header})
   endforeach()

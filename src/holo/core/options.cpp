@@ -271,6 +271,11 @@ RunOptions ParseRunOptions(Config& config) {
     if (backend == "cpu") r.backend = RenderBackend::Cpu;
     else if (backend == "vulkan") r.backend = RenderBackend::Vulkan;
     else BadValue(config.Where("render.backend"), "render.backend", backend, "expected \"cpu\" or \"vulkan\"");
+    const std::string rays = config.GetString("render.rays", "auto");
+    if (rays == "auto") r.rays = RayDevice::Auto;
+    else if (rays == "cpu") r.rays = RayDevice::Cpu;
+    else if (rays == "gpu") r.rays = RayDevice::Gpu;
+    else BadValue(config.Where("render.rays"), "render.rays", rays, "expected \"auto\", \"cpu\" or \"gpu\"");
 
     SceneOptions& s = o.scene;
     s.file = ResolvePath(config, config.GetString("scene.file", ""));
@@ -390,6 +395,7 @@ std::string ToToml(const RunOptions& o) {
     t += fmt::format("channel_select = \"{}\"\n", r.channelSelect == ChannelSelect::Even ? "even" : "importance");
     t += fmt::format("visibility_weight = {}\n", r.visibilityWeight);
     t += fmt::format("backend = \"{}\"\n", r.backend == RenderBackend::Vulkan ? "vulkan" : "cpu");
+    t += fmt::format("rays = \"{}\"\n", r.rays == RayDevice::Gpu ? "gpu" : r.rays == RayDevice::Cpu ? "cpu" : "auto");
     const SceneOptions& s = o.scene;
     t += "\n[scene]\n";
     if (!s.file.empty()) t += fmt::format("file = {}\n", TomlQuote(s.file));

@@ -86,6 +86,9 @@ struct SceneOptions {
 };
 
 enum class RenderBackend { Cpu, Vulkan };
+// render.rays: where the rays are cast (docs/gpu.md "Rays"). Auto: on the GPU when
+// render.backend = "vulkan" and the device has ray tracing, else on the CPU.
+enum class RayDevice { Auto, Cpu, Gpu };
 
 struct RenderOptions {
     int64_t points = 100000;  // n_p per frame, all channels together
@@ -104,6 +107,8 @@ struct RenderOptions {
     int threads = 0;  // 0: all cores
     // render.backend: where splat, propagation and encoding run (docs/gpu.md).
     RenderBackend backend = RenderBackend::Cpu;
+    // render.rays: "auto" | "cpu" | "gpu" (the occlusion rays so far; docs/gpu.md "Rays").
+    RayDevice rays = RayDevice::Auto;
     // Parsed from `scatter`: the method, and K of "viewports:K".
     ScatterMethod scatterMethod = ScatterMethod::Raycast;
     int viewportGrid = 0;

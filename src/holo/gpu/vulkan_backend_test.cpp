@@ -170,7 +170,9 @@ INSTANTIATE_TEST_SUITE_P(Vulkan, VulkanAgainstCpu,
 // two frames and three channels), the levels within one step for 99% (measured 100%).
 TEST(VulkanFrame, DemoSceneThroughTheRenderer) {
     HOLO_REQUIRE_VULKAN();
-    RunOptions options = Options(160, 90, {"render.points=4000", "hologram.wrp=\"paper\""});
+    // The occlusion rays on Embree for both (render.rays): the splat is under test here, the
+    // GPU's rays in vulkan_rays_test.cpp.
+    RunOptions options = Options(160, 90, {"render.points=4000", "hologram.wrp=\"paper\"", "render.rays=\"cpu\""});
     FrameRenderer cpu(options, MakePointSource(options, ""));
     options.render.backend = RenderBackend::Vulkan;
     FrameRenderer gpu(options, MakePointSource(options, ""));
@@ -196,7 +198,7 @@ TEST(VulkanCli, RenderDemoBothWays) {
     HOLO_REQUIRE_VULKAN();
     const std::filesystem::path root = testing::TestTempRoot() / "vulkan_render";
     std::filesystem::remove_all(root);
-    const std::string common = "render --set slm.width=320 --set slm.height=180 --set propagate.padding=guard --set hologram.wrp=paper --points 20000 --save-field";
+    const std::string common = "render --set slm.width=320 --set slm.height=180 --set propagate.padding=guard --set hologram.wrp=paper --set render.rays=cpu --points 20000 --save-field";
     for (const char* backend : {"cpu", "vulkan"}) {
         const testing::CommandRun run =
             testing::RunHolo(fmt::format("{} --backend {} --out {}", common, backend, (root / backend).string()));

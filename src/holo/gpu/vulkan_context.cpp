@@ -2,13 +2,19 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
 #include <memory>
+#include <type_traits>
 #include <stdexcept>
 #include <vector>
 
 #include "holo/gpu/gpu_disk.h"
 #include "holo/gpu/shaders/encode.spv.h"
 #include "holo/gpu/shaders/multiply.spv.h"
+#include "holo/gpu/shaders/occlusion_rgen.spv.h"
+#include "holo/gpu/shaders/occlusion_rmiss.spv.h"
 #include "holo/gpu/shaders/splat.spv.h"
 #include "holo/util/error.h"
 
@@ -132,7 +138,52 @@ VulkanContext::VulkanContext() {
         deviceInfo.queueCreateInfoCount = 1;
         deviceInfo.pQueueCreateInfos = &queueInfo;
         deviceInfo.pEnabledFeatures = &features;
+        // Ray tracing where the device has all of it (docs/gpu.md "Rays"); the rest of the
+        // backend runs without.
+        const char* rayExtensions[] = {VK_KHR_ACCELERATION_STRUCTURE_EXTENSION_NAME,
+                                       VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME,
+                                       VK_KHR_DEFERRED_HOST_OPERATIONS_EXTENSION_NAME};
+        VkPhysicalDeviceVulkan12Features vulkan12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+        VkPhysicalDeviceAccelerationStructureFeaturesKHR accelFeatures{
+            VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
+        VkPhysicalDeviceRayTracingPipelineFeaturesKHR rayFeatures{
+            VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
+        rayTracingProblem_ = RayTracingMissing();
+        if (rayTracingProblem_.empty()) {
+            vulkan12.bufferDeviceAddress = VK_TRUE;
+            accelFeatures.accelerationStructure = VK_TRUE;
+            rayFeatures.rayTracingPipeline = VK_TRUE;
+            vulkan12.pNext = &accelFeatures;
+            accelFeatures.pNext = &rayFeatures;
+            deviceInfo.pNext = &vulkan12;
+            deviceInfo.enabledExtensionCount = 3;
+            deviceInfo.ppEnabledExtensionNames = rayExtensions;
+            features.shaderInt64 = VK_TRUE;
+        }
         CheckVulkan(vkCreateDevice(physical_, &deviceInfo, nullptr, &device_), "vkCreateDevice");
+        if (HasRayTracing()) {
+            auto load = [&](auto& function, const char* name) {
+                function = reinterpret_cast<std::remove_reference_t<decltype(function)>>(vkGetDeviceProcAddr(device_, name));
+                if (!function) throw std::runtime_error(fmt::format("Vulkan: {} missing", name));
+            };
+            load(rt_.createAccelerationStructure, "vkCreateAccelerationStructureKHR");
+            load(rt_.destroyAccelerationStructure, "vkDestroyAccelerationStructureKHR");
+            load(rt_.getBuildSizes, "vkGetAccelerationStructureBuildSizesKHR");
+            load(rt_.getAccelerationStructureAddress, "vkGetAccelerationStructureDeviceAddressKHR");
+            load(rt_.cmdBuild, "vkCmdBuildAccelerationStructuresKHR");
+            load(rt_.createRayTracingPipelines, "vkCreateRayTracingPipelinesKHR");
+            load(rt_.getShaderGroupHandles, "vkGetRayTracingShaderGroupHandlesKHR");
+            load(rt_.cmdTraceRays, "vkCmdTraceRaysKHR");
+            VkPhysicalDeviceAccelerationStructurePropertiesKHR accelProperties{
+                VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_PROPERTIES_KHR};
+            rayProperties_ = {VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_PROPERTIES_KHR};
+            rayProperties_.pNext = &accelProperties;
+            VkPhysicalDeviceProperties2 properties{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+            properties.pNext = &rayProperties_;
+            vkGetPhysicalDeviceProperties2(physical_, &properties);
+            rayProperties_.pNext = nullptr;
+            scratchAlignment_ = std::max<VkDeviceSize>(accelProperties.minAccelerationStructureScratchOffsetAlignment, 1);
+        }
         vkGetDeviceQueue(device_, queueFamily_, 0, &queue_);
         VkCommandPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
         poolInfo.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
@@ -151,12 +202,159 @@ VulkanContext::VulkanContext() {
 
 VulkanContext::~VulkanContext() { Release(); }
 
+std::string VulkanContext::RayTracingMissing() const {
+    if (const char* off = std::getenv("HOLO_VULKAN_NO_RAY_TRACING"); off && *off && std::string(off) != "0")
+        return "ray tracing switched off by HOLO_VULKAN_NO_RAY_TRACING";
+    uint32_t count = 0;
+    vkEnumerateDeviceExtensionProperties(physical_, nullptr, &count, nullptr);
+    std::vector<VkExtensionProperties> extensions(count);
+    vkEnumerateDeviceExtensionProperties(physical_, nullptr, &count, extensions.data());
+    std::string missing;
+    for (const char* name : {VK_KHR_ACCELERATION_STRUCTURE_EXTENSION_NAME, VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME,
+                             VK_KHR_DEFERRED_HOST_OPERATIONS_EXTENSION_NAME}) {
+        bool found = false;
+        for (const VkExtensionProperties& e : extensions) found = found || std::string(e.extensionName) == name;
+        if (!found) missing += fmt::format(" {}", name);
+    }
+    if (!missing.empty()) return fmt::format("{} lacks{}", deviceName_, missing);
+    VkPhysicalDeviceVulkan12Features vulkan12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    VkPhysicalDeviceAccelerationStructureFeaturesKHR accel{
+        VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
+    VkPhysicalDeviceRayTracingPipelineFeaturesKHR ray{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
+    vulkan12.pNext = &accel;
+    accel.pNext = &ray;
+    VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+    features.pNext = &vulkan12;
+    vkGetPhysicalDeviceFeatures2(physical_, &features);
+    if (!accel.accelerationStructure) missing += " accelerationStructure";
+    if (!ray.rayTracingPipeline) missing += " rayTracingPipeline";
+    if (!vulkan12.bufferDeviceAddress) missing += " bufferDeviceAddress";
+    if (!features.features.shaderInt64) missing += " shaderInt64";
+    return missing.empty() ? std::string() : fmt::format("{} lacks the features{}", deviceName_, missing);
+}
+
+const RayKernel& VulkanContext::OcclusionKernel() {
+    HOLO_CHECK(HasRayTracing());
+    std::lock_guard<std::mutex> guard(rayKernelMutex_);
+    if (!occlusion_.pipeline)
+        occlusion_ = MakeRayKernel(kOcclusionRgenSpirv, sizeof(kOcclusionRgenSpirv), kOcclusionRmissSpirv,
+                                   sizeof(kOcclusionRmissSpirv), 4);
+    return occlusion_;
+}
+
+RayKernel VulkanContext::MakeRayKernel(const uint32_t* raygen, std::size_t raygenBytes, const uint32_t* miss,
+                                       std::size_t missBytes, int bindings) {
+    RayKernel kernel;
+    kernel.bindings = bindings;
+    std::vector<VkDescriptorSetLayoutBinding> layoutBindings(bindings);
+    for (int b = 0; b < bindings; ++b) {
+        layoutBindings[b] = {};
+        layoutBindings[b].binding = uint32_t(b);
+        layoutBindings[b].descriptorType =
+            b == 0 ? VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        layoutBindings[b].descriptorCount = 1;
+        layoutBindings[b].stageFlags = VK_SHADER_STAGE_RAYGEN_BIT_KHR;
+    }
+    try {
+        VkDescriptorSetLayoutCreateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
+        setInfo.bindingCount = uint32_t(bindings);
+        setInfo.pBindings = layoutBindings.data();
+        CheckVulkan(vkCreateDescriptorSetLayout(device_, &setInfo, nullptr, &kernel.setLayout),
+                    "vkCreateDescriptorSetLayout");
+        VkPipelineLayoutCreateInfo layoutInfo{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
+        layoutInfo.setLayoutCount = 1;
+        layoutInfo.pSetLayouts = &kernel.setLayout;
+        CheckVulkan(vkCreatePipelineLayout(device_, &layoutInfo, nullptr, &kernel.layout), "vkCreatePipelineLayout");
+        VkShaderModule modules[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
+        const uint32_t* codes[2] = {raygen, miss};
+        const std::size_t sizes[2] = {raygenBytes, missBytes};
+        VkPipelineShaderStageCreateInfo stages[2];
+        const VkShaderStageFlagBits stageBits[2] = {VK_SHADER_STAGE_RAYGEN_BIT_KHR, VK_SHADER_STAGE_MISS_BIT_KHR};
+        VkResult result = VK_SUCCESS;
+        for (int k = 0; k < 2 && result == VK_SUCCESS; ++k) {
+            VkShaderModuleCreateInfo moduleInfo{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
+            moduleInfo.codeSize = sizes[k];
+            moduleInfo.pCode = codes[k];
+            result = vkCreateShaderModule(device_, &moduleInfo, nullptr, &modules[k]);
+            stages[k] = {VK_STRUCTURE_TYPE_PIPELINE_SHADER_STAGE_CREATE_INFO};
+            stages[k].stage = stageBits[k];
+            stages[k].module = modules[k];
+            stages[k].pName = "main";
+        }
+        // Groups: ray generation, miss, and one triangle hit group without shaders.
+        VkRayTracingShaderGroupCreateInfoKHR groups[3];
+        for (int g = 0; g < 3; ++g) {
+            groups[g] = {VK_STRUCTURE_TYPE_RAY_TRACING_SHADER_GROUP_CREATE_INFO_KHR};
+            groups[g].type = g < 2 ? VK_RAY_TRACING_SHADER_GROUP_TYPE_GENERAL_KHR
+                                   : VK_RAY_TRACING_SHADER_GROUP_TYPE_TRIANGLES_HIT_GROUP_KHR;
+            groups[g].generalShader = g < 2 ? uint32_t(g) : VK_SHADER_UNUSED_KHR;
+            groups[g].closestHitShader = VK_SHADER_UNUSED_KHR;
+            groups[g].anyHitShader = VK_SHADER_UNUSED_KHR;
+            groups[g].intersectionShader = VK_SHADER_UNUSED_KHR;
+        }
+        if (result == VK_SUCCESS) {
+            VkRayTracingPipelineCreateInfoKHR pipelineInfo{VK_STRUCTURE_TYPE_RAY_TRACING_PIPELINE_CREATE_INFO_KHR};
+            pipelineInfo.stageCount = 2;
+            pipelineInfo.pStages = stages;
+            pipelineInfo.groupCount = 3;
+            pipelineInfo.pGroups = groups;
+            pipelineInfo.maxPipelineRayRecursionDepth = 1;
+            pipelineInfo.layout = kernel.layout;
+            result = rt_.createRayTracingPipelines(device_, VK_NULL_HANDLE, VK_NULL_HANDLE, 1, &pipelineInfo, nullptr,
+                                                   &kernel.pipeline);
+        }
+        for (VkShaderModule module : modules)
+            if (module) vkDestroyShaderModule(device_, module, nullptr);
+        CheckVulkan(result, "vkCreateRayTracingPipelinesKHR");
+
+        // The shader binding table: each group's handle at the start of its own region.
+        const uint32_t handleSize = rayProperties_.shaderGroupHandleSize;
+        const auto align = [](VkDeviceSize value, VkDeviceSize to) { return (value + to - 1) / to * to; };
+        const VkDeviceSize stride = align(handleSize, rayProperties_.shaderGroupHandleAlignment);
+        const VkDeviceSize region = align(stride, rayProperties_.shaderGroupBaseAlignment);
+        std::vector<uint8_t> handles(std::size_t(handleSize) * 3);
+        CheckVulkan(rt_.getShaderGroupHandles(device_, kernel.pipeline, 0, 3, handles.size(), handles.data()),
+                    "vkGetRayTracingShaderGroupHandlesKHR");
+        kernel.table = CreateBuffer(3 * region + rayProperties_.shaderGroupBaseAlignment,
+                                    VK_BUFFER_USAGE_SHADER_BINDING_TABLE_BIT_KHR |
+                                        VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT,
+                                    MemoryUse::Upload);
+        const VkDeviceAddress base = align(BufferAddress(kernel.table), rayProperties_.shaderGroupBaseAlignment);
+        const VkDeviceSize skip = base - BufferAddress(kernel.table);
+        VkStridedDeviceAddressRegionKHR* regions[3] = {&kernel.raygen, &kernel.miss, &kernel.hit};
+        for (int g = 0; g < 3; ++g) {
+            std::memcpy(static_cast<uint8_t*>(kernel.table.mapped) + skip + g * region,
+                        handles.data() + std::size_t(g) * handleSize, handleSize);
+            *regions[g] = {base + g * region, stride, stride};
+        }
+    } catch (...) {
+        DestroyRayKernel(kernel);
+        throw;
+    }
+    return kernel;
+}
+
+void VulkanContext::DestroyRayKernel(RayKernel& kernel) {
+    if (kernel.pipeline) vkDestroyPipeline(device_, kernel.pipeline, nullptr);
+    if (kernel.layout) vkDestroyPipelineLayout(device_, kernel.layout, nullptr);
+    if (kernel.setLayout) vkDestroyDescriptorSetLayout(device_, kernel.setLayout, nullptr);
+    DestroyBuffer(kernel.table);
+    kernel = {};
+}
+
+VkDeviceAddress VulkanContext::BufferAddress(const VulkanBuffer& buffer) const {
+    VkBufferDeviceAddressInfo info{VK_STRUCTURE_TYPE_BUFFER_DEVICE_ADDRESS_INFO};
+    info.buffer = buffer.buffer;
+    return vkGetBufferDeviceAddress(device_, &info);
+}
+
 void VulkanContext::Release() {
     if (device_ != VK_NULL_HANDLE) {
         vkDeviceWaitIdle(device_);
         DestroyKernel(splat_);
         DestroyKernel(multiply_);
         DestroyKernel(encode_);
+        DestroyRayKernel(occlusion_);
         if (commandPool_ != VK_NULL_HANDLE) vkDestroyCommandPool(device_, commandPool_, nullptr);
         vkDestroyDevice(device_, nullptr);
         device_ = VK_NULL_HANDLE;
@@ -240,6 +438,11 @@ VulkanBuffer VulkanContext::CreateBuffer(VkDeviceSize size, VkBufferUsageFlags u
     vkGetBufferMemoryRequirements(device_, b.buffer, &requirements);
     VkMemoryAllocateInfo allocate{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_INFO};
     allocate.allocationSize = requirements.size;
+    // Acceleration-structure inputs, scratch and storage, and shader binding tables are
+    // reached by device address.
+    VkMemoryAllocateFlagsInfo addressed{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_FLAGS_INFO};
+    addressed.flags = VK_MEMORY_ALLOCATE_DEVICE_ADDRESS_BIT;
+    if (usage & VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT) allocate.pNext = &addressed;
     try {
         allocate.memoryTypeIndex = MemoryType(requirements.memoryTypeBits, use);
     } catch (...) {
@@ -266,6 +469,74 @@ void VulkanContext::DestroyBuffer(VulkanBuffer& b) {
     if (b.buffer) vkDestroyBuffer(device_, b.buffer, nullptr);
     if (b.memory) vkFreeMemory(device_, b.memory, nullptr);  // unmaps too
     b = {};
+}
+
+CommandSlot VulkanContext::CreateCommandSlot(uint32_t timestamps) {
+    CommandSlot slot;
+    try {
+        VkCommandPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
+        poolInfo.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
+        poolInfo.queueFamilyIndex = queueFamily_;
+        CheckVulkan(vkCreateCommandPool(device_, &poolInfo, nullptr, &slot.pool), "vkCreateCommandPool");
+        VkCommandBufferAllocateInfo commandInfo{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+        commandInfo.commandPool = slot.pool;
+        commandInfo.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+        commandInfo.commandBufferCount = 1;
+        CheckVulkan(vkAllocateCommandBuffers(device_, &commandInfo, &slot.commands), "vkAllocateCommandBuffers");
+        VkFenceCreateInfo fenceInfo{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+        CheckVulkan(vkCreateFence(device_, &fenceInfo, nullptr, &slot.fence), "vkCreateFence");
+        if (HasTimestamps() && timestamps > 0) {
+            VkQueryPoolCreateInfo queryInfo{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
+            queryInfo.queryType = VK_QUERY_TYPE_TIMESTAMP;
+            queryInfo.queryCount = timestamps;
+            CheckVulkan(vkCreateQueryPool(device_, &queryInfo, nullptr, &slot.queries), "vkCreateQueryPool");
+            slot.timestamps = timestamps;
+        }
+    } catch (...) {
+        DestroyCommandSlot(slot);
+        throw;
+    }
+    return slot;
+}
+
+void VulkanContext::DestroyCommandSlot(CommandSlot& slot) {
+    if (slot.queries) vkDestroyQueryPool(device_, slot.queries, nullptr);
+    if (slot.fence) vkDestroyFence(device_, slot.fence, nullptr);
+    if (slot.pool) vkDestroyCommandPool(device_, slot.pool, nullptr);  // frees the command buffer
+    slot = {};
+}
+
+void VulkanContext::BeginCommands(CommandSlot& slot) {
+    CheckVulkan(vkResetCommandBuffer(slot.commands, 0), "vkResetCommandBuffer");
+    VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+    begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+    CheckVulkan(vkBeginCommandBuffer(slot.commands, &begin), "vkBeginCommandBuffer");
+    if (slot.queries) vkCmdResetQueryPool(slot.commands, slot.queries, 0, slot.timestamps);
+}
+
+void VulkanContext::SubmitCommands(CommandSlot& slot) {
+    CheckVulkan(vkEndCommandBuffer(slot.commands), "vkEndCommandBuffer");
+    {
+        std::lock_guard<std::mutex> guard(queueMutex_);
+        VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
+        submit.commandBufferCount = 1;
+        submit.pCommandBuffers = &slot.commands;
+        CheckVulkan(vkQueueSubmit(queue_, 1, &submit, slot.fence), "vkQueueSubmit");
+    }
+    CheckVulkan(vkWaitForFences(device_, 1, &slot.fence, VK_TRUE, UINT64_MAX), "vkWaitForFences");
+    CheckVulkan(vkResetFences(device_, 1, &slot.fence), "vkResetFences");
+}
+
+double VulkanContext::TimestampMs(const CommandSlot& slot, uint32_t from, uint32_t to) const {
+    HOLO_CHECK(slot.queries && from < slot.timestamps && to < slot.timestamps);
+    uint64_t ticks[2];
+    CheckVulkan(vkGetQueryPoolResults(device_, slot.queries, from, 1, sizeof(uint64_t), &ticks[0], sizeof(uint64_t),
+                                      VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
+                "vkGetQueryPoolResults");
+    CheckVulkan(vkGetQueryPoolResults(device_, slot.queries, to, 1, sizeof(uint64_t), &ticks[1], sizeof(uint64_t),
+                                      VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
+                "vkGetQueryPoolResults");
+    return double(ticks[1] - ticks[0]) * double(timestampPeriod_) * 1e-6;
 }
 
 VkCommandBuffer VulkanContext::BeginOneOff() {

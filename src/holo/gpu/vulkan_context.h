@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <mutex>
 #include <string>
+#include <vector>
 
 namespace holo {
 
@@ -39,6 +40,41 @@ struct ComputeKernel {
     int bindings = 0;
 };
 
+// One ray-tracing pipeline (docs/gpu.md "Rays"): a ray generation and a miss shader, one
+// empty triangle hit group (opaque geometry, rays that skip closest-hit shading), its
+// descriptor-set layout (binding 0 the top-level acceleration structure, 1..bindings-1
+// storage buffers) and its shader binding table.
+struct RayKernel {
+    VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+    VkPipelineLayout layout = VK_NULL_HANDLE;
+    VkPipeline pipeline = VK_NULL_HANDLE;
+    VulkanBuffer table;  // the shader binding table
+    VkStridedDeviceAddressRegionKHR raygen{}, miss{}, hit{}, callable{};
+    int bindings = 0;
+};
+
+// What one stream of device work owns: a command pool with one resettable command buffer, a
+// fence, and a timestamp query pool (none where the queue has no timestamps).
+struct CommandSlot {
+    VkCommandPool pool = VK_NULL_HANDLE;
+    VkCommandBuffer commands = VK_NULL_HANDLE;
+    VkFence fence = VK_NULL_HANDLE;
+    VkQueryPool queries = VK_NULL_HANDLE;
+    uint32_t timestamps = 0;
+};
+
+// The ray-tracing entry points (extension functions, from vkGetDeviceProcAddr).
+struct RayTracingFunctions {
+    PFN_vkCreateAccelerationStructureKHR createAccelerationStructure = nullptr;
+    PFN_vkDestroyAccelerationStructureKHR destroyAccelerationStructure = nullptr;
+    PFN_vkGetAccelerationStructureBuildSizesKHR getBuildSizes = nullptr;
+    PFN_vkGetAccelerationStructureDeviceAddressKHR getAccelerationStructureAddress = nullptr;
+    PFN_vkCmdBuildAccelerationStructuresKHR cmdBuild = nullptr;
+    PFN_vkCreateRayTracingPipelinesKHR createRayTracingPipelines = nullptr;
+    PFN_vkGetRayTracingShaderGroupHandlesKHR getShaderGroupHandles = nullptr;
+    PFN_vkCmdTraceRaysKHR cmdTraceRays = nullptr;
+};
+
 class VulkanContext {
   public:
     // The shared context; throws InputError naming render.backend when no usable device exists
@@ -61,8 +97,35 @@ class VulkanContext {
     // Guards the queue and the command pool: several frame backends may exist at once.
     std::mutex& QueueMutex() { return queueMutex_; }
 
+    // A buffer whose usage includes VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT gets memory
+    // allocated with the device-address flag (needs HasRayTracing()).
     VulkanBuffer CreateBuffer(VkDeviceSize size, VkBufferUsageFlags usage, MemoryUse use);
     void DestroyBuffer(VulkanBuffer& buffer);
+    VkDeviceAddress BufferAddress(const VulkanBuffer& buffer) const;
+
+    // Ray tracing (render.rays, docs/gpu.md "Rays"): VK_KHR_acceleration_structure,
+    // VK_KHR_ray_tracing_pipeline and VK_KHR_deferred_host_operations with the
+    // accelerationStructure, rayTracingPipeline, bufferDeviceAddress and shaderInt64 features,
+    // enabled only where the device has them all. RayTracingProblem() says what is missing
+    // ("" when nothing is).
+    bool HasRayTracing() const { return rayTracingProblem_.empty(); }
+    const std::string& RayTracingProblem() const { return rayTracingProblem_; }
+    const RayTracingFunctions& Rt() const { return rt_; }
+    VkDeviceSize ScratchAlignment() const { return scratchAlignment_; }
+    // The occlusion rays' pipeline (shaders/occlusion.rgen, .rmiss), made on first use;
+    // requires HasRayTracing().
+    const RayKernel& OcclusionKernel();
+
+    // A command slot with `timestamps` queries; freed by DestroyCommandSlot.
+    CommandSlot CreateCommandSlot(uint32_t timestamps);
+    void DestroyCommandSlot(CommandSlot& slot);
+    // Resets the slot's command buffer and begins recording (one-time submit), resetting its
+    // queries when it has them.
+    void BeginCommands(CommandSlot& slot);
+    // Ends, submits (under the queue mutex) and waits for the slot's command buffer.
+    void SubmitCommands(CommandSlot& slot);
+    // The milliseconds between timestamps `from` and `to` of the slot's last submission.
+    double TimestampMs(const CommandSlot& slot, uint32_t from, uint32_t to) const;
 
     const ComputeKernel& SplatKernel() const { return splat_; }
     const ComputeKernel& MultiplyKernel() const { return multiply_; }
@@ -77,6 +140,10 @@ class VulkanContext {
     void Release();
     ComputeKernel MakeKernel(const uint32_t* code, std::size_t bytes, int bindings, uint32_t pushBytes);
     void DestroyKernel(ComputeKernel& kernel);
+    std::string RayTracingMissing() const;
+    RayKernel MakeRayKernel(const uint32_t* raygen, std::size_t raygenBytes, const uint32_t* miss,
+                            std::size_t missBytes, int bindings);
+    void DestroyRayKernel(RayKernel& kernel);
     uint32_t MemoryType(uint32_t allowed, MemoryUse use) const;
     VkCommandBuffer BeginOneOff();
     void EndOneOff(VkCommandBuffer commands);
@@ -93,6 +160,12 @@ class VulkanContext {
     uint32_t timestampBits_ = 0;
     std::mutex queueMutex_;
     ComputeKernel splat_, multiply_, encode_;
+    std::string rayTracingProblem_ = "not asked";
+    RayTracingFunctions rt_;
+    VkPhysicalDeviceRayTracingPipelinePropertiesKHR rayProperties_{};
+    VkDeviceSize scratchAlignment_ = 256;
+    std::mutex rayKernelMutex_;
+    RayKernel occlusion_;
 };
 
 template <class Record>

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "holo/core/builtin_points.h"
+#include "holo/gpu/device_rays.h"
 #include "holo/io/hologram_ply.h"
 #include "holo/pipeline/hologram.h"
 #include "holo/project/pipeline.h"
@@ -30,10 +31,39 @@ PointSource MakePointSource(const RunOptions& options, const std::string& input)
     return ScenePointSource(std::make_shared<PointPipeline>(options));
 }
 
+#if !HOLO_HAVE_VULKAN
+std::unique_ptr<DeviceOcclusion> MakeDeviceOcclusion(const Scene&, std::string& why) {
+    why = "this holo was built without the Vulkan backend (HOLO_VULKAN=OFF)";
+    return nullptr;
+}
+#endif
+
+namespace {
+
+// Where a run's occlusion rays go (render.rays), decided at its first frame.
+struct OcclusionRays {
+    bool decided = false;
+    std::unique_ptr<DeviceOcclusion> device;  // nullptr: Embree on the CPU
+};
+
+void ChooseOcclusionRays(const RunOptions& o, const Scene& scene, OcclusionRays& rays) {
+    rays.decided = true;
+    const RayDevice want = o.render.rays;
+    if (want == RayDevice::Cpu || (want == RayDevice::Auto && o.render.backend != RenderBackend::Vulkan)) return;
+    std::string why;
+    rays.device = MakeDeviceOcclusion(scene, why);
+    if (!rays.device)
+        fmt::print(stderr, "holo: render.rays = \"{}\": {}; the occlusion rays run on the CPU (Embree)\n",
+                   want == RayDevice::Gpu ? "gpu" : "auto", why);
+}
+
+}  // namespace
+
 PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
     auto frame = std::make_shared<FramePoints>();
     auto masks = std::make_shared<std::vector<uint16_t>>();
-    return [pipeline, frame, masks](int f, Stats& stats) {
+    auto rays = std::make_shared<OcclusionRays>();
+    return [pipeline, frame, masks, rays](int f, Stats& stats) {
         PointStats pointStats;
         pipeline->Frame(f, *frame, &pointStats);
         stats.AddTime("scatter", pointStats.scatterMs);
@@ -49,8 +79,13 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         settings.frame = uint64_t(f);
         settings.bias = pipeline->GetLighting().shadowBias;
         settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
-        OcclusionStats occlusion = ComputeSegmentMasks(pipeline->Tracer(), frame->camera, frame->scene,
-                                                       frame->hologram.channel.data(), settings, *masks);
+        if (!rays->decided) ChooseOcclusionRays(o, pipeline->GetScene(), *rays);
+        const OcclusionStats occlusion =
+            rays->device ? rays->device->SegmentMasks(frame->camera, frame->scene, frame->hologram.channel.data(),
+                                                      settings, *masks, &stats)
+                         : ComputeSegmentMasks(pipeline->Tracer(), frame->camera, frame->scene,
+                                               frame->hologram.channel.data(), settings, *masks);
+        stats.labels["occlusion_device"] = rays->device ? rays->device->DeviceName() : "cpu";
         stats.Count("occlusion_rays", int64_t(occlusion.rays));
         stats.Count("segments_culled", int64_t(occlusion.segmentsCulled));
         const bool weighted = o.render.visibilityWeight && (o.render.scatterMethod == ScatterMethod::Raycast ||

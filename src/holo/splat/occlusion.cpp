@@ -14,6 +14,27 @@ std::array<double, 3> OcclusionConeRadii(const SlmSpec& slm, double radiusScale)
     return radii;
 }
 
+void OcclusionNormal(const ScenePoints& points, std::size_t p, bool geometric, float& nx, float& ny, float& nz) {
+    nx = points.normal[0][p], ny = points.normal[1][p], nz = points.normal[2][p];
+    if (!geometric) return;
+    const float gx = points.geometricNormal[0][p], gy = points.geometricNormal[1][p], gz = points.geometricNormal[2][p];
+    if (gx != 0.0f || gy != 0.0f || gz != 0.0f) nx = gx, ny = gy, nz = gz;
+}
+
+std::array<double, 3> OcclusionCones(const Camera& camera, const OcclusionSettings& settings) {
+    std::array<double, 3> cone = settings.coneRadius;
+    for (double& c : cone)
+        if (!(c > 0.0)) c = camera.lensRadius;
+    return cone;
+}
+
+OcclusionStats CountOcclusion(std::span<const uint16_t> masks) {
+    OcclusionStats stats;
+    stats.rays = uint64_t(masks.size()) * kDiskSegments;
+    for (uint16_t mask : masks) stats.segmentsCulled += uint64_t(kDiskSegments - std::popcount(mask));
+    return stats;
+}
+
 OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera, const ScenePoints& points,
                                    const uint8_t* channels, const OcclusionSettings& settings,
                                    std::vector<uint16_t>& masks) {
@@ -30,9 +51,7 @@ OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera
     // culled through `selfOccluded`.
     std::vector<uint8_t>& selfOccluded = selfStore;
     selfOccluded.assign(n * kDiskSegments, 0);
-    std::array<double, 3> cone = settings.coneRadius;
-    for (double& c : cone)
-        if (!(c > 0.0)) c = camera.lensRadius;
+    const std::array<double, 3> cone = OcclusionCones(camera, settings);
     const bool geometric = points.geometricNormal[0].size() == n;
     tracer.OccludedEach(
         n * kDiskSegments,
@@ -43,29 +62,22 @@ OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera
             const int channel = channels ? std::min<int>(channels[p], kChannels - 1) : 0;
             const Vec3 target = SegmentApertureLocation(camera, cone[channel], segment, double(UnitFloatHigh(bits)),
                                                         double(UnitFloatLow(bits)));
-            // The flat surface hides what lies behind its face: the geometric normal (the
-            // interpolated shading normal can tilt towards aperture parts the face cannot see).
-            float nx = points.normal[0][p], ny = points.normal[1][p], nz = points.normal[2][p];
-            if (geometric) {
-                const float gx = points.geometricNormal[0][p], gy = points.geometricNormal[1][p],
-                            gz = points.geometricNormal[2][p];
-                if (gx != 0.0f || gy != 0.0f || gz != 0.0f) nx = gx, ny = gy, nz = gz;
-            }
+            float nx, ny, nz;
+            OcclusionNormal(points, p, geometric, nx, ny, nz);
             const float px = points.position[0][p], py = points.position[1][p], pz = points.position[2][p];
-            const float dx = float(target.x) - px, dy = float(target.y) - py, dz = float(target.z) - pz;
-            if (!(dx * nx + dy * ny + dz * nz > 0.0f)) {
+            const float tx = float(target.x), ty = float(target.y), tz = float(target.z);
+            if (!FacesAperture(tx - px, ty - py, tz - pz, nx, ny, nz)) {
                 selfOccluded[i] = 1;
                 ray = Ray{px, py, pz, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f};
                 return;
             }
-            const float ox = px + settings.bias * nx, oy = py + settings.bias * ny, oz = pz + settings.bias * nz;
             // Direction to the aperture from the biased origin, stopping just short of it.
-            ray = Ray{ox, oy, oz, float(target.x) - ox, float(target.y) - oy, float(target.z) - oz, 0.0f,
-                      1.0f - 1e-4f};
+            ray.tNear = 0.0f;
+            ray.tFar = HOLO_OCCLUSION_T_FAR;
+            OcclusionRay(px, py, pz, nx, ny, nz, settings.bias, tx, ty, tz, ray.ox, ray.oy, ray.oz, ray.dx, ray.dy,
+                         ray.dz);
         },
         occluded.data());
-    OcclusionStats stats;
-    stats.rays = uint64_t(n) * kDiskSegments;
     for (std::size_t p = 0; p < n; ++p) {
         uint16_t mask = 0;
         for (int s = 0; s < kDiskSegments; ++s) {
@@ -73,9 +85,8 @@ OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera
             if (!occluded[i] && !selfOccluded[i]) mask |= uint16_t(1u << s);
         }
         masks[p] = mask;
-        stats.segmentsCulled += uint64_t(kDiskSegments - std::popcount(mask));
     }
-    return stats;
+    return CountOcclusion(masks);
 }
 
 void ApplyVisibilityWeights(const std::vector<uint16_t>& masks, std::vector<float>& amplitude) {

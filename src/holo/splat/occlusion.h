@@ -15,12 +15,14 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "holo/core/slm.h"
 #include "holo/scatter/scene_points.h"
 #include "holo/scene/camera.h"
 #include "holo/scene/ray_tracer.h"
+#include "holo/splat/occlusion_math.h"
 #include "holo/splat/psf.h"
 
 namespace holo {
@@ -44,13 +46,23 @@ struct OcclusionStats {
 // within a cone of radius `coneRadius` (camera plane, image plane at unit distance): radius
 // coneRadius sqrt(u), angle (segment + v) 2 pi / 16 counter-clockwise from the camera's right
 // (hologram +x) towards its up (hologram +y).
+// The formulas are occlusion_math.h's, which the GPU's ray generation shader shares.
 inline Vec3 SegmentApertureLocation(const Camera& camera, double coneRadius, int segment, double u, double v) {
-    const double angle = (double(segment) + v) * (kTwoPi / kDiskSegments);
-    return LensPointPolar(camera, coneRadius * std::sqrt(u), angle);
+    return LensPointPolar(camera, SegmentApertureRadius(coneRadius, u), SegmentApertureAngle(segment, v));
 }
+static_assert(HOLO_OCCLUSION_SEGMENTS == kDiskSegments);
+static_assert(HOLO_OCCLUSION_SEGMENT_ANGLE == kTwoPi / kDiskSegments);
 
 // The cone radii r tan(theta_k) of the three channels (OcclusionSettings::coneRadius).
 std::array<double, 3> OcclusionConeRadii(const SlmSpec& slm, double radiusScale);
+
+// The normal whose face culls point p's segments: the geometric normal where the points have
+// one (`geometric`) and it is nonzero, else the shading normal.
+void OcclusionNormal(const ScenePoints& points, std::size_t p, bool geometric, float& nx, float& ny, float& nz);
+// settings.coneRadius with each unset (zero) radius replaced by the camera's lens radius.
+std::array<double, 3> OcclusionCones(const Camera& camera, const OcclusionSettings& settings);
+// The rays (16 per mask) and the segments culled, counted from the masks.
+OcclusionStats CountOcclusion(std::span<const uint16_t> masks);
 
 // Per point (indexed like `points`), the mask of visible segments: bit s set when segment s
 // is visible. `channels` (indexed alike) picks each point's cone; nullptr: channel 0's.

@@ -1,0 +1,186 @@
+// The GPU's occlusion rays (render.rays, docs/gpu.md "Rays") against the CPU's Embree on the
+// same scene, points and seed: the masks of visible segments, segment by segment. Small
+// sizes, for lavapipe in CI. Where no device with ray tracing is present (or holo was built
+// without HOLO_VULKAN) every test says so and is skipped.
+#include <gtest/gtest.h>
+
+#include <fmt/format.h>
+
+#include <bit>
+#include <filesystem>
+
+#include "holo/gpu/device_rays.h"
+#include "holo/io/test_support.h"
+#include "holo/pipeline/frame_backend.h"
+#include "holo/pipeline/sources.h"
+#include "holo/project/pipeline.h"
+#include "holo/scene/test_scenes.h"
+#include "holo/util/config.h"
+
+namespace holo {
+namespace {
+
+// As vulkan_backend_test.cpp: the driver's JIT and allocations do not suit AddressSanitizer.
+#if defined(__SANITIZE_ADDRESS__)
+#define HOLO_REQUIRE_GPU_RAYS(scene, occlusion) \
+    GTEST_SKIP() << "Vulkan tests run in the Release build (scripts/test.sh), not under AddressSanitizer"
+#else
+#define HOLO_REQUIRE_GPU_RAYS(scene, occlusion)                                \
+    std::string why;                                                           \
+    std::unique_ptr<DeviceOcclusion> occlusion = MakeDeviceOcclusion(scene, why); \
+    if (!occlusion) GTEST_SKIP() << "no GPU rays: " << why
+#endif
+
+RunOptions Options(const std::vector<std::string>& sets) {
+    Config config;
+    config.Set("slm.width=160");
+    config.Set("slm.height=90");
+    for (const std::string& s : sets) config.Set(s);
+    RunOptions options = ParseRunOptions(config);
+    config.CheckAllRead();
+    return options;
+}
+
+// Segments on which two sets of masks agree, out of 16 per point.
+double SegmentAgreement(const std::vector<uint16_t>& a, const std::vector<uint16_t>& b) {
+    EXPECT_EQ(a.size(), b.size());
+    uint64_t differ = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) differ += uint64_t(std::popcount(uint16_t(a[i] ^ b[i])));
+    return 1.0 - double(differ) / double(16 * a.size());
+}
+
+OcclusionSettings Settings(const RunOptions& o, const PointPipeline& pipeline, uint64_t frame) {
+    OcclusionSettings settings;
+    settings.seed = o.render.seed;
+    settings.frame = frame;
+    settings.bias = pipeline.GetLighting().shadowBias;
+    settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
+    return settings;
+}
+
+// The demo scene's points and those of the Figure 6 rectangles (raycast, 4000 samples: 64000
+// rays a frame), two frames each: the same segments culled by both for at least 99.9% of
+// segments, and culled segments present, so that the test sees occluders and own-surface
+// culls, not an empty sky (the demo culls 1.3% of its segments: a GPU that culled nothing
+// would agree on 98.7% only).
+void ExpectMasksMatchTheCpu(const PointPipeline& pipeline, const RunOptions& o, double minCulled) {
+    HOLO_REQUIRE_GPU_RAYS(pipeline.GetScene(), occlusion);
+    FramePoints frame;
+    for (int f = 0; f < 2; ++f) {
+        pipeline.Frame(f, frame);
+        const OcclusionSettings settings = Settings(o, pipeline, uint64_t(f));
+        std::vector<uint16_t> cpu, gpu;
+        const OcclusionStats reference = ComputeSegmentMasks(pipeline.Tracer(), frame.camera, frame.scene,
+                                                             frame.hologram.channel.data(), settings, cpu);
+        Stats stats;
+        const OcclusionStats test = occlusion->SegmentMasks(frame.camera, frame.scene, frame.hologram.channel.data(),
+                                                            settings, gpu, &stats);
+        const double agreement = SegmentAgreement(gpu, cpu);
+        const double culled = double(reference.segmentsCulled) / double(reference.rays);
+        fmt::print("{} frame {}: {} points, {} rays, culled {:.4f} (CPU) {:.4f} (GPU), segments agreeing {:.6f}, "
+                   "gpu_occlusion {:.1f} ms on {}\n",
+                   pipeline.GetScene().source, f, frame.scene.size(), test.rays, culled,
+                   double(test.segmentsCulled) / double(test.rays), agreement, stats.milliseconds["gpu_occlusion"],
+                   occlusion->DeviceName());
+        EXPECT_EQ(test.rays, reference.rays);
+        EXPECT_GE(agreement, 0.999);
+        EXPECT_GT(culled, minCulled);
+        EXPECT_EQ(stats.milliseconds.count("gpu_occlusion"), 1u);
+    }
+}
+
+TEST(VulkanRays, OcclusionMasksMatchTheCpuOnTheDemo) {
+    const RunOptions o = Options({"render.points=4000"});
+    ExpectMasksMatchTheCpu(PointPipeline(o), o, 0.01);
+}
+
+TEST(VulkanRays, OcclusionMasksMatchTheCpuOnTheHiddenGap) {
+    const RunOptions o = Options({"render.points=4000"});
+    ExpectMasksMatchTheCpu(PointPipeline(testing::HiddenGapScene(), o), o, 0.01);
+}
+
+// A point behind the edge of an opaque half-plane (occlusion_test.cpp's geometry): exactly
+// the segments on the half-plane's side of the aperture are hidden, whatever the jitter;
+// and, after the scene moves (the same triangles, refitted), the CPU's answer on the moved
+// scene.
+TEST(VulkanRays, EdgeHidesItsSideOfTheApertureAndRefits) {
+    Scene scene;
+    const uint32_t white = scene.AddMaterial({"white", {0.8f, 0.8f, 0.8f}, -1});
+    testing::AddQuad(scene, -2, 2, -2, 2, -5, white);
+    testing::AddQuad(scene, 0, 2, -2, 2, -1, white);
+    HOLO_REQUIRE_GPU_RAYS(scene, occlusion);
+    const Camera camera = LookAtCamera({0, 0, 0}, {0, 0, -1}, {0, 1, 0}, 20.0, 16.0 / 9.0, 0.0711);
+    ScenePoints points;
+    points.resize(64);
+    for (std::size_t p = 0; p < points.size(); ++p) {
+        points.position[0][p] = 0.0f, points.position[1][p] = 0.0f, points.position[2][p] = -5.0f;
+        points.normal[2][p] = 1.0f;
+    }
+    std::vector<uint16_t> masks;
+    for (uint64_t f = 0; f < 4; ++f) {
+        OcclusionSettings settings;
+        settings.frame = f;
+        occlusion->SegmentMasks(camera, points, nullptr, settings, masks, nullptr);
+        for (uint16_t mask : masks) EXPECT_EQ(mask, 0x0FF0) << "frame " << f;
+    }
+    // Move the half-plane to x >= -1: every ray then crosses it (at x = 0.8 lx > -1), so all
+    // 16 segments are hidden.
+    Scene moved = scene;
+    for (std::size_t v = 4; v < moved.VertexCount(); ++v) moved.positions[3 * v] -= 1.0f;
+    occlusion->UpdateScene(moved);
+    const RayTracer tracer(moved);
+    std::vector<uint16_t> reference;
+    OcclusionSettings settings;
+    ComputeSegmentMasks(tracer, camera, points, nullptr, settings, reference);
+    occlusion->SegmentMasks(camera, points, nullptr, settings, masks, nullptr);
+    EXPECT_EQ(masks, reference);
+    for (uint16_t mask : masks) EXPECT_EQ(mask, 0u);
+}
+
+// The point source of the frame renderer: render.rays = "auto" with render.backend =
+// "vulkan" casts the occlusion rays on the GPU and says so in the frame's stats (timings.json's
+// occlusion_device); "cpu" keeps them on Embree.
+TEST(VulkanRays, PointSourceChoosesTheDevice) {
+    const RunOptions o = Options({"render.points=500", "render.backend=\"vulkan\""});
+    auto pipeline = std::make_shared<PointPipeline>(o);
+    HOLO_REQUIRE_GPU_RAYS(pipeline->GetScene(), occlusion);
+    Stats gpuStats;
+    const SplatInput gpu = ScenePointSource(pipeline)(0, gpuStats);
+    EXPECT_EQ(gpuStats.labels["occlusion_device"], occlusion->DeviceName());
+    EXPECT_EQ(gpuStats.milliseconds.count("gpu_occlusion"), 1u);
+    RunOptions cpuOptions = o;
+    cpuOptions.render.rays = RayDevice::Cpu;
+    Stats cpuStats;
+    const SplatInput cpu = ScenePointSource(std::make_shared<PointPipeline>(cpuOptions))(0, cpuStats);
+    EXPECT_EQ(cpuStats.labels["occlusion_device"], "cpu");
+    ASSERT_EQ(gpu.points->size(), cpu.points->size());
+    std::vector<uint16_t> a(gpu.segmentMasks, gpu.segmentMasks + gpu.points->size()),
+        b(cpu.segmentMasks, cpu.segmentMasks + cpu.points->size());
+    EXPECT_GE(SegmentAgreement(a, b), 0.999);
+}
+
+// Where the device has no ray tracing (forced here by HOLO_VULKAN_NO_RAY_TRACING), render.rays
+// = "gpu" falls back to Embree with a message naming the key, and the run succeeds.
+TEST(VulkanRays, NoRayTracingFallsBackToTheCpuWithAMessage) {
+    if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
+    const std::filesystem::path out = testing::TestTempRoot() / "vulkan_rays_fallback";
+    const testing::CommandRun run = testing::RunCommand(fmt::format(
+        "HOLO_VULKAN_NO_RAY_TRACING=1 {} render --set slm.width=64 --set slm.height=36 --points 300 "
+        "--set render.rays=gpu --out {}",
+        HOLO_BINARY, out.string()));
+    ASSERT_EQ(run.status, 0) << run.out;
+    EXPECT_NE(run.out.find("render.rays = \"gpu\""), std::string::npos) << run.out;
+    EXPECT_NE(run.out.find("HOLO_VULKAN_NO_RAY_TRACING"), std::string::npos) << run.out;
+    EXPECT_NE(run.out.find("on the CPU"), std::string::npos) << run.out;
+    EXPECT_NE(testing::ReadText((out / "timings.json").string()).find("\"occlusion_device\": \"cpu\""),
+              std::string::npos);
+}
+
+TEST(VulkanRays, UnknownRaysValueIsAnInputError) {
+    const testing::CommandRun run = testing::RunHolo("render --set render.rays=metal --out /nonexistent/x");
+    EXPECT_EQ(run.status, 2) << run.out;
+    EXPECT_NE(run.out.find("render.rays"), std::string::npos) << run.out;
+}
+
+}  // namespace
+}  // namespace holo
