@@ -8,7 +8,8 @@
 #                             ignored by git through .git/info/exclude
 #   bench/gpu.sh run          there, from the repository root, in one call with
 #                             carry [".gpu", ".gl"] and timeout_s 480: prints the device's
-#                             name and Table 2 (CPU and Vulkan) and holo render timings
+#                             name and Table 2 (CPU and Vulkan), holo render timings and
+#                             the occlusion rays on the GPU against Embree
 #
 # No window, no network on the device side; everything it needs travels in the two folders.
 set -euo pipefail
@@ -64,7 +65,16 @@ run)
     for n in 100000 4000000; do
         timeout 90 "$holo" render --backend vulkan --points "$n" --frames 6 --out "/tmp/render-$n" >/dev/null
         cp "/tmp/render-$n/timings.json" "$out/timings-$n.json"
-        echo "render n_p $n:"; grep -E '"(device|gpu_[a-z]+|splat|propagate|encode|total)"' "/tmp/render-$n/timings.json" | head -12
+        echo "render n_p $n:"; grep -E '"(device|occlusion_device|gpu_[a-z]+|occlusion|splat|propagate|encode|total)"' "/tmp/render-$n/timings.json" | head -14
+    done
+    # The occlusion rays (16 per point) on the GPU's ray-tracing pipeline against Embree on the
+    # host, on the CPU backend so that nothing else differs (render.rays, docs/gpu.md "Rays").
+    for rays in gpu cpu; do
+        timeout 90 "$holo" render --backend cpu --set render.rays=$rays --points 100000 --frames 6 \
+            --out "/tmp/rays-$rays" >/dev/null
+        cp "/tmp/rays-$rays/timings.json" "$out/timings-rays-$rays.json"
+        echo "occlusion rays on $rays, n_p 100000 (1.6e6 rays):"
+        grep -E '"(occlusion_device|occlusion|gpu_occlusion|occlusion_rays)"' "/tmp/rays-$rays/timings.json" | head -6
     done
     ;;
 *)
