@@ -101,6 +101,7 @@ if(HOLO_VULKAN)
               ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_disk.h ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_rays.h
               ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/splat/occlusion_math.h
               ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/util/random_math.h
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/shade/shade_math.h
       COMMENT "glslangValidator ${name}${stage}"
       VERBATIM)
     list(APPEND HOLO_SHADER_HEADERS ${header})

@@ -65,16 +65,16 @@ run)
     for n in 100000 4000000; do
         timeout 90 "$holo" render --backend vulkan --points "$n" --frames 6 --out "/tmp/render-$n" >/dev/null
         cp "/tmp/render-$n/timings.json" "$out/timings-$n.json"
-        echo "render n_p $n:"; grep -E '"(device|occlusion_device|gpu_[a-z]+|occlusion|splat|propagate|encode|total)"' "/tmp/render-$n/timings.json" | head -14
+        echo "render n_p $n:"; grep -E '"(device|rays_device|gpu_[a-z]+|occlusion|splat|propagate|encode|total)"' "/tmp/render-$n/timings.json" | head -14
     done
-    # The occlusion rays (16 per point) on the GPU's ray-tracing pipeline against Embree on the
+    # The shading and occlusion rays (16 per point) on the GPU's ray-tracing pipeline against Embree on the
     # host, on the CPU backend so that nothing else differs (render.rays, docs/gpu.md "Rays").
     for rays in gpu cpu; do
         timeout 90 "$holo" render --backend cpu --set render.rays=$rays --points 100000 --frames 6 \
             --out "/tmp/rays-$rays" >/dev/null
         cp "/tmp/rays-$rays/timings.json" "$out/timings-rays-$rays.json"
         echo "occlusion rays on $rays, n_p 100000 (1.6e6 rays):"
-        grep -E '"(occlusion_device|occlusion|gpu_occlusion|occlusion_rays)"' "/tmp/rays-$rays/timings.json" | head -6
+        grep -E '"(rays_device|shade|gpu_shade|occlusion|gpu_occlusion|occlusion_rays)"' "/tmp/rays-$rays/timings.json" | head -6
     done
     ;;
 *)

@@ -1,5 +1,5 @@
-// The layout of the buffers the GPU's occlusion rays read and write (shaders/occlusion.rgen,
-// vulkan_rays.cpp), shared by C++ and GLSL like gpu_disk.h; std430.
+// The layout of the buffers the GPU's rays read and write (shaders/occlusion.rgen,
+// shaders/shade.rgen, vulkan_rays.cpp), shared by C++ and GLSL like gpu_disk.h; std430.
 #ifndef HOLO_GPU_GPU_RAYS_H
 #define HOLO_GPU_GPU_RAYS_H
 
@@ -34,9 +34,46 @@ struct GpuOcclusionPoint {
     HOLO_GPU_UINT padding;
 };
 
+// The shading's constants: the ambient irradiance, the shadow bias, the counts.
+struct GpuShadeFrame {
+    float ambient[3];
+    float bias;
+    HOLO_GPU_UINT count;  // points
+    HOLO_GPU_UINT lights;
+    HOLO_GPU_UINT launchWidth;
+    HOLO_GPU_UINT padding;
+};
+
+// One light (shade_math.h ShadowRay): type HOLO_LIGHT_POINT (`where` its position) or
+// HOLO_LIGHT_DIRECTIONAL (`where` the unit direction its light travels), linear RGB intensity.
+struct GpuLight {
+    float where[3];
+    float intensity[3];
+    HOLO_GPU_UINT type;
+    HOLO_GPU_UINT padding;
+};
+
+// One point to shade, and what the shader writes back: radiance and the shadow rays cast.
+struct GpuShadePoint {
+    float position[3];
+    float normal[3];
+    float albedo[3];
+    HOLO_GPU_UINT padding;
+};
+struct GpuShadeResult {
+    float radiance[3];
+    HOLO_GPU_UINT rays;
+};
+
 #ifdef __cplusplus
-static_assert(sizeof(GpuOcclusionFrame) == 128, "GpuOcclusionFrame must match the std430 layout of occlusion.rgen");
-static_assert(sizeof(GpuOcclusionPoint) == 32, "GpuOcclusionPoint must match the std430 layout of occlusion.rgen");
+static_assert(sizeof(GpuShadeFrame) == 32, "GpuShadeFrame must match the std430 layout of shade.rgen");
+static_assert(sizeof(GpuLight) == 32, "GpuLight must match the std430 layout of shade.rgen");
+static_assert(sizeof(GpuShadePoint) == 40, "GpuShadePoint must match the std430 layout of shade.rgen");
+static_assert(sizeof(GpuShadeResult) == 16, "GpuShadeResult must match the std430 layout of shade.rgen");
+static_assert(sizeof(GpuOcclusionFrame) == 128,
+              "GpuOcclusionFrame must match the std430 layout of occlusion.rgen");
+static_assert(sizeof(GpuOcclusionPoint) == 32,
+              "GpuOcclusionPoint must match the std430 layout of occlusion.rgen");
 }  // namespace holo
 #endif
 #undef HOLO_GPU_UINT

@@ -8,21 +8,24 @@
 namespace holo {
 namespace {
 
-constexpr VkBufferUsageFlags kBuildInput = VK_BUFFER_USAGE_ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_BIT_KHR |
-                                           VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
+constexpr VkBufferUsageFlags kBuildInput =
+    VK_BUFFER_USAGE_ACCELERATION_STRUCTURE_BUILD_INPUT_READ_ONLY_BIT_KHR |
+    VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
 constexpr VkBufferUsageFlags kStorage =
     VK_BUFFER_USAGE_ACCELERATION_STRUCTURE_STORAGE_BIT_KHR | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
-constexpr VkBufferUsageFlags kScratch = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
+constexpr VkBufferUsageFlags kScratch =
+    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT;
 
 // Between the two levels' builds (and before the rays read the top level).
 void BuildBarrier(VkCommandBuffer commands) {
     VkMemoryBarrier barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
     barrier.srcAccessMask = VK_ACCESS_ACCELERATION_STRUCTURE_WRITE_BIT_KHR;
-    barrier.dstAccessMask = VK_ACCESS_ACCELERATION_STRUCTURE_READ_BIT_KHR | VK_ACCESS_ACCELERATION_STRUCTURE_WRITE_BIT_KHR;
-    vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_ACCELERATION_STRUCTURE_BUILD_BIT_KHR,
-                         VK_PIPELINE_STAGE_ACCELERATION_STRUCTURE_BUILD_BIT_KHR |
-                             VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR,
-                         0, 1, &barrier, 0, nullptr, 0, nullptr);
+    barrier.dstAccessMask =
+        VK_ACCESS_ACCELERATION_STRUCTURE_READ_BIT_KHR | VK_ACCESS_ACCELERATION_STRUCTURE_WRITE_BIT_KHR;
+    vkCmdPipelineBarrier(
+        commands, VK_PIPELINE_STAGE_ACCELERATION_STRUCTURE_BUILD_BIT_KHR,
+        VK_PIPELINE_STAGE_ACCELERATION_STRUCTURE_BUILD_BIT_KHR | VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR,
+        0, 1, &barrier, 0, nullptr, 0, nullptr);
 }
 
 }  // namespace
@@ -63,7 +66,8 @@ void VulkanAccel::Upload(const Scene& scene) {
     std::memcpy(vertices_.mapped, scene.positions.data(), vertexCount_ * 3 * sizeof(float));
     indices_ = context_.CreateBuffer(scene.indices.size() * sizeof(uint32_t), kBuildInput, MemoryUse::Upload);
     std::memcpy(indices_.mapped, scene.indices.data(), scene.indices.size() * sizeof(uint32_t));
-    instance_ = context_.CreateBuffer(sizeof(VkAccelerationStructureInstanceKHR), kBuildInput, MemoryUse::Upload);
+    instance_ =
+        context_.CreateBuffer(sizeof(VkAccelerationStructureInstanceKHR), kBuildInput, MemoryUse::Upload);
 }
 
 void VulkanAccel::Build(bool refit) {
@@ -108,18 +112,23 @@ void VulkanAccel::Build(bool refit) {
         info.flags = k == 0 ? VK_BUILD_ACCELERATION_STRUCTURE_PREFER_FAST_TRACE_BIT_KHR |
                                   VK_BUILD_ACCELERATION_STRUCTURE_ALLOW_UPDATE_BIT_KHR
                             : VK_BUILD_ACCELERATION_STRUCTURE_PREFER_FAST_TRACE_BIT_KHR;
-        info.mode = update ? VK_BUILD_ACCELERATION_STRUCTURE_MODE_UPDATE_KHR : VK_BUILD_ACCELERATION_STRUCTURE_MODE_BUILD_KHR;
+        info.mode = update ? VK_BUILD_ACCELERATION_STRUCTURE_MODE_UPDATE_KHR
+                           : VK_BUILD_ACCELERATION_STRUCTURE_MODE_BUILD_KHR;
         info.geometryCount = 1;
         info.pGeometries = geometries[k];
-        VkAccelerationStructureBuildSizesInfoKHR sizes{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_BUILD_SIZES_INFO_KHR};
-        rt.getBuildSizes(device, VK_ACCELERATION_STRUCTURE_BUILD_TYPE_DEVICE_KHR, &info, &primitives[k], &sizes);
+        VkAccelerationStructureBuildSizesInfoKHR sizes{
+            VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_BUILD_SIZES_INFO_KHR};
+        rt.getBuildSizes(device, VK_ACCELERATION_STRUCTURE_BUILD_TYPE_DEVICE_KHR, &info, &primitives[k],
+                         &sizes);
         Level& level = *levels[k];
         if (!update) {
             if (level.handle) rt.destroyAccelerationStructure(device, level.handle, nullptr);
             context_.DestroyBuffer(level.storage);
             level.handle = VK_NULL_HANDLE;
-            level.storage = context_.CreateBuffer(sizes.accelerationStructureSize, kStorage, MemoryUse::Device);
-            VkAccelerationStructureCreateInfoKHR create{VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_CREATE_INFO_KHR};
+            level.storage =
+                context_.CreateBuffer(sizes.accelerationStructureSize, kStorage, MemoryUse::Device);
+            VkAccelerationStructureCreateInfoKHR create{
+                VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_CREATE_INFO_KHR};
             create.buffer = level.storage.buffer;
             create.size = sizes.accelerationStructureSize;
             create.type = types[k];
@@ -137,7 +146,8 @@ void VulkanAccel::Build(bool refit) {
                 VK_STRUCTURE_TYPE_ACCELERATION_STRUCTURE_DEVICE_ADDRESS_INFO_KHR};
             address.accelerationStructure = bottom_.handle;
             VkAccelerationStructureInstanceKHR instance{};
-            instance.transform.matrix[0][0] = instance.transform.matrix[1][1] = instance.transform.matrix[2][2] = 1.0f;
+            instance.transform.matrix[0][0] = instance.transform.matrix[1][1] =
+                instance.transform.matrix[2][2] = 1.0f;
             instance.mask = 0xff;
             instance.flags = VK_GEOMETRY_INSTANCE_TRIANGLE_FACING_CULL_DISABLE_BIT_KHR;
             instance.accelerationStructureReference = rt.getAccelerationStructureAddress(device, &address);
@@ -148,7 +158,8 @@ void VulkanAccel::Build(bool refit) {
         context_.DestroyBuffer(scratch_);
         scratch_ = context_.CreateBuffer(scratchBytes + alignment, kScratch, MemoryUse::Device);
     }
-    const VkDeviceAddress scratchBase = (context_.BufferAddress(scratch_) + alignment - 1) / alignment * alignment;
+    const VkDeviceAddress scratchBase =
+        (context_.BufferAddress(scratch_) + alignment - 1) / alignment * alignment;
     for (int k = 0; k < 2; ++k) infos[k].scratchData.deviceAddress = scratchBase + scratchOffsets[k];
 
     context_.SubmitAndWait([&](VkCommandBuffer commands) {

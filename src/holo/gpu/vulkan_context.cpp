@@ -15,6 +15,7 @@
 #include "holo/gpu/shaders/multiply.spv.h"
 #include "holo/gpu/shaders/occlusion_rgen.spv.h"
 #include "holo/gpu/shaders/occlusion_rmiss.spv.h"
+#include "holo/gpu/shaders/shade_rgen.spv.h"
 #include "holo/gpu/shaders/splat.spv.h"
 #include "holo/util/error.h"
 
@@ -242,6 +243,15 @@ const RayKernel& VulkanContext::OcclusionKernel() {
     return occlusion_;
 }
 
+const RayKernel& VulkanContext::ShadeKernel() {
+    HOLO_CHECK(HasRayTracing());
+    std::lock_guard<std::mutex> guard(rayKernelMutex_);
+    if (!shade_.pipeline)
+        shade_ = MakeRayKernel(kShadeRgenSpirv, sizeof(kShadeRgenSpirv), kOcclusionRmissSpirv,
+                               sizeof(kOcclusionRmissSpirv), 5);
+    return shade_;
+}
+
 RayKernel VulkanContext::MakeRayKernel(const uint32_t* raygen, std::size_t raygenBytes, const uint32_t* miss,
                                        std::size_t missBytes, int bindings) {
     RayKernel kernel;
@@ -355,6 +365,7 @@ void VulkanContext::Release() {
         DestroyKernel(multiply_);
         DestroyKernel(encode_);
         DestroyRayKernel(occlusion_);
+        DestroyRayKernel(shade_);
         if (commandPool_ != VK_NULL_HANDLE) vkDestroyCommandPool(device_, commandPool_, nullptr);
         vkDestroyDevice(device_, nullptr);
         device_ = VK_NULL_HANDLE;

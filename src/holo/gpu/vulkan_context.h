@@ -115,6 +115,8 @@ class VulkanContext {
     // The occlusion rays' pipeline (shaders/occlusion.rgen, .rmiss), made on first use;
     // requires HasRayTracing().
     const RayKernel& OcclusionKernel();
+    // The shading's shadow rays (shaders/shade.rgen, occlusion.rmiss), likewise.
+    const RayKernel& ShadeKernel();
 
     // A command slot with `timestamps` queries; freed by DestroyCommandSlot.
     CommandSlot CreateCommandSlot(uint32_t timestamps);
@@ -165,7 +167,7 @@ class VulkanContext {
     VkPhysicalDeviceRayTracingPipelinePropertiesKHR rayProperties_{};
     VkDeviceSize scratchAlignment_ = 256;
     std::mutex rayKernelMutex_;
-    RayKernel occlusion_;
+    RayKernel occlusion_, shade_;
 };
 
 template <class Record>

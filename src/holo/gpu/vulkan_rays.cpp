@@ -1,19 +1,24 @@
-// The occlusion rays on the Vulkan device (device_rays.h): the points' positions, culling
-// normals and channels are packed on the host (GpuOcclusionPoint), one ray-tracing dispatch
-// casts the 16 rays of each point (shaders/occlusion.rgen) against VulkanAccel's top level,
-// and the masks are read back.
+// The rays on the Vulkan device (device_rays.h), against VulkanAccel's top level. Occlusion:
+// the points' positions, culling normals and channels are packed on the host
+// (GpuOcclusionPoint), one ray-tracing dispatch casts the 16 rays of each point
+// (shaders/occlusion.rgen) and the masks are read back. Shading: positions, normals and
+// albedos go up (GpuShadePoint), the lights with them, one dispatch (shaders/shade.rgen)
+// casts each point's shadow rays and the radiances come back.
+#include <fmt/format.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
-#include <fmt/format.h>
-
 #include <algorithm>
 #include <cstring>
+#include <initializer_list>
+#include <mutex>
+#include <vector>
 
 #include "holo/gpu/device_rays.h"
 #include "holo/gpu/gpu_rays.h"
 #include "holo/gpu/vulkan_accel.h"
 #include "holo/gpu/vulkan_context.h"
+#include "holo/shade/shade_math.h"
 #include "holo/util/error.h"
 #include "holo/util/random.h"
 
@@ -23,9 +28,9 @@ namespace {
 constexpr uint32_t kLaunchWidth = 16384;
 constexpr VkBufferUsageFlags kStorage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
 
-class VulkanOcclusion final : public DeviceOcclusion {
+class VulkanRays final : public DeviceRays {
   public:
-    VulkanOcclusion(VulkanContext& context, const Scene& scene)
+    VulkanRays(VulkanContext& context, const Scene& scene)
         : context_(context), kernel_(context.OcclusionKernel()), accel_(context, scene) {
         try {
             Create();
@@ -34,11 +39,12 @@ class VulkanOcclusion final : public DeviceOcclusion {
             throw;
         }
     }
-    ~VulkanOcclusion() override { Destroy(); }
+    ~VulkanRays() override { Destroy(); }
 
     OcclusionStats SegmentMasks(const Camera& camera, const ScenePoints& points, const uint8_t* channels,
                                 const OcclusionSettings& settings, std::vector<uint16_t>& masks,
                                 Stats* stats) override {
+        std::lock_guard<std::mutex> guard(mutex_);
         const std::size_t n = points.size();
         masks.assign(n, kAllSegments);
         if (n == 0) return {};
@@ -72,44 +78,166 @@ class VulkanOcclusion final : public DeviceOcclusion {
         frame.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
         std::memcpy(frame_.mapped, &frame, sizeof(frame));
 
-        context_.BeginCommands(slot_);
-        VkCommandBuffer commands = slot_.commands;
-        if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
-        vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR, kernel_.pipeline);
-        vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR, kernel_.layout, 0, 1, &set_, 0,
-                                nullptr);
-        const uint32_t height = uint32_t((n + frame.launchWidth - 1) / frame.launchWidth);
-        context_.Rt().cmdTraceRays(commands, &kernel_.raygen, &kernel_.miss, &kernel_.hit, &kernel_.callable,
-                                   frame.launchWidth, height, 1);
-        if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, slot_.queries, 1);
-        VkMemoryBarrier toHost{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-        toHost.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-        toHost.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-        vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, VK_PIPELINE_STAGE_HOST_BIT, 0, 1,
-                             &toHost, 0, nullptr, 0, nullptr);
-        context_.SubmitCommands(slot_);
+        Trace(kernel_, set_, frame.launchWidth, n, "gpu_occlusion", stats);
 
         const auto* words = static_cast<const uint32_t*>(masks_.mapped);
         for (std::size_t p = 0; p < n; ++p) masks[p] = uint16_t(words[p]);
-        if (slot_.queries && stats) stats->AddTime("gpu_occlusion", context_.TimestampMs(slot_, 0, 1));
         return CountOcclusion(masks);
     }
 
+    ShadeStats Shade(const Lighting& lighting, ScenePoints& points, Stats* stats) override {
+        std::lock_guard<std::mutex> guard(mutex_);
+        const std::size_t n = points.size();
+        if (n >= (std::size_t(1) << 32))
+            ThrowInput("render.rays = \"gpu\": {} points are too many to shade", n);
+        points.shaded = true;
+        if (n == 0) return {};
+        GrowShade(n, lighting.lights.size());
+        auto* packed = static_cast<GpuShadePoint*>(shadePoints_.mapped);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
+            for (std::size_t p = range.begin(); p != range.end(); ++p) {
+                GpuShadePoint& g = packed[p];
+                for (int k = 0; k < 3; ++k) {
+                    g.position[k] = points.position[k][p];
+                    g.normal[k] = points.normal[k][p];
+                    g.albedo[k] = points.albedo[k][p];
+                }
+                g.padding = 0;
+            }
+        });
+        auto* lights = static_cast<GpuLight*>(lights_.mapped);
+        for (std::size_t l = 0; l < lighting.lights.size(); ++l) {
+            const Light& light = lighting.lights[l];
+            const bool point = light.type == Light::Type::Point;
+            const Vec3 where = point ? light.position : light.direction;
+            for (int k = 0; k < 3; ++k) {
+                lights[l].where[k] = float(where[k]);
+                lights[l].intensity[k] = light.intensity[k];
+            }
+            lights[l].type = point ? HOLO_LIGHT_POINT : HOLO_LIGHT_DIRECTIONAL;
+            lights[l].padding = 0;
+        }
+        GpuShadeFrame frame{};
+        for (int k = 0; k < 3; ++k) frame.ambient[k] = lighting.ambient[k];
+        frame.bias = lighting.shadowBias;
+        frame.count = uint32_t(n);
+        frame.lights = uint32_t(lighting.lights.size());
+        frame.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
+        std::memcpy(shadeFrame_.mapped, &frame, sizeof(frame));
+        Trace(*shadeKernel_, shadeSet_, frame.launchWidth, n, "gpu_shade", stats);
+        const auto* results = static_cast<const GpuShadeResult*>(shadeResults_.mapped);
+        uint64_t rays = 0;
+        for (std::size_t p = 0; p < n; ++p) {
+            for (int k = 0; k < 3; ++k) points.radiance[k][p] = results[p].radiance[k];
+            rays += results[p].rays;
+        }
+        return {rays};
+    }
+
     void UpdateScene(const Scene& scene) override {
+        std::lock_guard<std::mutex> guard(mutex_);
         accel_.Update(scene);
         BindSet();
+        if (shadeSet_) BindShadeSet();
     }
 
     std::string DeviceName() const override { return context_.DeviceName(); }
 
   private:
+    // One dispatch of `kernel` over `count` points in rows of `width`, submitted and waited
+    // for; its device time goes to stats[timer].
+    void Trace(const RayKernel& kernel, VkDescriptorSet set, uint32_t width, std::size_t count,
+               const char* timer, Stats* stats) {
+        context_.BeginCommands(slot_);
+        VkCommandBuffer commands = slot_.commands;
+        if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
+        vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR, kernel.pipeline);
+        vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR, kernel.layout, 0, 1, &set,
+                                0, nullptr);
+        const uint32_t height = uint32_t((count + width - 1) / width);
+        context_.Rt().cmdTraceRays(commands, &kernel.raygen, &kernel.miss, &kernel.hit, &kernel.callable,
+                                   width, height, 1);
+        if (slot_.queries)
+            vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, slot_.queries, 1);
+        VkMemoryBarrier toHost{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+        toHost.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+        toHost.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+        vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR,
+                             VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &toHost, 0, nullptr, 0, nullptr);
+        context_.SubmitCommands(slot_);
+        if (slot_.queries && stats) stats->AddTime(timer, context_.TimestampMs(slot_, 0, 1));
+    }
+
+    // The shading's buffers and descriptor set, made on its first use and grown like the
+    // occlusion's.
+    void GrowShade(std::size_t count, std::size_t lights) {
+        if (!shadeSet_) {
+            shadeKernel_ = &context_.ShadeKernel();
+            shadeFrame_ = context_.CreateBuffer(sizeof(GpuShadeFrame), kStorage, MemoryUse::Upload);
+            VkDescriptorSetAllocateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+            setInfo.descriptorPool = pool_;
+            setInfo.descriptorSetCount = 1;
+            setInfo.pSetLayouts = &shadeKernel_->setLayout;
+            CheckVulkan(vkAllocateDescriptorSets(context_.Device(), &setInfo, &shadeSet_),
+                        "vkAllocateDescriptorSets");
+        }
+        bool changed = !shadePoints_.buffer;
+        if (!lights_.buffer || lights_.size < std::max<std::size_t>(lights, 1) * sizeof(GpuLight)) {
+            context_.DestroyBuffer(lights_);
+            lights_ = context_.CreateBuffer(std::max<std::size_t>(lights, 4) * sizeof(GpuLight), kStorage,
+                                            MemoryUse::Upload);
+            changed = true;
+        }
+        if (!shadePoints_.buffer || shadeCapacity_ < count) {
+            std::size_t capacity = std::max<std::size_t>(shadeCapacity_, 1024);
+            while (capacity < count) capacity *= 2;
+            context_.DestroyBuffer(shadePoints_);
+            context_.DestroyBuffer(shadeResults_);
+            shadePoints_ =
+                context_.CreateBuffer(capacity * sizeof(GpuShadePoint), kStorage, MemoryUse::Upload);
+            shadeResults_ =
+                context_.CreateBuffer(capacity * sizeof(GpuShadeResult), kStorage, MemoryUse::Readback);
+            shadeCapacity_ = capacity;
+            changed = true;
+        }
+        if (changed) BindShadeSet();
+    }
+
+    void BindShadeSet() { Write(shadeSet_, {&shadeFrame_, &lights_, &shadePoints_, &shadeResults_}); }
+
+    // Binding 0 the top level, then the buffers.
+    void Write(VkDescriptorSet set, std::initializer_list<const VulkanBuffer*> buffers) {
+        VkAccelerationStructureKHR top = accel_.Top();
+        VkWriteDescriptorSetAccelerationStructureKHR accelInfo{
+            VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET_ACCELERATION_STRUCTURE_KHR};
+        accelInfo.accelerationStructureCount = 1;
+        accelInfo.pAccelerationStructures = &top;
+        std::vector<VkDescriptorBufferInfo> infos;
+        for (const VulkanBuffer* b : buffers) infos.push_back({b->buffer, 0, VK_WHOLE_SIZE});
+        std::vector<VkWriteDescriptorSet> writes(infos.size() + 1);
+        for (std::size_t k = 0; k < writes.size(); ++k) {
+            writes[k] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+            writes[k].dstSet = set;
+            writes[k].dstBinding = uint32_t(k);
+            writes[k].descriptorCount = 1;
+            writes[k].descriptorType =
+                k == 0 ? VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+            if (k == 0)
+                writes[k].pNext = &accelInfo;
+            else
+                writes[k].pBufferInfo = &infos[k - 1];
+        }
+        vkUpdateDescriptorSets(context_.Device(), uint32_t(writes.size()), writes.data(), 0, nullptr);
+    }
+
     void Create() {
         VkDevice device = context_.Device();
         frame_ = context_.CreateBuffer(sizeof(GpuOcclusionFrame), kStorage, MemoryUse::Upload);
-        const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 1},
-                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3}};
+        // Two sets: the occlusion's and the shading's.
+        const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 2},
+                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 7}};
         VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-        poolInfo.maxSets = 1;
+        poolInfo.maxSets = 2;
         poolInfo.poolSizeCount = 2;
         poolInfo.pPoolSizes = sizes;
         CheckVulkan(vkCreateDescriptorPool(device, &poolInfo, nullptr, &pool_), "vkCreateDescriptorPool");
@@ -126,7 +254,9 @@ class VulkanOcclusion final : public DeviceOcclusion {
         VkDevice device = context_.Device();
         context_.DestroyCommandSlot(slot_);
         if (pool_) vkDestroyDescriptorPool(device, pool_, nullptr);
-        for (VulkanBuffer* b : {&frame_, &points_, &masks_}) context_.DestroyBuffer(*b);
+        for (VulkanBuffer* b :
+             {&frame_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_, &shadeResults_})
+            context_.DestroyBuffer(*b);
         pool_ = VK_NULL_HANDLE;
     }
 
@@ -143,27 +273,7 @@ class VulkanOcclusion final : public DeviceOcclusion {
         BindSet();
     }
 
-    void BindSet() {
-        VkAccelerationStructureKHR top = accel_.Top();
-        VkWriteDescriptorSetAccelerationStructureKHR accelInfo{
-            VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET_ACCELERATION_STRUCTURE_KHR};
-        accelInfo.accelerationStructureCount = 1;
-        accelInfo.pAccelerationStructures = &top;
-        const VkDescriptorBufferInfo buffers[3] = {
-            {frame_.buffer, 0, VK_WHOLE_SIZE}, {points_.buffer, 0, VK_WHOLE_SIZE}, {masks_.buffer, 0, VK_WHOLE_SIZE}};
-        VkWriteDescriptorSet writes[4];
-        for (int k = 0; k < 4; ++k) {
-            writes[k] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-            writes[k].dstSet = set_;
-            writes[k].dstBinding = uint32_t(k);
-            writes[k].descriptorCount = 1;
-            writes[k].descriptorType = k == 0 ? VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR
-                                              : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-            if (k == 0) writes[k].pNext = &accelInfo;
-            else writes[k].pBufferInfo = &buffers[k - 1];
-        }
-        vkUpdateDescriptorSets(context_.Device(), 4, writes, 0, nullptr);
-    }
+    void BindSet() { Write(set_, {&frame_, &points_, &masks_}); }
 
     VulkanContext& context_;
     const RayKernel& kernel_;
@@ -172,12 +282,17 @@ class VulkanOcclusion final : public DeviceOcclusion {
     std::size_t capacity_ = 0;
     VkDescriptorPool pool_ = VK_NULL_HANDLE;
     VkDescriptorSet set_ = VK_NULL_HANDLE;
+    std::mutex mutex_;  // one caller at a time: the buffers and the command slot are shared
     CommandSlot slot_;
+    const RayKernel* shadeKernel_ = nullptr;
+    VulkanBuffer shadeFrame_, lights_, shadePoints_, shadeResults_;
+    std::size_t shadeCapacity_ = 0;
+    VkDescriptorSet shadeSet_ = VK_NULL_HANDLE;
 };
 
 }  // namespace
 
-std::unique_ptr<DeviceOcclusion> MakeDeviceOcclusion(const Scene& scene, std::string& why) {
+std::unique_ptr<DeviceRays> MakeDeviceRays(const Scene& scene, std::string& why) {
     VulkanContext* context = nullptr;
     try {
         context = &VulkanContext::Shared();
@@ -189,7 +304,7 @@ std::unique_ptr<DeviceOcclusion> MakeDeviceOcclusion(const Scene& scene, std::st
         why = fmt::format("the Vulkan device has no ray tracing: {}", context->RayTracingProblem());
         return nullptr;
     }
-    return std::make_unique<VulkanOcclusion>(*context, scene);
+    return std::make_unique<VulkanRays>(*context, scene);
 }
 
 }  // namespace holo

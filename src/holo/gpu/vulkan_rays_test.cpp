@@ -2,11 +2,12 @@
 // same scene, points and seed: the masks of visible segments, segment by segment. Small
 // sizes, for lavapipe in CI. Where no device with ray tracing is present (or holo was built
 // without HOLO_VULKAN) every test says so and is skipped.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include <fmt/format.h>
-
+#include <algorithm>
 #include <bit>
+#include <cmath>
 #include <filesystem>
 
 #include "holo/gpu/device_rays.h"
@@ -25,9 +26,9 @@ namespace {
 #define HOLO_REQUIRE_GPU_RAYS(scene, occlusion) \
     GTEST_SKIP() << "Vulkan tests run in the Release build (scripts/test.sh), not under AddressSanitizer"
 #else
-#define HOLO_REQUIRE_GPU_RAYS(scene, occlusion)                                \
-    std::string why;                                                           \
-    std::unique_ptr<DeviceOcclusion> occlusion = MakeDeviceOcclusion(scene, why); \
+#define HOLO_REQUIRE_GPU_RAYS(scene, occlusion)                         \
+    std::string why;                                                    \
+    std::unique_ptr<DeviceRays> occlusion = MakeDeviceRays(scene, why); \
     if (!occlusion) GTEST_SKIP() << "no GPU rays: " << why
 #endif
 
@@ -73,15 +74,16 @@ void ExpectMasksMatchTheCpu(const PointPipeline& pipeline, const RunOptions& o, 
         const OcclusionStats reference = ComputeSegmentMasks(pipeline.Tracer(), frame.camera, frame.scene,
                                                              frame.hologram.channel.data(), settings, cpu);
         Stats stats;
-        const OcclusionStats test = occlusion->SegmentMasks(frame.camera, frame.scene, frame.hologram.channel.data(),
-                                                            settings, gpu, &stats);
+        const OcclusionStats test = occlusion->SegmentMasks(
+            frame.camera, frame.scene, frame.hologram.channel.data(), settings, gpu, &stats);
         const double agreement = SegmentAgreement(gpu, cpu);
         const double culled = double(reference.segmentsCulled) / double(reference.rays);
-        fmt::print("{} frame {}: {} points, {} rays, culled {:.4f} (CPU) {:.4f} (GPU), segments agreeing {:.6f}, "
-                   "gpu_occlusion {:.1f} ms on {}\n",
-                   pipeline.GetScene().source, f, frame.scene.size(), test.rays, culled,
-                   double(test.segmentsCulled) / double(test.rays), agreement, stats.milliseconds["gpu_occlusion"],
-                   occlusion->DeviceName());
+        fmt::print(
+            "{} frame {}: {} points, {} rays, culled {:.4f} (CPU) {:.4f} (GPU), segments agreeing {:.6f}, "
+            "gpu_occlusion {:.1f} ms on {}\n",
+            pipeline.GetScene().source, f, frame.scene.size(), test.rays, culled,
+            double(test.segmentsCulled) / double(test.rays), agreement, stats.milliseconds["gpu_occlusion"],
+            occlusion->DeviceName());
         EXPECT_EQ(test.rays, reference.rays);
         EXPECT_GE(agreement, 0.999);
         EXPECT_GT(culled, minCulled);
@@ -97,6 +99,54 @@ TEST(VulkanRays, OcclusionMasksMatchTheCpuOnTheDemo) {
 TEST(VulkanRays, OcclusionMasksMatchTheCpuOnTheHiddenGap) {
     const RunOptions o = Options({"render.points=4000"});
     ExpectMasksMatchTheCpu(PointPipeline(testing::HiddenGapScene(), o), o, 0.01);
+}
+
+// The diffuse shading's shadow rays on the GPU against shade/shade.cpp on Embree, on the
+// points the CPU scattered and shaded (the demo's point light at the camera; the hidden-gap
+// scene's directional light): radiance within 1e-5 of the brightest point's for at least
+// 99.9% of points (a shadow ray that grazes an edge may decide otherwise), the same shadow
+// rays cast.
+void ExpectShadingMatchesTheCpu(const PointPipeline& pipeline) {
+    HOLO_REQUIRE_GPU_RAYS(pipeline.GetScene(), rays);
+    FramePoints frame;
+    pipeline.Frame(0, frame);
+    ScenePoints gpu = frame.scene, cpu = frame.scene;
+    const ShadeStats reference = Shade(pipeline.Tracer(), pipeline.GetLighting(), cpu);
+    Stats stats;
+    const ShadeStats test = rays->Shade(pipeline.GetLighting(), gpu, &stats);
+    float brightest = 0.0f;
+    for (int c = 0; c < 3; ++c)
+        for (float v : cpu.radiance[c]) brightest = std::max(brightest, v);
+    std::size_t close = 0;
+    double worst = 0.0;
+    for (std::size_t p = 0; p < cpu.size(); ++p) {
+        double error = 0.0;
+        for (int c = 0; c < 3; ++c)
+            error = std::max(error, double(std::abs(gpu.radiance[c][p] - cpu.radiance[c][p])) / brightest);
+        close += error <= 1e-5;
+        if (error <= 1e-5) worst = std::max(worst, error);
+    }
+    const double share = double(close) / double(cpu.size());
+    fmt::print(
+        "{}: {} points, {} shadow rays (CPU {}), radiance within 1e-5 for {:.6f} (largest such error "
+        "{:.2g}), gpu_shade {:.1f} ms\n",
+        pipeline.GetScene().source, cpu.size(), test.shadowRays, reference.shadowRays, share, worst,
+        stats.milliseconds["gpu_shade"]);
+    EXPECT_TRUE(gpu.shaded);
+    EXPECT_GT(brightest, 0.0f);
+    EXPECT_GE(share, 0.999);
+    EXPECT_NEAR(double(test.shadowRays), double(reference.shadowRays), 1e-3 * double(reference.shadowRays));
+    EXPECT_EQ(stats.milliseconds.count("gpu_shade"), 1u);
+}
+
+TEST(VulkanRays, ShadingMatchesTheCpuOnTheDemo) {
+    const RunOptions o = Options({"render.points=4000"});
+    ExpectShadingMatchesTheCpu(PointPipeline(o));
+}
+
+TEST(VulkanRays, ShadingMatchesTheCpuOnTheHiddenGap) {
+    const RunOptions o = Options({"render.points=4000"});
+    ExpectShadingMatchesTheCpu(PointPipeline(testing::HiddenGapScene(), o));
 }
 
 // A point behind the edge of an opaque half-plane (occlusion_test.cpp's geometry): exactly
@@ -138,22 +188,29 @@ TEST(VulkanRays, EdgeHidesItsSideOfTheApertureAndRefits) {
 }
 
 // The point source of the frame renderer: render.rays = "auto" with render.backend =
-// "vulkan" casts the occlusion rays on the GPU and says so in the frame's stats (timings.json's
-// occlusion_device); "cpu" keeps them on Embree.
+// "vulkan" shades and casts the occlusion rays on the GPU and says so in the frame's stats
+// (timings.json's rays_device); "cpu" keeps them on Embree. The same points and masks.
 TEST(VulkanRays, PointSourceChoosesTheDevice) {
     const RunOptions o = Options({"render.points=500", "render.backend=\"vulkan\""});
     auto pipeline = std::make_shared<PointPipeline>(o);
     HOLO_REQUIRE_GPU_RAYS(pipeline->GetScene(), occlusion);
     Stats gpuStats;
     const SplatInput gpu = ScenePointSource(pipeline)(0, gpuStats);
-    EXPECT_EQ(gpuStats.labels["occlusion_device"], occlusion->DeviceName());
+    EXPECT_EQ(gpuStats.labels["rays_device"], occlusion->DeviceName());
     EXPECT_EQ(gpuStats.milliseconds.count("gpu_occlusion"), 1u);
+    EXPECT_EQ(gpuStats.milliseconds.count("gpu_shade"), 1u);
     RunOptions cpuOptions = o;
     cpuOptions.render.rays = RayDevice::Cpu;
     Stats cpuStats;
     const SplatInput cpu = ScenePointSource(std::make_shared<PointPipeline>(cpuOptions))(0, cpuStats);
-    EXPECT_EQ(cpuStats.labels["occlusion_device"], "cpu");
+    EXPECT_EQ(cpuStats.labels["rays_device"], "cpu");
     ASSERT_EQ(gpu.points->size(), cpu.points->size());
+    std::size_t sameAmplitude = 0;
+    for (std::size_t i = 0; i < gpu.points->size(); ++i)
+        sameAmplitude += std::abs(gpu.points->amplitude[i] - cpu.points->amplitude[i]) <=
+                         1e-5f * std::max(std::abs(cpu.points->amplitude[i]), 1e-6f);
+    EXPECT_GE(double(sameAmplitude), 0.999 * double(gpu.points->size()));
+    EXPECT_EQ(gpu.points->channel, cpu.points->channel);
     std::vector<uint16_t> a(gpu.segmentMasks, gpu.segmentMasks + gpu.points->size()),
         b(cpu.segmentMasks, cpu.segmentMasks + cpu.points->size());
     EXPECT_GE(SegmentAgreement(a, b), 0.999);
@@ -172,7 +229,7 @@ TEST(VulkanRays, NoRayTracingFallsBackToTheCpuWithAMessage) {
     EXPECT_NE(run.out.find("render.rays = \"gpu\""), std::string::npos) << run.out;
     EXPECT_NE(run.out.find("HOLO_VULKAN_NO_RAY_TRACING"), std::string::npos) << run.out;
     EXPECT_NE(run.out.find("on the CPU"), std::string::npos) << run.out;
-    EXPECT_NE(testing::ReadText((out / "timings.json").string()).find("\"occlusion_device\": \"cpu\""),
+    EXPECT_NE(testing::ReadText((out / "timings.json").string()).find("\"rays_device\": \"cpu\""),
               std::string::npos);
 }
 

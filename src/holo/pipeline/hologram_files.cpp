@@ -53,7 +53,7 @@ Json TimingsJson(const std::vector<Stats>& perFrame, int framesRendered) {
         median[stage] = values.empty() ? 0.0 : Median(values);
     }
     // A GPU backend's device time per stage (docs/gpu.md), beside the host's wall times.
-    for (const char* stage : {"gpu_occlusion", "gpu_splat", "gpu_propagate", "gpu_encode", "gpu_total"}) {
+    for (const char* stage : {"gpu_shade", "gpu_occlusion", "gpu_splat", "gpu_propagate", "gpu_encode", "gpu_total"}) {
         std::vector<double> values;
         for (const Stats& s : perFrame)
             if (s.milliseconds.count(stage)) values.push_back(s.milliseconds.at(stage));
@@ -78,8 +78,8 @@ Json TimingsJson(const std::vector<Stats>& perFrame, int framesRendered) {
     timings["frames_rendered"] = int64_t(framesRendered);
     timings["backend"] = all.labels.count("device") ? "vulkan" : "cpu";
     if (all.labels.count("device")) timings["device"] = all.labels.at("device");
-    // Where the occlusion rays ran (render.rays): "cpu" or the GPU's name.
-    if (all.labels.count("occlusion_device")) timings["occlusion_device"] = all.labels.at("occlusion_device");
+    // Where the shading's and the occlusion's rays ran (render.rays): "cpu" or the GPU's name.
+    if (all.labels.count("rays_device")) timings["rays_device"] = all.labels.at("rays_device");
     // hologram.wrp's layout (recording_planes.h), chosen at the first frame.
     if (all.labels.count("recording_planes")) timings["recording_planes"] = all.labels.at("recording_planes");
     MachineInfo machine = DescribeMachine();

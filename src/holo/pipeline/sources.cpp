@@ -32,42 +32,24 @@ PointSource MakePointSource(const RunOptions& options, const std::string& input)
 }
 
 #if !HOLO_HAVE_VULKAN
-std::unique_ptr<DeviceOcclusion> MakeDeviceOcclusion(const Scene&, std::string& why) {
+std::unique_ptr<DeviceRays> MakeDeviceRays(const Scene&, std::string& why) {
     why = "this holo was built without the Vulkan backend (HOLO_VULKAN=OFF)";
     return nullptr;
 }
 #endif
 
-namespace {
-
-// Where a run's occlusion rays go (render.rays), decided at its first frame.
-struct OcclusionRays {
-    bool decided = false;
-    std::unique_ptr<DeviceOcclusion> device;  // nullptr: Embree on the CPU
-};
-
-void ChooseOcclusionRays(const RunOptions& o, const Scene& scene, OcclusionRays& rays) {
-    rays.decided = true;
-    const RayDevice want = o.render.rays;
-    if (want == RayDevice::Cpu || (want == RayDevice::Auto && o.render.backend != RenderBackend::Vulkan)) return;
-    std::string why;
-    rays.device = MakeDeviceOcclusion(scene, why);
-    if (!rays.device)
-        fmt::print(stderr, "holo: render.rays = \"{}\": {}; the occlusion rays run on the CPU (Embree)\n",
-                   want == RayDevice::Gpu ? "gpu" : "auto", why);
-}
-
-}  // namespace
-
 PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
     auto frame = std::make_shared<FramePoints>();
     auto masks = std::make_shared<std::vector<uint16_t>>();
-    auto rays = std::make_shared<OcclusionRays>();
-    return [pipeline, frame, masks, rays](int f, Stats& stats) {
+    return [pipeline, frame, masks](int f, Stats& stats) {
         PointStats pointStats;
         pipeline->Frame(f, *frame, &pointStats);
         stats.AddTime("scatter", pointStats.scatterMs);
         stats.AddTime("shade", pointStats.shadeMs);
+        if (pointStats.gpuShadeMs > 0.0) stats.AddTime("gpu_shade", pointStats.gpuShadeMs);
+        DeviceRays* gpuRays = pipeline->GpuRays();
+        // Where the shading's and the occlusion's rays ran (render.rays): "cpu" or the GPU's name.
+        stats.labels["rays_device"] = gpuRays ? gpuRays->DeviceName() : "cpu";
         stats.AddTime("project", pointStats.projectMs);
         stats.Count("rays", int64_t(pointStats.rays));
         stats.Count("shadow_rays", int64_t(pointStats.shadowRays));
@@ -79,13 +61,11 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         settings.frame = uint64_t(f);
         settings.bias = pipeline->GetLighting().shadowBias;
         settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
-        if (!rays->decided) ChooseOcclusionRays(o, pipeline->GetScene(), *rays);
         const OcclusionStats occlusion =
-            rays->device ? rays->device->SegmentMasks(frame->camera, frame->scene, frame->hologram.channel.data(),
-                                                      settings, *masks, &stats)
-                         : ComputeSegmentMasks(pipeline->Tracer(), frame->camera, frame->scene,
-                                               frame->hologram.channel.data(), settings, *masks);
-        stats.labels["occlusion_device"] = rays->device ? rays->device->DeviceName() : "cpu";
+            gpuRays ? gpuRays->SegmentMasks(frame->camera, frame->scene, frame->hologram.channel.data(),
+                                            settings, *masks, &stats)
+                    : ComputeSegmentMasks(pipeline->Tracer(), frame->camera, frame->scene,
+                                          frame->hologram.channel.data(), settings, *masks);
         stats.Count("occlusion_rays", int64_t(occlusion.rays));
         stats.Count("segments_culled", int64_t(occlusion.segmentsCulled));
         const bool weighted = o.render.visibilityWeight && (o.render.scatterMethod == ScatterMethod::Raycast ||

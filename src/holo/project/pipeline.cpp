@@ -5,11 +5,27 @@
 #include <chrono>
 #include <cstdio>
 
+#include "holo/gpu/device_rays.h"
+
 namespace holo {
 namespace {
 
 double MillisecondsSince(std::chrono::steady_clock::time_point start) {
     return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+// render.rays: "cpu", or "auto" with the CPU backend, keep Embree; otherwise the GPU's rays
+// where the device can trace them, else Embree with one line saying why.
+std::shared_ptr<DeviceRays> ChooseGpuRays(const RunOptions& o, const Scene& scene) {
+    const RayDevice want = o.render.rays;
+    if (want == RayDevice::Cpu || (want == RayDevice::Auto && o.render.backend != RenderBackend::Vulkan))
+        return nullptr;
+    std::string why;
+    std::shared_ptr<DeviceRays> rays = MakeDeviceRays(scene, why);
+    if (!rays)
+        fmt::print(stderr, "holo: render.rays = \"{}\": {}; the rays run on the CPU (Embree)\n",
+                   want == RayDevice::Gpu ? "gpu" : "auto", why);
+    return rays;
 }
 
 }  // namespace
@@ -28,6 +44,7 @@ PointPipeline::PointPipeline(Scene scene, const RunOptions& options, const LoadO
         scatterer_ =
             std::make_unique<Scatterer>(scene_, *tracer_, camera_, lighting_, options_.render, options_.slm);
     });
+    gpuRays_ = ChooseGpuRays(options_, scene_);
 }
 
 PointPipeline::~PointPipeline() = default;
@@ -56,7 +73,13 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats) const 
         local.samples = scatterStats.samples;
 
         start = std::chrono::steady_clock::now();
-        if (!out.scene.shaded) local.shadowRays += Shade(*tracer_, lighting_, out.scene).shadowRays;
+        if (!out.scene.shaded && gpuRays_) {
+            Stats device;
+            local.shadowRays += gpuRays_->Shade(lighting_, out.scene, &device).shadowRays;
+            local.gpuShadeMs = device.milliseconds["gpu_shade"];
+        } else if (!out.scene.shaded) {
+            local.shadowRays += Shade(*tracer_, lighting_, out.scene).shadowRays;
+        }
         local.shadeMs = MillisecondsSince(start);
 
         start = std::chrono::steady_clock::now();

@@ -27,7 +27,10 @@ struct PointStats {
     uint64_t points = 0;      // points made (rays that missed give none)
     uint64_t rays = 0;        // primary rays
     uint64_t shadowRays = 0;  // shading rays
+    double gpuShadeMs = 0;    // the device's time of the shading (render.rays on the GPU), else 0
 };
+
+class DeviceRays;
 
 class PointPipeline {
   public:
@@ -49,6 +52,10 @@ class PointPipeline {
     const RayTracer& Tracer() const { return *tracer_; }
     const Scatterer& GetScatterer() const { return *scatterer_; }
     const RunOptions& Options() const { return options_; }
+    // The GPU's rays (render.rays, docs/gpu.md "Rays"), or nullptr where Embree casts them;
+    // chosen when the pipeline is built. The shading's shadow rays and the point source's
+    // occlusion rays go there.
+    DeviceRays* GpuRays() const { return gpuRays_.get(); }
 
   private:
     void Warn(const std::string& message) const;
@@ -61,6 +68,7 @@ class PointPipeline {
     std::unique_ptr<tbb::task_arena> arena_;
     std::unique_ptr<RayTracer> tracer_;
     std::unique_ptr<Scatterer> scatterer_;
+    std::shared_ptr<DeviceRays> gpuRays_;
     mutable std::atomic<bool> warnedEmpty_{false}, warnedBlack_{false};
 };
 

@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "holo/core/options.h"
+#include "holo/shade/shade_math.h"
 
 namespace holo {
 
@@ -21,7 +22,8 @@ Lighting MakeLighting(const Scene& scene, const SceneOptions& options, const Cam
 
 ShadeStats Shade(const RayTracer& tracer, const Lighting& lighting, ScenePoints& points) {
     constexpr int kPacket = RayTracer::kPacket;
-    constexpr float kInvPi = float(1.0 / kPi);
+    constexpr float kInvPi = HOLO_SHADE_INV_PI;
+    static_assert(HOLO_SHADE_INV_PI == float(1.0 / kPi));
     const std::size_t n = points.size();
     std::atomic<uint64_t> shadowRays{0};
     tbb::parallel_for(
@@ -30,7 +32,7 @@ ShadeStats Shade(const RayTracer& tracer, const Lighting& lighting, ScenePoints&
             uint64_t cast = 0;
             Ray rays[kPacket];
             uint8_t occluded[kPacket];
-            float cosine[kPacket], falloff[kPacket];
+            float irradianceScale[kPacket];
             int slot[kPacket];
             for (std::size_t begin = range.begin(); begin < range.end(); begin += kPacket) {
                 int count = int(std::min<std::size_t>(kPacket, range.end() - begin));
@@ -42,38 +44,17 @@ ShadeStats Shade(const RayTracer& tracer, const Lighting& lighting, ScenePoints&
                     int m = 0;
                     for (int k = 0; k < count; ++k) {
                         std::size_t i = begin + k;
-                        float px = points.position[0][i], py = points.position[1][i],
-                              pz = points.position[2][i];
-                        float nx = points.normal[0][i], ny = points.normal[1][i], nz = points.normal[2][i];
-                        // The geometry term from the point itself; only the ray leaves from the
-                        // biased origin (against self-intersection).
-                        float ox = px + lighting.shadowBias * nx, oy = py + lighting.shadowBias * ny,
-                              oz = pz + lighting.shadowBias * nz;
-                        float dx, dy, dz, scale, tFar;
-                        if (light.type == Light::Type::Point) {
-                            float lx = float(light.position.x) - px, ly = float(light.position.y) - py,
-                                  lz = float(light.position.z) - pz;
-                            float distance2 = lx * lx + ly * ly + lz * lz;
-                            if (!(distance2 > 0.0f)) continue;
-                            float cosTheta = (lx * nx + ly * ny + lz * nz) / std::sqrt(distance2);
-                            if (!(cosTheta > 0.0f)) continue;
-                            cosine[m] = cosTheta;
-                            scale = 1.0f / distance2;
-                            dx = float(light.position.x) - ox, dy = float(light.position.y) - oy,
-                            dz = float(light.position.z) - oz;
-                            tFar = 1.0f - 1e-4f;  // stop short of the light
-                        } else {
-                            dx = -float(light.direction.x), dy = -float(light.direction.y),
-                            dz = -float(light.direction.z);
-                            float cosTheta = dx * nx + dy * ny + dz * nz;
-                            if (!(cosTheta > 0.0f)) continue;
-                            cosine[m] = cosTheta;
-                            scale = 1.0f;
-                            tFar = std::numeric_limits<float>::infinity();
-                        }
-                        falloff[m] = scale;
+                        const bool point = light.type == Light::Type::Point;
+                        const Vec3 where = point ? light.position : light.direction;
+                        Ray& ray = rays[m];
+                        ray.tNear = 0.0f;
+                        if (!ShadowRay(point ? HOLO_LIGHT_POINT : HOLO_LIGHT_DIRECTIONAL, float(where.x),
+                                       float(where.y), float(where.z), points.position[0][i], points.position[1][i],
+                                       points.position[2][i], points.normal[0][i], points.normal[1][i],
+                                       points.normal[2][i], lighting.shadowBias, ray.ox, ray.oy, ray.oz, ray.dx,
+                                       ray.dy, ray.dz, ray.tFar, irradianceScale[m]))
+                            continue;
                         slot[m] = k;
-                        rays[m] = Ray{ox, oy, oz, dx, dy, dz, 0.0f, tFar};
                         ++m;
                     }
                     if (m == 0) continue;
@@ -81,7 +62,7 @@ ShadeStats Shade(const RayTracer& tracer, const Lighting& lighting, ScenePoints&
                     cast += uint64_t(m);
                     for (int j = 0; j < m; ++j) {
                         if (occluded[j]) continue;
-                        float e = cosine[j] * falloff[j];
+                        const float e = irradianceScale[j];
                         for (int c = 0; c < 3; ++c) irradiance[c][slot[j]] += light.intensity[c] * e;
                     }
                 }

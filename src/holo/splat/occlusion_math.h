@@ -14,11 +14,13 @@
 #define HOLO_OCCLUSION_FN inline
 #define HOLO_F64_BITS(high, low) std::bit_cast<double>((uint64_t(high) << 32) | uint64_t(low))
 #define HOLO_OCCLUSION_OUT(type) type&
+#define HOLO_OCCLUSION_SQRT(x) std::sqrt(x)
 namespace holo {
 #else
 #define HOLO_OCCLUSION_FN
 #define HOLO_F64_BITS(high, low) packDouble2x32(uvec2(low, high))
 #define HOLO_OCCLUSION_OUT(type) out type
+#define HOLO_OCCLUSION_SQRT(x) sqrt(x)
 #endif
 
 // Segments per disk (kDiskSegments in psf.h).
@@ -37,7 +39,9 @@ HOLO_OCCLUSION_FN uint64_t OcclusionRayIndex(uint64_t point, int segment) {
 // Polar coordinates, in the camera plane, of segment `segment`'s aperture location for the
 // jitter (u, v) in [0, 1)^2 within a cone of radius `coneRadius`: radius coneRadius sqrt(u),
 // angle (segment + v) 2 pi / 16 from the camera's right towards its up.
-HOLO_OCCLUSION_FN double SegmentApertureRadius(double coneRadius, double u) { return coneRadius * sqrt(u); }
+HOLO_OCCLUSION_FN double SegmentApertureRadius(double coneRadius, double u) {
+    return coneRadius * HOLO_OCCLUSION_SQRT(u);
+}
 HOLO_OCCLUSION_FN double SegmentApertureAngle(int segment, double v) {
     return (double(segment) + v) * HOLO_OCCLUSION_SEGMENT_ANGLE;
 }
@@ -50,10 +54,11 @@ HOLO_OCCLUSION_FN bool FacesAperture(float dx, float dy, float dz, float nx, flo
 
 // The ray from the point (px, py, pz), biased along its normal by `bias`, to the aperture
 // location (tx, ty, tz): origin o and unnormalised direction d (t in [0, HOLO_OCCLUSION_T_FAR]).
-HOLO_OCCLUSION_FN void OcclusionRay(float px, float py, float pz, float nx, float ny, float nz, float bias, float tx,
-                                    float ty, float tz, HOLO_OCCLUSION_OUT(float) ox, HOLO_OCCLUSION_OUT(float) oy,
-                                    HOLO_OCCLUSION_OUT(float) oz, HOLO_OCCLUSION_OUT(float) dx,
-                                    HOLO_OCCLUSION_OUT(float) dy, HOLO_OCCLUSION_OUT(float) dz) {
+HOLO_OCCLUSION_FN void OcclusionRay(float px, float py, float pz, float nx, float ny, float nz, float bias,
+                                    float tx, float ty, float tz, HOLO_OCCLUSION_OUT(float) ox,
+                                    HOLO_OCCLUSION_OUT(float) oy, HOLO_OCCLUSION_OUT(float) oz,
+                                    HOLO_OCCLUSION_OUT(float) dx, HOLO_OCCLUSION_OUT(float) dy,
+                                    HOLO_OCCLUSION_OUT(float) dz) {
     ox = px + bias * nx;
     oy = py + bias * ny;
     oz = pz + bias * nz;
@@ -67,5 +72,6 @@ HOLO_OCCLUSION_FN void OcclusionRay(float px, float py, float pz, float nx, floa
 #endif
 #undef HOLO_OCCLUSION_FN
 #undef HOLO_OCCLUSION_OUT
+#undef HOLO_OCCLUSION_SQRT
 
 #endif  // HOLO_SPLAT_OCCLUSION_MATH_H
