@@ -21,16 +21,22 @@
 namespace holo {
 namespace {
 
-// As vulkan_backend_test.cpp: the driver's JIT and allocations do not suit AddressSanitizer.
+// As vulkan_backend_test.cpp: the driver's JIT and allocations do not suit AddressSanitizer
+// (its leaks cannot be suppressed by name), so under it every test that would make the
+// Vulkan device, in this process or a child, says so first and is skipped.
 #if defined(__SANITIZE_ADDRESS__)
-#define HOLO_REQUIRE_GPU_RAYS(scene, occlusion) \
+#define HOLO_SKIP_UNDER_ASAN() \
     GTEST_SKIP() << "Vulkan tests run in the Release build (scripts/test.sh), not under AddressSanitizer"
 #else
-#define HOLO_REQUIRE_GPU_RAYS(scene, occlusion)                         \
-    std::string why;                                                    \
-    std::unique_ptr<DeviceRays> occlusion = MakeDeviceRays(scene, why); \
-    if (!occlusion) GTEST_SKIP() << "no GPU rays: " << why
+#define HOLO_SKIP_UNDER_ASAN() \
+    do {                       \
+    } while (0)
 #endif
+#define HOLO_REQUIRE_GPU_RAYS(scene, rays)                               \
+    HOLO_SKIP_UNDER_ASAN();                                              \
+    std::string why;                                                     \
+    std::unique_ptr<DeviceRays> rays = MakeDeviceRays(scene, why);       \
+    if (!rays) GTEST_SKIP() << "no GPU rays: " << why
 
 RunOptions Options(const std::vector<std::string>& sets) {
     Config config;
@@ -191,6 +197,7 @@ TEST(VulkanRays, EdgeHidesItsSideOfTheApertureAndRefits) {
 // "vulkan" shades and casts the occlusion rays on the GPU and says so in the frame's stats
 // (timings.json's rays_device); "cpu" keeps them on Embree. The same points and masks.
 TEST(VulkanRays, PointSourceChoosesTheDevice) {
+    HOLO_SKIP_UNDER_ASAN();
     const RunOptions o = Options({"render.points=500", "render.backend=\"vulkan\""});
     auto pipeline = std::make_shared<PointPipeline>(o);
     HOLO_REQUIRE_GPU_RAYS(pipeline->GetScene(), occlusion);
@@ -219,6 +226,7 @@ TEST(VulkanRays, PointSourceChoosesTheDevice) {
 // Where the device has no ray tracing (forced here by HOLO_VULKAN_NO_RAY_TRACING), render.rays
 // = "gpu" falls back to Embree with a message naming the key, and the run succeeds.
 TEST(VulkanRays, NoRayTracingFallsBackToTheCpuWithAMessage) {
+    HOLO_SKIP_UNDER_ASAN();
     if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
     const std::filesystem::path out = testing::TestTempRoot() / "vulkan_rays_fallback";
     const testing::CommandRun run = testing::RunCommand(fmt::format(
