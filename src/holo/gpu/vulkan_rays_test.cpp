@@ -241,6 +241,26 @@ TEST(VulkanRays, NoRayTracingFallsBackToTheCpuWithAMessage) {
               std::string::npos);
 }
 
+// `holo render --set render.rays=gpu` on the CPU backend: the shading and the occlusion rays
+// on the device, the splat on the host, which timings.json says. (With --backend vulkan the
+// first frame pays lavapipe's FFT compilation, some 15 s: PointSourceChoosesTheDevice covers
+// "auto" there.)
+TEST(VulkanRays, RenderWithGpuRaysOnTheCpuBackend) {
+    HOLO_SKIP_UNDER_ASAN();
+    if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
+    const std::filesystem::path out = testing::TestTempRoot() / "vulkan_rays_render";
+    std::filesystem::remove_all(out);
+    const testing::CommandRun run = testing::RunHolo(fmt::format(
+        "render --backend cpu --set render.rays=gpu --set slm.width=64 --set slm.height=36 --points 500 --out {}",
+        out.string()));
+    ASSERT_EQ(run.status, 0) << run.out;
+    const std::string timings = testing::ReadText((out / "timings.json").string());
+    if (timings.find("\"rays_device\": \"cpu\"") != std::string::npos)
+        GTEST_SKIP() << "the Vulkan device has no ray tracing: " << run.out;
+    for (const char* key : {"\"rays_device\"", "\"gpu_shade\"", "\"gpu_occlusion\"", "\"backend\": \"cpu\""})
+        EXPECT_NE(timings.find(key), std::string::npos) << key << "\n" << timings;
+}
+
 TEST(VulkanRays, UnknownRaysValueIsAnInputError) {
     const testing::CommandRun run = testing::RunHolo("render --set render.rays=metal --out /nonexistent/x");
     EXPECT_EQ(run.status, 2) << run.out;
