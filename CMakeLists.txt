@@ -77,7 +77,8 @@ if(HOLO_VULKAN)
   # Vulkan 1.2 SPIR-V: glslang 12's vulkan1.3 output uses LocalSizeId, which would need
   # maintenance4; ray tracing needs SPIR-V 1.4 or later, which vulkan1.2 gives.
   file(GLOB HOLO_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.comp
-       ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.rgen ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.rmiss)
+       ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.rgen ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.rmiss
+       ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.rchit)
   set(HOLO_SHADER_HEADERS)
   foreach(shader ${HOLO_SHADERS})
     get_filename_component(name ${shader} NAME_WE)

@@ -8,11 +8,13 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "holo/scatter/scene_points.h"
 #include "holo/scene/camera.h"
+#include "holo/scene/ray_tracer.h"
 #include "holo/scene/scene.h"
 #include "holo/shade/shade.h"
 #include "holo/splat/occlusion.h"
@@ -31,6 +33,10 @@ class DeviceRays {
     // shade/shade.cpp Shade on the device: points.radiance from position, normal and albedo,
     // points.shaded set. Adds gpu_shade (GPU timestamps) to `stats` when given.
     virtual ShadeStats Shade(const Lighting& lighting, ScenePoints& points, Stats* stats) = 0;
+    // Closest hits, as RayTracer::Intersect: hits[i] for rays[i] (t, the barycentrics u, v,
+    // primId; primId Hit::kNone for a miss; the geometric normal is not filled). Adds
+    // gpu_intersect (GPU timestamps) to `stats` when given.
+    virtual void Intersect(std::span<const Ray> rays, std::span<Hit> hits, Stats* stats) = 0;
     // The scene changed (not the camera): refit or rebuild the acceleration structures.
     virtual void UpdateScene(const Scene& scene) = 0;
     virtual std::string DeviceName() const = 0;

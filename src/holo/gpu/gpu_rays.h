@@ -65,7 +65,18 @@ struct GpuShadeResult {
     HOLO_GPU_UINT rays;
 };
 
+// Closest hits of host rays (intersect.rgen): the counts, and one hit per ray.
+struct GpuIntersectFrame {
+    HOLO_GPU_UINT count;
+    HOLO_GPU_UINT launchWidth;
+};
+struct GpuHit {
+    float t, u, v;            // origin + t direction; barycentrics of vertices 1 and 2
+    HOLO_GPU_UINT primitive;  // the triangle, 0xffffffff for a miss
+};
+
 #ifdef __cplusplus
+static_assert(sizeof(GpuHit) == 16, "GpuHit must match the std430 layout of intersect.rgen");
 static_assert(sizeof(GpuShadeFrame) == 32, "GpuShadeFrame must match the std430 layout of shade.rgen");
 static_assert(sizeof(GpuLight) == 32, "GpuLight must match the std430 layout of shade.rgen");
 static_assert(sizeof(GpuShadePoint) == 40, "GpuShadePoint must match the std430 layout of shade.rgen");

@@ -12,6 +12,9 @@
 
 #include "holo/gpu/gpu_disk.h"
 #include "holo/gpu/shaders/encode.spv.h"
+#include "holo/gpu/shaders/intersect_rchit.spv.h"
+#include "holo/gpu/shaders/intersect_rgen.spv.h"
+#include "holo/gpu/shaders/intersect_rmiss.spv.h"
 #include "holo/gpu/shaders/multiply.spv.h"
 #include "holo/gpu/shaders/occlusion_rgen.spv.h"
 #include "holo/gpu/shaders/occlusion_rmiss.spv.h"
@@ -252,8 +255,18 @@ const RayKernel& VulkanContext::ShadeKernel() {
     return shade_;
 }
 
+const RayKernel& VulkanContext::IntersectKernel() {
+    HOLO_CHECK(HasRayTracing());
+    std::lock_guard<std::mutex> guard(rayKernelMutex_);
+    if (!intersect_.pipeline)
+        intersect_ = MakeRayKernel(kIntersectRgenSpirv, sizeof(kIntersectRgenSpirv), kIntersectRmissSpirv,
+                                   sizeof(kIntersectRmissSpirv), 4, kIntersectRchitSpirv, sizeof(kIntersectRchitSpirv));
+    return intersect_;
+}
+
 RayKernel VulkanContext::MakeRayKernel(const uint32_t* raygen, std::size_t raygenBytes, const uint32_t* miss,
-                                       std::size_t missBytes, int bindings) {
+                                       std::size_t missBytes, int bindings, const uint32_t* closestHit,
+                                       std::size_t closestHitBytes) {
     RayKernel kernel;
     kernel.bindings = bindings;
     std::vector<VkDescriptorSetLayoutBinding> layoutBindings(bindings);
@@ -275,13 +288,15 @@ RayKernel VulkanContext::MakeRayKernel(const uint32_t* raygen, std::size_t rayge
         layoutInfo.setLayoutCount = 1;
         layoutInfo.pSetLayouts = &kernel.setLayout;
         CheckVulkan(vkCreatePipelineLayout(device_, &layoutInfo, nullptr, &kernel.layout), "vkCreatePipelineLayout");
-        VkShaderModule modules[2] = {VK_NULL_HANDLE, VK_NULL_HANDLE};
-        const uint32_t* codes[2] = {raygen, miss};
-        const std::size_t sizes[2] = {raygenBytes, missBytes};
-        VkPipelineShaderStageCreateInfo stages[2];
-        const VkShaderStageFlagBits stageBits[2] = {VK_SHADER_STAGE_RAYGEN_BIT_KHR, VK_SHADER_STAGE_MISS_BIT_KHR};
+        VkShaderModule modules[3] = {VK_NULL_HANDLE, VK_NULL_HANDLE, VK_NULL_HANDLE};
+        const uint32_t* codes[3] = {raygen, miss, closestHit};
+        const std::size_t sizes[3] = {raygenBytes, missBytes, closestHitBytes};
+        VkPipelineShaderStageCreateInfo stages[3];
+        const VkShaderStageFlagBits stageBits[3] = {VK_SHADER_STAGE_RAYGEN_BIT_KHR, VK_SHADER_STAGE_MISS_BIT_KHR,
+                                                    VK_SHADER_STAGE_CLOSEST_HIT_BIT_KHR};
+        const int stageCount = closestHit ? 3 : 2;
         VkResult result = VK_SUCCESS;
-        for (int k = 0; k < 2 && result == VK_SUCCESS; ++k) {
+        for (int k = 0; k < stageCount && result == VK_SUCCESS; ++k) {
             VkShaderModuleCreateInfo moduleInfo{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};
             moduleInfo.codeSize = sizes[k];
             moduleInfo.pCode = codes[k];
@@ -291,20 +306,20 @@ RayKernel VulkanContext::MakeRayKernel(const uint32_t* raygen, std::size_t rayge
             stages[k].module = modules[k];
             stages[k].pName = "main";
         }
-        // Groups: ray generation, miss, and one triangle hit group without shaders.
+        // Groups: ray generation, miss, and one triangle hit group (its closest-hit shader or none).
         VkRayTracingShaderGroupCreateInfoKHR groups[3];
         for (int g = 0; g < 3; ++g) {
             groups[g] = {VK_STRUCTURE_TYPE_RAY_TRACING_SHADER_GROUP_CREATE_INFO_KHR};
             groups[g].type = g < 2 ? VK_RAY_TRACING_SHADER_GROUP_TYPE_GENERAL_KHR
                                    : VK_RAY_TRACING_SHADER_GROUP_TYPE_TRIANGLES_HIT_GROUP_KHR;
             groups[g].generalShader = g < 2 ? uint32_t(g) : VK_SHADER_UNUSED_KHR;
-            groups[g].closestHitShader = VK_SHADER_UNUSED_KHR;
+            groups[g].closestHitShader = g == 2 && closestHit ? 2u : VK_SHADER_UNUSED_KHR;
             groups[g].anyHitShader = VK_SHADER_UNUSED_KHR;
             groups[g].intersectionShader = VK_SHADER_UNUSED_KHR;
         }
         if (result == VK_SUCCESS) {
             VkRayTracingPipelineCreateInfoKHR pipelineInfo{VK_STRUCTURE_TYPE_RAY_TRACING_PIPELINE_CREATE_INFO_KHR};
-            pipelineInfo.stageCount = 2;
+            pipelineInfo.stageCount = uint32_t(stageCount);
             pipelineInfo.pStages = stages;
             pipelineInfo.groupCount = 3;
             pipelineInfo.pGroups = groups;
@@ -366,6 +381,7 @@ void VulkanContext::Release() {
         DestroyKernel(encode_);
         DestroyRayKernel(occlusion_);
         DestroyRayKernel(shade_);
+        DestroyRayKernel(intersect_);
         if (commandPool_ != VK_NULL_HANDLE) vkDestroyCommandPool(device_, commandPool_, nullptr);
         vkDestroyDevice(device_, nullptr);
         device_ = VK_NULL_HANDLE;

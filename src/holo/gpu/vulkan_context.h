@@ -41,7 +41,8 @@ struct ComputeKernel {
 };
 
 // One ray-tracing pipeline (docs/gpu.md "Rays"): a ray generation and a miss shader, one
-// empty triangle hit group (opaque geometry, rays that skip closest-hit shading), its
+// triangle hit group (opaque geometry; with a closest-hit shader, or empty for rays that skip
+// closest-hit shading), its
 // descriptor-set layout (binding 0 the top-level acceleration structure, 1..bindings-1
 // storage buffers) and its shader binding table.
 struct RayKernel {
@@ -117,6 +118,8 @@ class VulkanContext {
     const RayKernel& OcclusionKernel();
     // The shading's shadow rays (shaders/shade.rgen, occlusion.rmiss), likewise.
     const RayKernel& ShadeKernel();
+    // Closest hits of host rays (shaders/intersect.rgen, .rmiss, .rchit), likewise.
+    const RayKernel& IntersectKernel();
 
     // A command slot with `timestamps` queries; freed by DestroyCommandSlot.
     CommandSlot CreateCommandSlot(uint32_t timestamps);
@@ -144,7 +147,8 @@ class VulkanContext {
     void DestroyKernel(ComputeKernel& kernel);
     std::string RayTracingMissing() const;
     RayKernel MakeRayKernel(const uint32_t* raygen, std::size_t raygenBytes, const uint32_t* miss,
-                            std::size_t missBytes, int bindings);
+                            std::size_t missBytes, int bindings, const uint32_t* closestHit = nullptr,
+                            std::size_t closestHitBytes = 0);
     void DestroyRayKernel(RayKernel& kernel);
     uint32_t MemoryType(uint32_t allowed, MemoryUse use) const;
     VkCommandBuffer BeginOneOff();
@@ -167,7 +171,7 @@ class VulkanContext {
     VkPhysicalDeviceRayTracingPipelinePropertiesKHR rayProperties_{};
     VkDeviceSize scratchAlignment_ = 256;
     std::mutex rayKernelMutex_;
-    RayKernel occlusion_, shade_;
+    RayKernel occlusion_, shade_, intersect_;
 };
 
 template <class Record>

@@ -134,11 +134,37 @@ class VulkanRays final : public DeviceRays {
         return {rays};
     }
 
+    void Intersect(std::span<const Ray> rays, std::span<Hit> hits, Stats* stats) override {
+        std::lock_guard<std::mutex> guard(mutex_);
+        HOLO_CHECK(rays.size() == hits.size());
+        const std::size_t n = rays.size();
+        if (n == 0) return;
+        if (n >= (std::size_t(1) << 32)) ThrowInput("render.rays = \"gpu\": {} rays are too many at once", n);
+        static_assert(sizeof(Ray) == 32, "intersect.rgen reads holo::Ray as 8 floats");
+        GrowIntersect(n);
+        std::memcpy(hostRays_.mapped, rays.data(), n * sizeof(Ray));
+        GpuIntersectFrame frame{uint32_t(n), uint32_t(std::min<std::size_t>(n, kLaunchWidth))};
+        std::memcpy(intersectFrame_.mapped, &frame, sizeof(frame));
+        Trace(*intersectKernel_, intersectSet_, frame.launchWidth, n, "gpu_intersect", stats);
+        const auto* results = static_cast<const GpuHit*>(hits_.mapped);
+        for (std::size_t i = 0; i < n; ++i) {
+            Hit& h = hits[i];
+            h = Hit{};
+            if (results[i].primitive == 0xffffffffu) continue;
+            h.t = results[i].t;
+            h.u = results[i].u;
+            h.v = results[i].v;
+            h.primId = results[i].primitive;
+            h.geomId = 0;
+        }
+    }
+
     void UpdateScene(const Scene& scene) override {
         std::lock_guard<std::mutex> guard(mutex_);
         accel_.Update(scene);
         BindSet();
         if (shadeSet_) BindShadeSet();
+        if (intersectSet_) Write(intersectSet_, {&intersectFrame_, &hostRays_, &hits_});
     }
 
     std::string DeviceName() const override { return context_.DeviceName(); }
@@ -174,12 +200,7 @@ class VulkanRays final : public DeviceRays {
         if (!shadeSet_) {
             shadeKernel_ = &context_.ShadeKernel();
             shadeFrame_ = context_.CreateBuffer(sizeof(GpuShadeFrame), kStorage, MemoryUse::Upload);
-            VkDescriptorSetAllocateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-            setInfo.descriptorPool = pool_;
-            setInfo.descriptorSetCount = 1;
-            setInfo.pSetLayouts = &shadeKernel_->setLayout;
-            CheckVulkan(vkAllocateDescriptorSets(context_.Device(), &setInfo, &shadeSet_),
-                        "vkAllocateDescriptorSets");
+            shadeSet_ = AllocateSet(*shadeKernel_);
         }
         bool changed = !shadePoints_.buffer;
         if (!lights_.buffer || lights_.size < std::max<std::size_t>(lights, 1) * sizeof(GpuLight)) {
@@ -189,8 +210,7 @@ class VulkanRays final : public DeviceRays {
             changed = true;
         }
         if (!shadePoints_.buffer || shadeCapacity_ < count) {
-            std::size_t capacity = std::max<std::size_t>(shadeCapacity_, 1024);
-            while (capacity < count) capacity *= 2;
+            const std::size_t capacity = Doubled(shadeCapacity_, count);
             context_.DestroyBuffer(shadePoints_);
             context_.DestroyBuffer(shadeResults_);
             shadePoints_ =
@@ -201,6 +221,40 @@ class VulkanRays final : public DeviceRays {
             changed = true;
         }
         if (changed) BindShadeSet();
+    }
+
+    // The closest hits' buffers and set, likewise.
+    void GrowIntersect(std::size_t count) {
+        if (!intersectSet_) {
+            intersectKernel_ = &context_.IntersectKernel();
+            intersectFrame_ = context_.CreateBuffer(sizeof(GpuIntersectFrame), kStorage, MemoryUse::Upload);
+            intersectSet_ = AllocateSet(*intersectKernel_);
+        }
+        if (hostRays_.buffer && intersectCapacity_ >= count) return;
+        const std::size_t capacity = Doubled(intersectCapacity_, count);
+        context_.DestroyBuffer(hostRays_);
+        context_.DestroyBuffer(hits_);
+        hostRays_ = context_.CreateBuffer(capacity * sizeof(Ray), kStorage, MemoryUse::Upload);
+        hits_ = context_.CreateBuffer(capacity * sizeof(GpuHit), kStorage, MemoryUse::Readback);
+        intersectCapacity_ = capacity;
+        Write(intersectSet_, {&intersectFrame_, &hostRays_, &hits_});
+    }
+
+    VkDescriptorSet AllocateSet(const RayKernel& kernel) {
+        VkDescriptorSetAllocateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
+        setInfo.descriptorPool = pool_;
+        setInfo.descriptorSetCount = 1;
+        setInfo.pSetLayouts = &kernel.setLayout;
+        VkDescriptorSet set = VK_NULL_HANDLE;
+        CheckVulkan(vkAllocateDescriptorSets(context_.Device(), &setInfo, &set), "vkAllocateDescriptorSets");
+        return set;
+    }
+
+    // A capacity of at least `count` items, doubling from `have` (at least 1024).
+    static std::size_t Doubled(std::size_t have, std::size_t count) {
+        std::size_t capacity = std::max<std::size_t>(have, 1024);
+        while (capacity < count) capacity *= 2;
+        return capacity;
     }
 
     void BindShadeSet() { Write(shadeSet_, {&shadeFrame_, &lights_, &shadePoints_, &shadeResults_}); }
@@ -233,19 +287,15 @@ class VulkanRays final : public DeviceRays {
     void Create() {
         VkDevice device = context_.Device();
         frame_ = context_.CreateBuffer(sizeof(GpuOcclusionFrame), kStorage, MemoryUse::Upload);
-        // Two sets: the occlusion's and the shading's.
-        const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 2},
-                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 7}};
+        // Three sets: the occlusion's, the shading's and the closest hits'.
+        const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 3},
+                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 10}};
         VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-        poolInfo.maxSets = 2;
+        poolInfo.maxSets = 3;
         poolInfo.poolSizeCount = 2;
         poolInfo.pPoolSizes = sizes;
         CheckVulkan(vkCreateDescriptorPool(device, &poolInfo, nullptr, &pool_), "vkCreateDescriptorPool");
-        VkDescriptorSetAllocateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
-        setInfo.descriptorPool = pool_;
-        setInfo.descriptorSetCount = 1;
-        setInfo.pSetLayouts = &kernel_.setLayout;
-        CheckVulkan(vkAllocateDescriptorSets(device, &setInfo, &set_), "vkAllocateDescriptorSets");
+        set_ = AllocateSet(kernel_);
         Grow(1024);
         slot_ = context_.CreateCommandSlot(2);
     }
@@ -255,7 +305,8 @@ class VulkanRays final : public DeviceRays {
         context_.DestroyCommandSlot(slot_);
         if (pool_) vkDestroyDescriptorPool(device, pool_, nullptr);
         for (VulkanBuffer* b :
-             {&frame_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_, &shadeResults_})
+             {&frame_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_, &shadeResults_, &intersectFrame_,
+              &hostRays_, &hits_})
             context_.DestroyBuffer(*b);
         pool_ = VK_NULL_HANDLE;
     }
@@ -263,8 +314,7 @@ class VulkanRays final : public DeviceRays {
     // Per-frame buffers grow, doubling, to hold `count` points; steady frames allocate nothing.
     void Grow(std::size_t count) {
         if (points_.buffer && capacity_ >= count) return;
-        std::size_t capacity = std::max<std::size_t>(capacity_, 1024);
-        while (capacity < count) capacity *= 2;
+        const std::size_t capacity = Doubled(capacity_, count);
         context_.DestroyBuffer(points_);  // no dispatch in flight: SegmentMasks waited for it
         context_.DestroyBuffer(masks_);
         points_ = context_.CreateBuffer(capacity * sizeof(GpuOcclusionPoint), kStorage, MemoryUse::Upload);
@@ -288,6 +338,10 @@ class VulkanRays final : public DeviceRays {
     VulkanBuffer shadeFrame_, lights_, shadePoints_, shadeResults_;
     std::size_t shadeCapacity_ = 0;
     VkDescriptorSet shadeSet_ = VK_NULL_HANDLE;
+    const RayKernel* intersectKernel_ = nullptr;
+    VulkanBuffer intersectFrame_, hostRays_, hits_;
+    std::size_t intersectCapacity_ = 0;
+    VkDescriptorSet intersectSet_ = VK_NULL_HANDLE;
 };
 
 }  // namespace

@@ -155,6 +155,36 @@ TEST(VulkanRays, ShadingMatchesTheCpuOnTheHiddenGap) {
     ExpectShadingMatchesTheCpu(PointPipeline(testing::HiddenGapScene(), o));
 }
 
+// The raycast scatterer with its primary rays' closest hits on the GPU (render.rays = "gpu")
+// against Embree, for each image sampling: the same samples hit (the rays are the host's, the
+// same for both), positions within 1e-5 of the scene's bounding diagonal and the same channels
+// for at least 99.9% of points; then the whole frame on the GPU's rays.
+TEST(VulkanRays, RaycastPointsMatchTheCpu) {
+    HOLO_SKIP_UNDER_ASAN();
+    for (const char* sampling : {"uniform", "stratified", "foveated"}) {
+        const std::vector<std::string> sets = {"render.points=4000",
+                                               fmt::format("render.image_sampling=\"{}\"", sampling)};
+        std::vector<std::string> gpuSets = sets;
+        gpuSets.push_back("render.rays=\"gpu\"");
+        const RunOptions cpuOptions = Options(sets), gpuOptions = Options(gpuSets);
+        const PointPipeline cpu(cpuOptions), gpu(gpuOptions);
+        if (!gpu.GpuRays()) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
+        const FramePoints a = gpu.Frame(0), b = cpu.Frame(0);
+        ASSERT_EQ(a.scene.size(), b.scene.size()) << sampling;
+        const double diagonal = cpu.GetScene().ComputeBounds().Diagonal();
+        std::size_t close = 0;
+        for (std::size_t i = 0; i < a.scene.size(); ++i) {
+            double d = 0.0;
+            for (int k = 0; k < 3; ++k) d = std::max(d, double(std::abs(a.scene.position[k][i] - b.scene.position[k][i])));
+            close += d <= 1e-5 * diagonal && a.hologram.channel[i] == b.hologram.channel[i];
+        }
+        const double share = double(close) / double(a.scene.size());
+        fmt::print("raycast {}: {} points, {:.6f} within 1e-5 of the diagonal with the same channel\n", sampling,
+                   a.scene.size(), share);
+        EXPECT_GE(share, 0.999) << sampling;
+    }
+}
+
 // A point behind the edge of an opaque half-plane (occlusion_test.cpp's geometry): exactly
 // the segments on the half-plane's side of the aperture are hidden, whatever the jitter;
 // and, after the scene moves (the same triangles, refitted), the CPU's answer on the moved

@@ -45,6 +45,7 @@ PointPipeline::PointPipeline(Scene scene, const RunOptions& options, const LoadO
             std::make_unique<Scatterer>(scene_, *tracer_, camera_, lighting_, options_.render, options_.slm);
     });
     gpuRays_ = ChooseGpuRays(options_, scene_);
+    scatterer_->UseDeviceRays(gpuRays_.get());
 }
 
 PointPipeline::~PointPipeline() = default;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <mutex>
 
+#include "holo/gpu/device_rays.h"
 #include "holo/util/error.h"
 
 namespace holo {
@@ -148,25 +149,44 @@ void Scatterer::Raycast(const FrameRandom& random, int64_t count, ScatterStats& 
     points.resize(std::size_t(count));
     std::vector<uint8_t> hit(std::size_t(count), 0);
     const Camera& camera = camera_;
-    tracer_.IntersectEach(
-        std::size_t(count),
-        [&](std::size_t i, Ray& ray) {
-            ImageSample image = sampler.Sample(random, i);
-            uint64_t lensBits = random.Bits(i, RandomPurpose::Lens);
-            Vec3 offset = LensOffset(camera, UnitFloatHigh(lensBits), UnitFloatLow(lensBits));
-            Vec3 origin = camera.position + offset;
-            Vec3 direction = ImagePlanePoint(camera, image.x, image.y) - origin;
-            ray = Ray{float(origin.x),    float(origin.y),    float(origin.z),
-                      float(direction.x), float(direction.y), float(direction.z)};
-            points.ndcX[i] = image.x, points.ndcY[i] = image.y, points.weight[i] = image.weight;
-            points.lensX[i] = float(Dot(offset, camera.right)),
-            points.lensY[i] = float(Dot(offset, camera.up));
-        },
-        [&](std::size_t i, const Ray& ray, const Hit& h) {
-            if (!h.Valid()) return;
-            hit[i] = 1;
-            StoreHit(scene_, camera, ray, h, points, i);
-        });
+    auto makeRay = [&](std::size_t i, Ray& ray) {
+        ImageSample image = sampler.Sample(random, i);
+        uint64_t lensBits = random.Bits(i, RandomPurpose::Lens);
+        Vec3 offset = LensOffset(camera, UnitFloatHigh(lensBits), UnitFloatLow(lensBits));
+        Vec3 origin = camera.position + offset;
+        Vec3 direction = ImagePlanePoint(camera, image.x, image.y) - origin;
+        ray = Ray{float(origin.x), float(origin.y), float(origin.z), float(direction.x), float(direction.y),
+                  float(direction.z)};
+        points.ndcX[i] = image.x, points.ndcY[i] = image.y, points.weight[i] = image.weight;
+        points.lensX[i] = float(Dot(offset, camera.right)), points.lensY[i] = float(Dot(offset, camera.up));
+    };
+    auto onHit = [&](std::size_t i, const Ray& ray, const Hit& h) {
+        if (!h.Valid()) return;
+        hit[i] = 1;
+        StoreHit(scene_, camera, ray, h, points, i);
+    };
+    if (deviceRays_) {
+        // The same rays, their closest hits on the device (render.rays, docs/gpu.md "Rays").
+        // Reused per calling thread across frames, through references (a thread_local named in
+        // the parallel lambdas would be each worker's own).
+        static thread_local std::vector<Ray> rayStore;
+        static thread_local std::vector<Hit> hitStore;
+        std::vector<Ray>& rays = rayStore;
+        std::vector<Hit>& hits = hitStore;
+        rays.resize(std::size_t(count));
+        hits.resize(std::size_t(count));
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, std::size_t(count), RayTracer::kGrain),
+                          [&](const auto& range) {
+                              for (std::size_t i = range.begin(); i != range.end(); ++i) makeRay(i, rays[i]);
+                          });
+        deviceRays_->Intersect(rays, hits, nullptr);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, std::size_t(count), RayTracer::kGrain),
+                          [&](const auto& range) {
+                              for (std::size_t i = range.begin(); i != range.end(); ++i) onHit(i, rays[i], hits[i]);
+                          });
+    } else {
+        tracer_.IntersectEach(std::size_t(count), makeRay, onHit);
+    }
     stats.rays += uint64_t(count);
     Compact(points, hit);
 }

@@ -55,6 +55,8 @@ struct ScatterStats {
     uint64_t samples = 0;     // samples drawn
 };
 
+class DeviceRays;
+
 class Scatterer {
   public:
     // Everything referenced must outlive the Scatterer. `lighting` is used by viewports:K,
@@ -68,6 +70,10 @@ class Scatterer {
     // The same into `out`, reusing its buffers: from the second frame on nothing is
     // allocated, which matters (fresh pages cost more than the rays on a VM).
     void Scatter(int frame, int64_t count, ScenePoints& out, ScatterStats* stats = nullptr) const;
+
+    // render.rays on the GPU: the raycast scatterer's primary rays go to `rays` (closest hits
+    // on the device; the rays and the points are made on the host as before). nullptr: Embree.
+    void UseDeviceRays(DeviceRays* rays) { deviceRays_ = rays; }
 
     ScatterMethod Method() const { return render_.scatterMethod; }
     // Resolution of the gbuffer / viewport views.
@@ -98,6 +104,7 @@ class Scatterer {
     mutable std::vector<uint8_t> viewHits_;
     mutable std::vector<double> viewCdf_;
     std::vector<double> areaCdf_;  // surface: prefix sums of triangle areas
+    DeviceRays* deviceRays_ = nullptr;
 };
 
 }  // namespace holo
