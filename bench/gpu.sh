@@ -67,14 +67,15 @@ run)
         cp "/tmp/render-$n/timings.json" "$out/timings-$n.json"
         echo "render n_p $n:"; grep -E '"(device|rays_device|gpu_[a-z]+|occlusion|splat|propagate|encode|total)"' "/tmp/render-$n/timings.json" | head -14
     done
-    # The shading and occlusion rays (16 per point) on the GPU's ray-tracing pipeline against Embree on the
-    # host, on the CPU backend so that nothing else differs (render.rays, docs/gpu.md "Rays").
+    # The raycast, shading and occlusion rays (16 per point) on the GPU's ray-tracing pipeline
+    # against Embree on the host, on the CPU backend so that nothing else differs (render.rays,
+    # docs/gpu.md "Rays").
     for rays in gpu cpu; do
         timeout 90 "$holo" render --backend cpu --set render.rays=$rays --points 100000 --frames 6 \
             --out "/tmp/rays-$rays" >/dev/null
         cp "/tmp/rays-$rays/timings.json" "$out/timings-rays-$rays.json"
-        echo "occlusion rays on $rays, n_p 100000 (1.6e6 rays):"
-        grep -E '"(rays_device|shade|gpu_shade|occlusion|gpu_occlusion|occlusion_rays)"' "/tmp/rays-$rays/timings.json" | head -6
+        echo "rays on $rays, n_p 100000 (1e5 primary, ~1e5 shadow, 1.6e6 occlusion rays a frame):"
+        grep -E '"(rays_device|scatter|shade|gpu_shade|occlusion|gpu_occlusion|occlusion_rays)"' "/tmp/rays-$rays/timings.json" | head -8
     done
     ;;
 *)
