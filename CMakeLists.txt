@@ -84,26 +84,40 @@ if(HOLO_HAVE_ASSIMP)
 endif()
 if(HOLO_VULKAN)
   # Shaders to SPIR-V at build time, embedded as generated headers (holo/gpu/shaders/NAME.spv.h,
-  # an array kNAMESpirv; NAME is the file's name without its extension, so no two shaders share
-  # one). Vulkan 1.2 SPIR-V (version 1.5, as the mesh stages need): glslang 12's vulkan1.3
-  # output uses LocalSizeId, which would need maintenance4. Compute kernels (.comp) and the
-  # mesh splat's stages (.mesh, .frag); the .glsl files are included by them.
-  file(GLOB HOLO_SHADERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.comp
-       ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.mesh ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.frag)
-  file(GLOB HOLO_SHADER_INCLUDES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders/*.glsl)
+  # an array kNAMESpirv, NAME the file's name without its extension, so no two shaders share
+  # one; for the ray-tracing stages NAME_STAGE.spv.h, kNAMEStageSpirv). Vulkan 1.2 SPIR-V
+  # (version 1.5, as the mesh and ray-tracing stages need): glslang 12's vulkan1.3 output uses
+  # LocalSizeId, which would need maintenance4. Compute kernels (.comp), the mesh splat's stages
+  # (.mesh, .frag) and the rays' (.rgen, .rmiss, .rchit); the .glsl files are included by them.
+  set(HOLO_SHADER_DIR ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/shaders)
+  file(GLOB HOLO_SHADERS CONFIGURE_DEPENDS ${HOLO_SHADER_DIR}/*.comp ${HOLO_SHADER_DIR}/*.mesh
+       ${HOLO_SHADER_DIR}/*.frag ${HOLO_SHADER_DIR}/*.rgen ${HOLO_SHADER_DIR}/*.rmiss ${HOLO_SHADER_DIR}/*.rchit)
+  file(GLOB HOLO_SHADER_INCLUDES CONFIGURE_DEPENDS ${HOLO_SHADER_DIR}/*.glsl)
   set(HOLO_SHADER_HEADERS)
   foreach(shader ${HOLO_SHADERS})
     get_filename_component(name ${shader} NAME_WE)
+    get_filename_component(stage ${shader} LAST_EXT)
     get_filename_component(shader_file ${shader} NAME)
-    set(header ${CMAKE_BINARY_DIR}/generated/holo/gpu/shaders/${name}.spv.h)
     string(SUBSTRING ${name} 0 1 first)
     string(TOUPPER ${first} first)
     string(SUBSTRING ${name} 1 -1 rest)
+    if(stage STREQUAL ".rgen" OR stage STREQUAL ".rmiss" OR stage STREQUAL ".rchit")
+      string(SUBSTRING ${stage} 1 1 stageFirst)
+      string(TOUPPER ${stageFirst} stageFirst)
+      string(SUBSTRING ${stage} 2 -1 stageRest)
+      set(name ${name}_${stageFirst}${stageRest})
+      set(rest ${rest}${stageFirst}${stageRest})
+      string(TOLOWER ${name} name)
+    endif()
+    set(header ${CMAKE_BINARY_DIR}/generated/holo/gpu/shaders/${name}.spv.h)
     add_custom_command(OUTPUT ${header}
       COMMAND ${HOLO_GLSLANG_VALIDATOR} --quiet --target-env vulkan1.2 -I${CMAKE_CURRENT_SOURCE_DIR}/src
               --vn k${first}${rest}Spirv -o ${header} ${shader}
       DEPENDS ${shader} ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/splat/fragment_math.h
-              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_disk.h ${HOLO_SHADER_INCLUDES}
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_disk.h ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_rays.h
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/splat/occlusion_math.h
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/util/random_math.h
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/shade/shade_math.h ${HOLO_SHADER_INCLUDES}
       COMMENT "glslangValidator ${shader_file}"
       VERBATIM)
     list(APPEND HOLO_SHADER_HEADERS ${header})

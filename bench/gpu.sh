@@ -8,7 +8,8 @@
 #                             ignored by git through .git/info/exclude
 #   bench/gpu.sh run          there, from the repository root, in one call with
 #                             carry [".gpu", ".gl"] and timeout_s 480: prints the device's
-#                             name and Table 2 (CPU and Vulkan) and holo render timings
+#                             name and Table 2 (CPU and Vulkan), holo render timings and
+#                             the occlusion rays on the GPU against Embree
 #
 # No window, no network on the device side; everything it needs travels in the two folders.
 set -euo pipefail
@@ -58,7 +59,7 @@ run)
     out=${OUT:-/tmp/holo-gpu}
     mkdir -p "$out"
     # Table 2 (n_p 1e4, 1e5; CPU and Vulkan side by side) and the GPU's name.
-    timeout 300 "$holo" bench --backend vulkan --quick | tee "$out/bench.txt"
+    timeout 150 "$holo" bench --backend vulkan --quick | tee "$out/bench.txt"
     # The issue's figures: RGB 1920 x 1080 at 1e5 and 4e6 points, GPU stage times from
     # timings.json (medians over 5 frames after the warm-up frame).
     # Each under the linear padding (the default) and the guard band, on the paper's plane and
@@ -67,11 +68,11 @@ run)
         for layout in "paper linear" "paper guard" "2 linear" "3 guard"; do
             read -r wrp padding <<<"$layout"
             name="$n-wrp$wrp-$padding"
-            timeout 90 "$holo" render --backend vulkan --points "$n" --frames 6 --set "hologram.wrp=$wrp" \
+            timeout 45 "$holo" render --backend vulkan --points "$n" --frames 4 --set "hologram.wrp=$wrp" \
                 --set "propagate.padding=\"$padding\"" --out "/tmp/render-$name" >/dev/null || continue
             cp "/tmp/render-$name/timings.json" "$out/timings-$name.json"
             echo "render n_p $n, hologram.wrp $wrp, padding $padding:"
-            grep -E '"(device|recording_planes|fragments|gpu_[a-z]+|splat|propagate|encode|total)"' "/tmp/render-$name/timings.json" | head -14
+            grep -E '"(device|rays_device|recording_planes|fragments|gpu_[a-z]+|occlusion|splat|propagate|encode|total)"' "/tmp/render-$name/timings.json" | head -14
         done
     done
     # The mesh path (render.splat = "mesh", docs/gpu.md "The mesh path") beside the compute
@@ -79,7 +80,7 @@ run)
     for n in 100000 4000000; do
         for splat in compute mesh; do
             name="$n-splat-$splat"
-            if ! timeout 90 "$holo" render --backend vulkan --points "$n" --frames 6 --set hologram.wrp=2 \
+            if ! timeout 45 "$holo" render --backend vulkan --points "$n" --frames 4 --set hologram.wrp=2 \
                 --set "render.splat=$splat" --out "/tmp/render-$name" >"/tmp/render-$name.log" 2>&1; then
                 echo "render n_p $n, render.splat $splat: $(tail -1 "/tmp/render-$name.log")"
                 continue
@@ -88,6 +89,16 @@ run)
             echo "render n_p $n, hologram.wrp 2, render.splat $splat:"
             grep -E '"(device|fragments|gpu_splat|gpu_total|splat|total)"' "/tmp/render-$name/timings.json" | head -8
         done
+    done
+    # The raycast, shading and occlusion rays (16 per point) on the GPU's ray-tracing pipeline
+    # against Embree on the host, on the CPU backend so that nothing else differs (render.rays,
+    # docs/gpu.md "Rays").
+    for rays in gpu cpu; do
+        timeout 45 "$holo" render --backend cpu --set render.rays=$rays --points 100000 --frames 4 \
+            --out "/tmp/rays-$rays" >/dev/null
+        cp "/tmp/rays-$rays/timings.json" "$out/timings-rays-$rays.json"
+        echo "rays on $rays, n_p 100000 (1e5 primary, ~1e5 shadow, 1.6e6 occlusion rays a frame):"
+        grep -E '"(rays_device|scatter|shade|gpu_shade|occlusion|gpu_occlusion|occlusion_rays)"' "/tmp/rays-$rays/timings.json" | head -8
     done
     ;;
 *)

@@ -264,6 +264,11 @@ RunOptions ParseRunOptions(Config& config) {
     if (splat == "compute") r.splat = SplatPath::Compute;
     else if (splat == "mesh") r.splat = SplatPath::Mesh;
     else BadValue(config.Where("render.splat"), "render.splat", splat, "expected \"compute\" or \"mesh\"");
+    const std::string rays = config.GetString("render.rays", "auto");
+    if (rays == "auto") r.rays = RayDevice::Auto;
+    else if (rays == "cpu") r.rays = RayDevice::Cpu;
+    else if (rays == "gpu") r.rays = RayDevice::Gpu;
+    else BadValue(config.Where("render.rays"), "render.rays", rays, "expected \"auto\", \"cpu\" or \"gpu\"");
 
     SceneOptions& s = o.scene;
     s.file = ResolvePath(config, config.GetString("scene.file", ""));
@@ -385,6 +390,7 @@ std::string ToToml(const RunOptions& o) {
     t += fmt::format("visibility_weight = {}\n", r.visibilityWeight);
     t += fmt::format("backend = \"{}\"\n", r.backend == RenderBackend::Vulkan ? "vulkan" : "cpu");
     t += fmt::format("splat = \"{}\"\n", r.splat == SplatPath::Mesh ? "mesh" : "compute");
+    t += fmt::format("rays = \"{}\"\n", r.rays == RayDevice::Gpu ? "gpu" : r.rays == RayDevice::Cpu ? "cpu" : "auto");
     const SceneOptions& s = o.scene;
     t += "\n[scene]\n";
     if (!s.file.empty()) t += fmt::format("file = {}\n", TomlQuote(s.file));

@@ -89,6 +89,9 @@ enum class RenderBackend { Cpu, Vulkan };
 // render.splat: how the Vulkan backend splats (docs/gpu.md): the compute kernel over 16 x 16
 // tiles, or the paper's path, each disk 16 triangles from a mesh shader, blended additively.
 enum class SplatPath { Compute, Mesh };
+// render.rays: where the rays are cast (docs/gpu.md "Rays"). Auto: on the GPU when
+// render.backend = "vulkan" and the device has ray tracing, else on the CPU.
+enum class RayDevice { Auto, Cpu, Gpu };
 
 struct RenderOptions {
     int64_t points = 100000;  // n_p per frame, all channels together
@@ -108,6 +111,8 @@ struct RenderOptions {
     // render.backend: where splat, propagation and encoding run (docs/gpu.md).
     RenderBackend backend = RenderBackend::Cpu;
     SplatPath splat = SplatPath::Compute;  // render.splat; the CPU backend has only its kernel
+    // render.rays: "auto" | "cpu" | "gpu" (the occlusion rays so far; docs/gpu.md "Rays").
+    RayDevice rays = RayDevice::Auto;
     // Parsed from `scatter`: the method, and K of "viewports:K".
     ScatterMethod scatterMethod = ScatterMethod::Raycast;
     int viewportGrid = 0;

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "holo/core/builtin_points.h"
+#include "holo/gpu/device_rays.h"
 #include "holo/io/hologram_ply.h"
 #include "holo/pipeline/hologram.h"
 #include "holo/project/pipeline.h"
@@ -30,6 +31,13 @@ PointSource MakePointSource(const RunOptions& options, const std::string& input)
     return ScenePointSource(std::make_shared<PointPipeline>(options));
 }
 
+#if !HOLO_HAVE_VULKAN
+std::unique_ptr<DeviceRays> MakeDeviceRays(const Scene&, std::string& why) {
+    why = "this holo was built without the Vulkan backend (HOLO_VULKAN=OFF)";
+    return nullptr;
+}
+#endif
+
 PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
     auto frame = std::make_shared<FramePoints>();
     auto masks = std::make_shared<std::vector<uint16_t>>();
@@ -38,6 +46,10 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         pipeline->Frame(f, *frame, &pointStats);
         stats.AddTime("scatter", pointStats.scatterMs);
         stats.AddTime("shade", pointStats.shadeMs);
+        if (pointStats.gpuShadeMs > 0.0) stats.AddTime("gpu_shade", pointStats.gpuShadeMs);
+        DeviceRays* gpuRays = pipeline->GpuRays();
+        // Where the shading's and the occlusion's rays ran (render.rays): "cpu" or the GPU's name.
+        stats.labels["rays_device"] = gpuRays ? gpuRays->DeviceName() : "cpu";
         stats.AddTime("project", pointStats.projectMs);
         stats.Count("rays", int64_t(pointStats.rays));
         stats.Count("shadow_rays", int64_t(pointStats.shadowRays));
@@ -49,8 +61,11 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         settings.frame = uint64_t(f);
         settings.bias = pipeline->GetLighting().shadowBias;
         settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
-        OcclusionStats occlusion = ComputeSegmentMasks(pipeline->Tracer(), frame->camera, frame->scene,
-                                                       frame->hologram.channel.data(), settings, *masks);
+        const OcclusionStats occlusion =
+            gpuRays ? gpuRays->SegmentMasks(frame->camera, frame->scene, frame->hologram.channel.data(),
+                                            settings, *masks, &stats)
+                    : ComputeSegmentMasks(pipeline->Tracer(), frame->camera, frame->scene,
+                                          frame->hologram.channel.data(), settings, *masks);
         stats.Count("occlusion_rays", int64_t(occlusion.rays));
         stats.Count("segments_culled", int64_t(occlusion.segmentsCulled));
         const bool weighted = o.render.visibilityWeight && (o.render.scatterMethod == ScatterMethod::Raycast ||

@@ -1,0 +1,301 @@
+// The GPU's occlusion rays (render.rays, docs/gpu.md "Rays") against the CPU's Embree on the
+// same scene, points and seed: the masks of visible segments, segment by segment. Small
+// sizes, for lavapipe in CI. Where no device with ray tracing is present (or holo was built
+// without HOLO_VULKAN) every test says so and is skipped.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <filesystem>
+
+#include "holo/gpu/device_rays.h"
+#include "holo/io/test_support.h"
+#include "holo/pipeline/frame_backend.h"
+#include "holo/pipeline/sources.h"
+#include "holo/project/pipeline.h"
+#include "holo/scene/test_scenes.h"
+#include "holo/util/config.h"
+
+namespace holo {
+namespace {
+
+// As vulkan_backend_test.cpp: the driver's JIT and allocations do not suit AddressSanitizer
+// (its leaks cannot be suppressed by name), so under it every test that would make the
+// Vulkan device, in this process or a child, says so first and is skipped.
+#if defined(__SANITIZE_ADDRESS__)
+#define HOLO_SKIP_UNDER_ASAN() \
+    GTEST_SKIP() << "Vulkan tests run in the Release build (scripts/test.sh), not under AddressSanitizer"
+#else
+#define HOLO_SKIP_UNDER_ASAN() \
+    do {                       \
+    } while (0)
+#endif
+#define HOLO_REQUIRE_GPU_RAYS(scene, rays)                               \
+    HOLO_SKIP_UNDER_ASAN();                                              \
+    std::string why;                                                     \
+    std::unique_ptr<DeviceRays> rays = MakeDeviceRays(scene, why);       \
+    if (!rays) GTEST_SKIP() << "no GPU rays: " << why
+
+RunOptions Options(const std::vector<std::string>& sets) {
+    Config config;
+    config.Set("slm.width=160");
+    config.Set("slm.height=90");
+    for (const std::string& s : sets) config.Set(s);
+    RunOptions options = ParseRunOptions(config);
+    config.CheckAllRead();
+    return options;
+}
+
+// Segments on which two sets of masks agree, out of 16 per point.
+double SegmentAgreement(const std::vector<uint16_t>& a, const std::vector<uint16_t>& b) {
+    EXPECT_EQ(a.size(), b.size());
+    uint64_t differ = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) differ += uint64_t(std::popcount(uint16_t(a[i] ^ b[i])));
+    return 1.0 - double(differ) / double(16 * a.size());
+}
+
+OcclusionSettings Settings(const RunOptions& o, const PointPipeline& pipeline, uint64_t frame) {
+    OcclusionSettings settings;
+    settings.seed = o.render.seed;
+    settings.frame = frame;
+    settings.bias = pipeline.GetLighting().shadowBias;
+    settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
+    return settings;
+}
+
+// The demo scene's points and those of the Figure 6 rectangles (raycast, 4000 samples: 64000
+// rays a frame), two frames each: the same segments culled by both for at least 99.9% of
+// segments, and culled segments present, so that the test sees occluders and own-surface
+// culls, not an empty sky (the demo culls 1.3% of its segments: a GPU that culled nothing
+// would agree on 98.7% only).
+void ExpectMasksMatchTheCpu(const PointPipeline& pipeline, const RunOptions& o, double minCulled) {
+    HOLO_REQUIRE_GPU_RAYS(pipeline.GetScene(), occlusion);
+    FramePoints frame;
+    for (int f = 0; f < 2; ++f) {
+        pipeline.Frame(f, frame);
+        const OcclusionSettings settings = Settings(o, pipeline, uint64_t(f));
+        std::vector<uint16_t> cpu, gpu;
+        const OcclusionStats reference = ComputeSegmentMasks(pipeline.Tracer(), frame.camera, frame.scene,
+                                                             frame.hologram.channel.data(), settings, cpu);
+        Stats stats;
+        const OcclusionStats test = occlusion->SegmentMasks(
+            frame.camera, frame.scene, frame.hologram.channel.data(), settings, gpu, &stats);
+        const double agreement = SegmentAgreement(gpu, cpu);
+        const double culled = double(reference.segmentsCulled) / double(reference.rays);
+        fmt::print(
+            "{} frame {}: {} points, {} rays, culled {:.4f} (CPU) {:.4f} (GPU), segments agreeing {:.6f}, "
+            "gpu_occlusion {:.1f} ms on {}\n",
+            pipeline.GetScene().source, f, frame.scene.size(), test.rays, culled,
+            double(test.segmentsCulled) / double(test.rays), agreement, stats.milliseconds["gpu_occlusion"],
+            occlusion->DeviceName());
+        EXPECT_EQ(test.rays, reference.rays);
+        EXPECT_GE(agreement, 0.999);
+        EXPECT_GT(culled, minCulled);
+        EXPECT_EQ(stats.milliseconds.count("gpu_occlusion"), 1u);
+    }
+}
+
+TEST(VulkanRays, OcclusionMasksMatchTheCpuOnTheDemo) {
+    const RunOptions o = Options({"render.points=4000"});
+    ExpectMasksMatchTheCpu(PointPipeline(o), o, 0.01);
+}
+
+TEST(VulkanRays, OcclusionMasksMatchTheCpuOnTheHiddenGap) {
+    const RunOptions o = Options({"render.points=4000"});
+    ExpectMasksMatchTheCpu(PointPipeline(testing::HiddenGapScene(), o), o, 0.01);
+}
+
+// The diffuse shading's shadow rays on the GPU against shade/shade.cpp on Embree, on the
+// points the CPU scattered and shaded (the demo's point light at the camera; the hidden-gap
+// scene's directional light): radiance within 1e-5 of the brightest point's for at least
+// 99.9% of points (a shadow ray that grazes an edge may decide otherwise), the same shadow
+// rays cast.
+void ExpectShadingMatchesTheCpu(const PointPipeline& pipeline) {
+    HOLO_REQUIRE_GPU_RAYS(pipeline.GetScene(), rays);
+    FramePoints frame;
+    pipeline.Frame(0, frame);
+    ScenePoints gpu = frame.scene, cpu = frame.scene;
+    const ShadeStats reference = Shade(pipeline.Tracer(), pipeline.GetLighting(), cpu);
+    Stats stats;
+    const ShadeStats test = rays->Shade(pipeline.GetLighting(), gpu, &stats);
+    float brightest = 0.0f;
+    for (int c = 0; c < 3; ++c)
+        for (float v : cpu.radiance[c]) brightest = std::max(brightest, v);
+    std::size_t close = 0;
+    double worst = 0.0;
+    for (std::size_t p = 0; p < cpu.size(); ++p) {
+        double error = 0.0;
+        for (int c = 0; c < 3; ++c)
+            error = std::max(error, double(std::abs(gpu.radiance[c][p] - cpu.radiance[c][p])) / brightest);
+        close += error <= 1e-5;
+        if (error <= 1e-5) worst = std::max(worst, error);
+    }
+    const double share = double(close) / double(cpu.size());
+    fmt::print(
+        "{}: {} points, {} shadow rays (CPU {}), radiance within 1e-5 for {:.6f} (largest such error "
+        "{:.2g}), gpu_shade {:.1f} ms\n",
+        pipeline.GetScene().source, cpu.size(), test.shadowRays, reference.shadowRays, share, worst,
+        stats.milliseconds["gpu_shade"]);
+    EXPECT_TRUE(gpu.shaded);
+    EXPECT_GT(brightest, 0.0f);
+    EXPECT_GE(share, 0.999);
+    EXPECT_NEAR(double(test.shadowRays), double(reference.shadowRays), 1e-3 * double(reference.shadowRays));
+    EXPECT_EQ(stats.milliseconds.count("gpu_shade"), 1u);
+}
+
+TEST(VulkanRays, ShadingMatchesTheCpuOnTheDemo) {
+    const RunOptions o = Options({"render.points=4000"});
+    ExpectShadingMatchesTheCpu(PointPipeline(o));
+}
+
+TEST(VulkanRays, ShadingMatchesTheCpuOnTheHiddenGap) {
+    const RunOptions o = Options({"render.points=4000"});
+    ExpectShadingMatchesTheCpu(PointPipeline(testing::HiddenGapScene(), o));
+}
+
+// The raycast scatterer with its primary rays' closest hits on the GPU (render.rays = "gpu")
+// against Embree, for each image sampling: the same samples hit (the rays are the host's, the
+// same for both), positions within 1e-5 of the scene's bounding diagonal and the same channels
+// for at least 99.9% of points; then the whole frame on the GPU's rays.
+TEST(VulkanRays, RaycastPointsMatchTheCpu) {
+    HOLO_SKIP_UNDER_ASAN();
+    for (const char* sampling : {"uniform", "stratified", "foveated"}) {
+        const std::vector<std::string> sets = {"render.points=4000",
+                                               fmt::format("render.image_sampling=\"{}\"", sampling)};
+        std::vector<std::string> gpuSets = sets;
+        gpuSets.push_back("render.rays=\"gpu\"");
+        const RunOptions cpuOptions = Options(sets), gpuOptions = Options(gpuSets);
+        const PointPipeline cpu(cpuOptions), gpu(gpuOptions);
+        if (!gpu.GpuRays()) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
+        const FramePoints a = gpu.Frame(0), b = cpu.Frame(0);
+        ASSERT_EQ(a.scene.size(), b.scene.size()) << sampling;
+        const double diagonal = cpu.GetScene().ComputeBounds().Diagonal();
+        std::size_t close = 0;
+        for (std::size_t i = 0; i < a.scene.size(); ++i) {
+            double d = 0.0;
+            for (int k = 0; k < 3; ++k) d = std::max(d, double(std::abs(a.scene.position[k][i] - b.scene.position[k][i])));
+            close += d <= 1e-5 * diagonal && a.hologram.channel[i] == b.hologram.channel[i];
+        }
+        const double share = double(close) / double(a.scene.size());
+        fmt::print("raycast {}: {} points, {:.6f} within 1e-5 of the diagonal with the same channel\n", sampling,
+                   a.scene.size(), share);
+        EXPECT_GE(share, 0.999) << sampling;
+    }
+}
+
+// A point behind the edge of an opaque half-plane (occlusion_test.cpp's geometry): exactly
+// the segments on the half-plane's side of the aperture are hidden, whatever the jitter;
+// and, after the scene moves (the same triangles, refitted), the CPU's answer on the moved
+// scene.
+TEST(VulkanRays, EdgeHidesItsSideOfTheApertureAndRefits) {
+    Scene scene;
+    const uint32_t white = scene.AddMaterial({"white", {0.8f, 0.8f, 0.8f}, -1});
+    testing::AddQuad(scene, -2, 2, -2, 2, -5, white);
+    testing::AddQuad(scene, 0, 2, -2, 2, -1, white);
+    HOLO_REQUIRE_GPU_RAYS(scene, occlusion);
+    const Camera camera = LookAtCamera({0, 0, 0}, {0, 0, -1}, {0, 1, 0}, 20.0, 16.0 / 9.0, 0.0711);
+    ScenePoints points;
+    points.resize(64);
+    for (std::size_t p = 0; p < points.size(); ++p) {
+        points.position[0][p] = 0.0f, points.position[1][p] = 0.0f, points.position[2][p] = -5.0f;
+        points.normal[2][p] = 1.0f;
+    }
+    std::vector<uint16_t> masks;
+    for (uint64_t f = 0; f < 4; ++f) {
+        OcclusionSettings settings;
+        settings.frame = f;
+        occlusion->SegmentMasks(camera, points, nullptr, settings, masks, nullptr);
+        for (uint16_t mask : masks) EXPECT_EQ(mask, 0x0FF0) << "frame " << f;
+    }
+    // Move the half-plane to x >= -1: every ray then crosses it (at x = 0.8 lx > -1), so all
+    // 16 segments are hidden.
+    Scene moved = scene;
+    for (std::size_t v = 4; v < moved.VertexCount(); ++v) moved.positions[3 * v] -= 1.0f;
+    occlusion->UpdateScene(moved);
+    const RayTracer tracer(moved);
+    std::vector<uint16_t> reference;
+    OcclusionSettings settings;
+    ComputeSegmentMasks(tracer, camera, points, nullptr, settings, reference);
+    occlusion->SegmentMasks(camera, points, nullptr, settings, masks, nullptr);
+    EXPECT_EQ(masks, reference);
+    for (uint16_t mask : masks) EXPECT_EQ(mask, 0u);
+}
+
+// The point source of the frame renderer: render.rays = "auto" with render.backend =
+// "vulkan" shades and casts the occlusion rays on the GPU and says so in the frame's stats
+// (timings.json's rays_device); "cpu" keeps them on Embree. The same points and masks.
+TEST(VulkanRays, PointSourceChoosesTheDevice) {
+    HOLO_SKIP_UNDER_ASAN();
+    const RunOptions o = Options({"render.points=500", "render.backend=\"vulkan\""});
+    auto pipeline = std::make_shared<PointPipeline>(o);
+    HOLO_REQUIRE_GPU_RAYS(pipeline->GetScene(), occlusion);
+    Stats gpuStats;
+    const SplatInput gpu = ScenePointSource(pipeline)(0, gpuStats);
+    EXPECT_EQ(gpuStats.labels["rays_device"], occlusion->DeviceName());
+    EXPECT_EQ(gpuStats.milliseconds.count("gpu_occlusion"), 1u);
+    EXPECT_EQ(gpuStats.milliseconds.count("gpu_shade"), 1u);
+    RunOptions cpuOptions = o;
+    cpuOptions.render.rays = RayDevice::Cpu;
+    Stats cpuStats;
+    const SplatInput cpu = ScenePointSource(std::make_shared<PointPipeline>(cpuOptions))(0, cpuStats);
+    EXPECT_EQ(cpuStats.labels["rays_device"], "cpu");
+    ASSERT_EQ(gpu.points->size(), cpu.points->size());
+    std::size_t sameAmplitude = 0;
+    for (std::size_t i = 0; i < gpu.points->size(); ++i)
+        sameAmplitude += std::abs(gpu.points->amplitude[i] - cpu.points->amplitude[i]) <=
+                         1e-5f * std::max(std::abs(cpu.points->amplitude[i]), 1e-6f);
+    EXPECT_GE(double(sameAmplitude), 0.999 * double(gpu.points->size()));
+    EXPECT_EQ(gpu.points->channel, cpu.points->channel);
+    std::vector<uint16_t> a(gpu.segmentMasks, gpu.segmentMasks + gpu.points->size()),
+        b(cpu.segmentMasks, cpu.segmentMasks + cpu.points->size());
+    EXPECT_GE(SegmentAgreement(a, b), 0.999);
+}
+
+// Where the device has no ray tracing (forced here by HOLO_VULKAN_NO_RAY_TRACING), render.rays
+// = "gpu" falls back to Embree with a message naming the key, and the run succeeds.
+TEST(VulkanRays, NoRayTracingFallsBackToTheCpuWithAMessage) {
+    HOLO_SKIP_UNDER_ASAN();
+    if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
+    const std::filesystem::path out = testing::TestTempRoot() / "vulkan_rays_fallback";
+    const testing::CommandRun run = testing::RunCommand(fmt::format(
+        "HOLO_VULKAN_NO_RAY_TRACING=1 {} render --set slm.width=64 --set slm.height=36 --points 300 "
+        "--set render.rays=gpu --out {}",
+        HOLO_BINARY, out.string()));
+    ASSERT_EQ(run.status, 0) << run.out;
+    EXPECT_NE(run.out.find("render.rays = \"gpu\""), std::string::npos) << run.out;
+    EXPECT_NE(run.out.find("HOLO_VULKAN_NO_RAY_TRACING"), std::string::npos) << run.out;
+    EXPECT_NE(run.out.find("on the CPU"), std::string::npos) << run.out;
+    EXPECT_NE(testing::ReadText((out / "timings.json").string()).find("\"rays_device\": \"cpu\""),
+              std::string::npos);
+}
+
+// `holo render --set render.rays=gpu` on the CPU backend: the shading and the occlusion rays
+// on the device, the splat on the host, which timings.json says. (With --backend vulkan the
+// first frame pays lavapipe's FFT compilation, some 15 s: PointSourceChoosesTheDevice covers
+// "auto" there.)
+TEST(VulkanRays, RenderWithGpuRaysOnTheCpuBackend) {
+    HOLO_SKIP_UNDER_ASAN();
+    if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
+    const std::filesystem::path out = testing::TestTempRoot() / "vulkan_rays_render";
+    std::filesystem::remove_all(out);
+    const testing::CommandRun run = testing::RunHolo(fmt::format(
+        "render --backend cpu --set render.rays=gpu --set slm.width=64 --set slm.height=36 --points 500 --out {}",
+        out.string()));
+    ASSERT_EQ(run.status, 0) << run.out;
+    const std::string timings = testing::ReadText((out / "timings.json").string());
+    if (timings.find("\"rays_device\": \"cpu\"") != std::string::npos)
+        GTEST_SKIP() << "the Vulkan device has no ray tracing: " << run.out;
+    for (const char* key : {"\"rays_device\"", "\"gpu_shade\"", "\"gpu_occlusion\"", "\"backend\": \"cpu\""})
+        EXPECT_NE(timings.find(key), std::string::npos) << key << "\n" << timings;
+}
+
+TEST(VulkanRays, UnknownRaysValueIsAnInputError) {
+    const testing::CommandRun run = testing::RunHolo("render --set render.rays=metal --out /nonexistent/x");
+    EXPECT_EQ(run.status, 2) << run.out;
+    EXPECT_NE(run.out.find("render.rays"), std::string::npos) << run.out;
+}
+
+}  // namespace
+}  // namespace holo
