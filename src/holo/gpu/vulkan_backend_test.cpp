@@ -243,7 +243,10 @@ TEST(VulkanFrame, DemoSceneThroughTheRenderer) {
 // both backends.
 TEST(VulkanFrame, RecordingPlanesAndRefine) {
     HOLO_REQUIRE_VULKAN();
-    RunOptions options = Options(160, 90, {"render.points=3000", "hologram.wrp=2", "propagate.padding=\"linear\""});
+    // The rays on the CPU on both sides (render.rays): the splat, propagation and encoding are
+    // compared; the GPU's rays have their own tests (vulkan_rays_test.cpp).
+    RunOptions options = Options(160, 90, {"render.points=3000", "hologram.wrp=2", "propagate.padding=\"linear\"",
+                                           "render.rays=\"cpu\""});
     FrameRenderer cpu(options, MakePointSource(options, ""));
     options.render.backend = RenderBackend::Vulkan;
     FrameRenderer gpu(options, MakePointSource(options, ""));
@@ -277,7 +280,8 @@ TEST(VulkanFrame, RecordingPlanesAndRefine) {
 TEST(VulkanApi, RefineMatchesTheCpuBackend) {
     HOLO_REQUIRE_VULKAN();
     const std::vector<std::string> common{"slm.width=96", "slm.height=64", "render.points=1500",
-                                          "propagate.padding=\"guard\"", "hologram.wrp=2"};
+                                          "propagate.padding=\"guard\"", "hologram.wrp=2",
+                                          "render.rays=\"cpu\""};
     std::vector<std::string> vulkan = common;
     vulkan.push_back("render.backend=\"vulkan\"");
     holo::Renderer cpu(common), gpu(vulkan);
