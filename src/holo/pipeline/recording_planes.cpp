@@ -33,9 +33,9 @@ int MostRecordingPlanes(const RunOptions& options) {
         case WrpMode::Auto:
             break;
     }
-    // As ChooseRecordingPlanes: the paper's plane for the paper's amplitudes and on Vulkan.
-    if (h.amplitude == AmplitudeRule::Paper || options.render.backend != RenderBackend::Cpu) return 1;
-    return std::clamp(DefaultFrameCosts(options).maxPlanes, 1, kMaxRecordingPlanes);
+    // "auto" chooses from the first frame's points; until then one plane, and the frame
+    // renderer checks the layout it chose before its planes exist (FrameRenderer).
+    return 1;
 }
 
 RecordingPlanes PaperPlanes() { return RecordingPlanes{}; }

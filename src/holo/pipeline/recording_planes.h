@@ -37,9 +37,9 @@ struct RecordingPlanes {
 
 // The paper's single plane at z_w (d' = 0).
 RecordingPlanes PaperPlanes();
-// The most recording planes a frame at these options can use (K of hologram.wrp = K, the cost
-// model's cap under "auto", 1 for "paper"; K = 0's SLM-sized plane counts as one), for the
-// up-front memory estimate.
+// The recording planes a frame at these options uses, for the up-front memory estimate: K of
+// hologram.wrp = K (K = 0's SLM-sized plane counts as one), 1 for "paper" and for "auto"
+// (whose layout the first frame chooses; the frame renderer checks that layout's memory then).
 int MostRecordingPlanes(const RunOptions& options);
 // K = 0: the SLM plane itself.
 RecordingPlanes SlmPlane(double wrpDistance);

@@ -127,23 +127,21 @@ TEST(RecordingPlaneKeys, ParseAndRoundTripThroughHoloToml) {
     EXPECT_TRUE(ChooseRecordingPlanes(ParseRunOptions(slm), HologramPoints{}, FrameCosts{}).onSlm);
 }
 
-// The up-front memory estimate counts every plane a layout can use: K planes of three
-// channels, each with its WRP and transfer function; under "auto" the cost model's cap; the
-// paper's amplitudes and the Vulkan backend keep one plane under "auto".
+// The up-front memory estimate counts every plane a layout uses: K planes of three channels,
+// each with its WRP and transfer function; "auto" one until its first frame chooses (the frame
+// renderer checks the chosen layout then).
 TEST(RecordingPlaneMemory, FrameEstimateGrowsWithThePlanes) {
     const RunOptions one = Options({"hologram.wrp=1"}), three = Options({"hologram.wrp=3"});
     EXPECT_EQ(MostRecordingPlanes(Options({"hologram.wrp=\"paper\""})), 1);
     EXPECT_EQ(MostRecordingPlanes(Options({"hologram.wrp=0"})), 1);
     EXPECT_EQ(MostRecordingPlanes(three), 3);
-    EXPECT_EQ(MostRecordingPlanes(Options({"hologram.amplitude=\"paper\""})), 1);
-    EXPECT_EQ(MostRecordingPlanes(Options({"render.backend=\"vulkan\""})), 1);
     const RunOptions automatic = Options({});
-    EXPECT_EQ(MostRecordingPlanes(automatic), DefaultFrameCosts(automatic).maxPlanes);
+    EXPECT_EQ(MostRecordingPlanes(automatic), 1);  // until the first frame chooses
     const WrpLayout layout = ChooseWrpLayout(one);
     const double wrpBytes = double(layout.grid.width) * double(layout.grid.height) * 8.0;
     // Two more planes: at least their three channels' WRPs (and transfer functions beside).
     EXPECT_GE(double(EstimateFrameBytes(three)) - double(EstimateFrameBytes(one)), 2.0 * 3.0 * wrpBytes);
-    EXPECT_GE(EstimateFrameBytes(automatic), EstimateFrameBytes(one));
+    EXPECT_EQ(EstimateFrameBytes(automatic), EstimateFrameBytes(one));
 }
 
 TEST(RecordingPlaneChoice, MeasuredCostsAreKeptBesideTheWisdomAndADamagedFileIsIgnored) {

@@ -9,8 +9,11 @@
 #include <complex>
 #include <memory>
 
+#include <fmt/format.h>
+
 #include "holo/encode/double_phase.h"
 #include "holo/encode/phase.h"
+#include "holo/pipeline/sources.h"
 #include "holo/propagate/asm.h"
 #include "holo/util/error.h"
 
@@ -80,6 +83,11 @@ void FrameRenderer::Start(const SplatInput& input, bool keepFields, bool accumul
     if (!planes_) {
         ScopedTimer timer(&stats, "plan");
         planes_ = ChooseRecordingPlanes(options_, points, DefaultFrameCosts(options_));
+        // "auto" may choose several planes: their memory is checked before they exist.
+        if (options_.hologram.wrp == WrpMode::Auto && planes_->Count() > 1)
+            CheckMemoryNeed(double(EstimateFrameBytes(WithPlanes(options_, *planes_))),
+                            fmt::format("hologram.wrp = \"auto\" chose {} at render.points = {}",
+                                        DescribePlanes(*planes_), options_.render.points));
         backend_->UsePlanes(*planes_);
     }
     kernel_ = KernelStats{};
