@@ -149,3 +149,7 @@ if(HOLO_BUILD_BENCH)
     target_link_libraries(holo_bench PRIVATE holo_core benchmark::benchmark benchmark::benchmark_main)
   endif()
 endif()
+
+# The Python module (docs/python.md) and the installed tree (cmake --install, cpack).
+include(HoloInstall)
+include(HoloPython)

@@ -27,10 +27,13 @@ packages=(
   libembree-dev libassimp-dev
   libglfw3-dev libimgui-dev libepoxy-dev libgl-dev  # holo view and holo slm
   python3-matplotlib  # holo eval's plots and image grids (scripts/plot_eval.py); optional at run time
+  python3-dev python3-numpy pybind11-dev python3-pybind11  # the Python module (docs/python.md)
 )
 if [[ $withTest -eq 1 ]]; then
   # xvfb, Mesa's software OpenGL and xauth (for xvfb-run): the viewer's window tests.
   packages+=(python3 python3-numpy assimp-testmodels xvfb xauth libgl1-mesa-dri)
+  # pytest: the Python module's tests (python/tests, run by ctest).
+  packages+=(python3-pytest)
   # OpenMPI: holo batch's MPI run and its tests (mpirun -np 2 and 3 on loopback).
   packages+=(libopenmpi-dev openmpi-bin)
 fi

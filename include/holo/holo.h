@@ -78,6 +78,9 @@ class Renderer {
     int AccumulatedBatches() const;
 
     const FrameTimings& LastTimings() const;
+    // The energy each channel's recording planes received in the last frame (r, g, b; the raw
+    // values of channel_power.json): a laser shows channel c at energy[c] / max over the run.
+    std::array<double, 3> LastChannelEnergy() const;
 
   private:
     struct Impl;

@@ -21,6 +21,7 @@ struct Renderer::Impl {
     RunOptions options;
     std::unique_ptr<FrameRenderer> renderer;
     FrameTimings timings;
+    std::array<double, kChannels> energy{};
 
     RunOptions Parse() const {
         Config config = configFile.empty() ? Config() : Config::FromFile(configFile);
@@ -50,6 +51,7 @@ struct Renderer::Impl {
         }
         timings.milliseconds = result.stats.milliseconds;
         timings.counters = result.stats.counters;
+        energy = result.energy;
     }
 };
 
@@ -132,5 +134,7 @@ void Renderer::ResetAccumulation() {
 int Renderer::AccumulatedBatches() const { return impl_->renderer ? impl_->renderer->AccumulatedFrames() : 0; }
 
 const FrameTimings& Renderer::LastTimings() const { return impl_->timings; }
+
+std::array<double, 3> Renderer::LastChannelEnergy() const { return impl_->energy; }
 
 }  // namespace holo

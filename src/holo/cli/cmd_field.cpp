@@ -7,9 +7,8 @@
 #include "holo/core/builtin_points.h"
 #include "holo/io/hologram_ply.h"
 #include "holo/io/npy.h"
-#include "holo/pipeline/frame_backend.h"
 #include "holo/pipeline/hologram.h"
-#include "holo/pipeline/recording_planes.h"
+#include "holo/pipeline/point_cloud_field.h"
 #include "holo/pipeline/sources.h"
 #include "holo/util/error.h"
 #include "holo/util/parallel.h"
@@ -32,70 +31,14 @@ void RunField(const FieldArgs& args) {
     int channel = ParseChannel(args.channel, "--channel");
     if (args.outPath.size() < 4 || args.outPath.substr(args.outPath.size() - 4) != ".npy")
         ThrowInput("--out {}: expected a .npy file", args.outPath);
-    {
-        WrpLayout grid = ChooseWrpLayout(options);
-        double bytes = EstimateFieldBytes(options) + (args.pointsPath == "builtin" ? EstimatePointBytes(options) : 0.0);
-        CheckMemoryNeed(bytes, fmt::format("slm.width x slm.height = {} x {} with hologram.wrp_distance = {} (a {} x {} "
-                                           "WRP grid)",
-                                           options.slm.width, options.slm.height, options.hologram.wrpDistance,
-                                           grid.grid.width, grid.grid.height));
-    }
+    CheckFieldMemory(options, args.pointsPath == "builtin" ? EstimatePointBytes(options) : 0.0);
     HologramPoints points = args.pointsPath == "builtin" ? BuiltinPoints(options, options.render.seed)
                                                          : ReadHologramPly(args.pointsPath, options.hologram.wrpDistance);
     SharedPropagator().Configure(AsmSettings::From(options.propagate, options.render.threads));
-    WrpLayout layout = ChooseWrpLayout(options);
-    if (options.render.backend != RenderBackend::Cpu) {
-        // Through the frame backend: every point goes to its own channel's plane, so the
-        // chosen channel's plane holds exactly the CPU path's points.
-        const std::array<Lut, kChannels> luts{Lut::Load(options.encode.lutFiles[0]), Lut::Load(options.encode.lutFiles[1]),
-                                              Lut::Load(options.encode.lutFiles[2])};
-        std::unique_ptr<FrameBackend> backend = MakeFrameBackend(options, layout, luts);
-        KernelStats kernel;
-        Stats stats;
-        std::array<std::vector<uint8_t>, kChannels> levels;
-        std::array<ComplexPlane, kChannels> fields;
-        {
-            ScopedTimer timer(&stats, "splat");
-            backend->Splat(points, nullptr, kernel);
-        }
-        if (!args.noPropagate) {
-            ScopedTimer timer(&stats, "propagate");
-            backend->Propagate();
-        }
-        {
-            ScopedTimer timer(&stats, "read-back");
-            backend->Encode(levels, &fields, stats);
-        }
-        WriteNpy(args.outPath, fields[channel]);
-        if (args.common.stats) fmt::print(stderr, "{}", stats.Table());
-        return;
-    }
-    KernelStats kernel;
     Stats stats;
-    ComplexPlane out;
-    RecordingPlanes planes = PaperPlanes();
-    if (args.noPropagate) {
-        // DESIGN.md: --no-propagate is the field on the paper's plane z = z_w, whatever
-        // hologram.wrp records the propagated result on.
-        ComplexPlane wrp(layout.grid.width, layout.grid.height);
-        ScopedTimer timer(&stats, "splat");
-        SplatChannel(points, channel, options, layout, wrp, nullptr, &kernel);
-        out = SlmWindow(wrp, layout);
-    } else {
-        {
-            ScopedTimer timer(&stats, "plan");
-            planes = ChooseRecordingPlanes(options, points, DefaultFrameCosts(options));
-        }
-        ScopedTimer timer(&stats, "splat+propagate");
-        out = ChannelSlmField(points, channel, options, planes, &kernel);
-    }
+    ComplexPlane out = PointCloudField(points, channel, options, !args.noPropagate, &stats);
     WriteNpy(args.outPath, out);
-    if (args.common.stats) {
-        stats.Count("points", int64_t(kernel.points));
-        stats.Count("fragments", int64_t(kernel.fragments));
-        stats.Count("recording_planes", planes.Count());
-        fmt::print(stderr, "{}", stats.Table());
-    }
+    if (args.common.stats) fmt::print(stderr, "{}", stats.Table());
 }
 
 }  // namespace

@@ -1,6 +1,7 @@
 #include "holo/io/hologram_ply.h"
 
 #include <cmath>
+#include <utility>
 
 #include "holo/util/error.h"
 
@@ -9,21 +10,25 @@ namespace holo {
 HologramPoints ReadHologramPly(const std::string& path, double wrpDistance) {
     const std::string names[] = {"x", "y", "z", "amplitude", "phase", "channel"};
     PlyColumns columns = ReadPlyElement(path, "vertex", names);
-    const auto& x = columns.Column("x");
-    const auto& y = columns.Column("y");
-    const auto& z = columns.Column("z");
-    const auto& amplitude = columns.Column("amplitude");
-    const auto& phase = columns.Column("phase");
-    const auto& channel = columns.Column("channel");
+    return HologramPointsFromColumns({columns.Column("x"), columns.Column("y"), columns.Column("z"),
+                                      columns.Column("amplitude"), columns.Column("phase"), columns.Column("channel")},
+                                     wrpDistance, path + ": vertex");
+}
 
+HologramPoints HologramPointsFromColumns(const HologramColumns& columns, double wrpDistance, const std::string& where) {
+    const auto& [x, y, z, amplitude, phase, channel] = columns;
+    const std::size_t count = x.size();
+    for (auto [name, column] : {std::pair{"y", y}, std::pair{"z", z}, std::pair{"amplitude", amplitude},
+                                std::pair{"phase", phase}, std::pair{"channel", channel}})
+        if (column.size() != count) ThrowInput("{}s: '{}' has {} values, 'x' has {}", where, name, column.size(), count);
     // z stored as float is within a float ulp of the intended value: allow that much in front
     // of the WRP and clamp it to the WRP itself.
     const double slack = 4.0 * std::ldexp(std::abs(wrpDistance), -24) + 1e-15;
     HologramPoints points;
-    points.resize(columns.count);
-    for (std::size_t i = 0; i < columns.count; ++i) {
+    points.resize(count);
+    for (std::size_t i = 0; i < count; ++i) {
         auto bad = [&](const char* property, double value, const char* reason) {
-            ThrowInput("{}: vertex {} property '{}' = {}: {}", path, i, property, value, reason);
+            ThrowInput("{} {} property '{}' = {}: {}", where, i, property, value, reason);
         };
         if (!std::isfinite(x[i])) bad("x", x[i], "not finite");
         if (!std::isfinite(y[i])) bad("y", y[i], "not finite");
@@ -36,10 +41,8 @@ HologramPoints ReadHologramPly(const std::string& path, double wrpDistance) {
         double depth = wrpDistance - z[i];  // the point sits at z = z_w - d'
         if (depth < 0.0) {
             if (depth < -slack)
-                ThrowInput(
-                    "{}: vertex {} property 'z' = {}: in front of the WRP at z_w = {} (depth d' = z_w - z < "
-                    "0)",
-                    path, i, z[i], wrpDistance);
+                ThrowInput("{} {} property 'z' = {}: in front of the WRP at z_w = {} (depth d' = z_w - z < 0)", where, i,
+                           z[i], wrpDistance);
             depth = 0.0;
         }
         points.x[i] = x[i];

@@ -5,6 +5,7 @@
 // reading takes d' = z_w - z and writing z = z_w - d'.
 #pragma once
 
+#include <span>
 #include <string>
 
 #include "holo/core/points.h"
@@ -18,6 +19,14 @@ namespace holo {
 // negative amplitude, a channel that is not 0, 1 or 2, or a point in front of the WRP
 // (z > z_w; within float rounding of z_w it is taken as d' = 0).
 HologramPoints ReadHologramPly(const std::string& path, double wrpDistance);
+
+// The columns of a hologram-space point cloud (one value per point each, z in hologram space),
+// checked as ReadHologramPly checks a file's: messages read "WHERE I property 'z' = V: reason",
+// `where` naming the source and its items ("FILE: vertex", "point_field: point").
+struct HologramColumns {
+    std::span<const double> x, y, z, amplitude, phase, channel;
+};
+HologramPoints HologramPointsFromColumns(const HologramColumns& columns, double wrpDistance, const std::string& where);
 
 // Writes x y z as double, amplitude and phase as float, channel as uchar.
 void WriteHologramPly(const std::string& path, const HologramPoints& points, double wrpDistance,
