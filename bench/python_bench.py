@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """What calling through Python costs (docs/python.md "Speed"):
 
-1. Renderer.render_frame against holo::Renderer::RenderFrame in C++ (holo_bench
-   BM_ApiRenderFrame): the demo scene at 1920 x 1080, 1e4 points, frames 0..7 per repetition,
-   warm. Blocks of C++ and Python repetitions alternate, so that both see the same load.
+1. Renderer.render_frame against holo::Renderer::RenderFrame in C++: the demo scene at
+   1920 x 1080, 1e4 points, frames 0..7 per repetition, warm. (a) In one process, each frame
+   from Python then the same frame straight from C++ on the same renderer; (b) against holo_bench
+   BM_ApiRenderFrame in its own process, blocks of C++ and Python repetitions alternating.
 2. point_field on 1e5 NumPy points against `holo field` on the same points (a PLY written by
    `holo points`, its green points): the Python call's wall time against the command's own
    compute stages (plan + splat+propagate from --stats; reading the PLY and writing the .npy
@@ -25,7 +26,7 @@ import numpy as np
 
 
 def cpp_frame_ms(build, repetitions):
-    out = subprocess.run([str(build / "holo_bench"), "--benchmark_filter=BM_ApiRenderFrame$",
+    out = subprocess.run([str(build / "holo_bench"), "--benchmark_filter=BM_ApiRenderFrame",
                           f"--benchmark_repetitions={repetitions}", "--benchmark_format=json"],
                          capture_output=True, text=True, check=True).stdout
     runs = [b for b in json.loads(out)["benchmarks"] if b.get("run_type") == "iteration"]
@@ -62,14 +63,32 @@ def main():
 
     if not args.skip_frame:
         renderer = holo.Renderer({"render.points": 10000})
-        python_frame_ms(renderer, 1)  # warm: scene, tables, plans
-        cpp, py = [], []
-        for _ in range(args.blocks):
-            cpp += cpp_frame_ms(build, args.repetitions)
-            py += python_frame_ms(renderer, args.repetitions)
+        python_frame_ms(renderer, 1)  # warm: scene, tables, plans, frames 0..7 once
+        # (a) In one process, paired frame by frame: render_frame(f) from Python, then the same
+        # frame by holo::Renderer::RenderFrame called straight from C++ (holo._time_frames_in_cpp),
+        # so that both see the same load.
+        py, cpp = [], []
+        for _ in range(args.blocks * args.repetitions):
+            py_rep, cpp_rep = 0.0, 0.0
+            for frame in range(8):
+                start = time.perf_counter()
+                renderer.render_frame(frame)
+                py_rep += time.perf_counter() - start
+                cpp_rep += holo._holo._time_frames_in_cpp(renderer, [frame])[0] / 1e3
+            py.append(py_rep / 8 * 1e3)
+            cpp.append(cpp_rep / 8 * 1e3)
         c, p = statistics.median(cpp), statistics.median(py)
-        print(f"frame 1920 x 1080, 1e4 points: C++ {c:.2f} ms, Python {p:.2f} ms (medians of {len(cpp)} "
-              f"repetitions of 8 frames): Python costs {100 * (p / c - 1):+.2f} %")
+        print(f"frame 1920 x 1080, 1e4 points, paired in one process: C++ {c:.2f} ms, Python {p:.2f} ms "
+              f"(medians of {len(cpp)} repetitions of 8 frames): Python costs {100 * (p / c - 1):+.2f} %")
+        # (b) Against holo_bench BM_ApiRenderFrame (another process), blocks alternating.
+        if (build / "holo_bench").exists():
+            cpp, py = [], []
+            for _ in range(args.blocks):
+                cpp += cpp_frame_ms(build, args.repetitions)
+                py += python_frame_ms(renderer, args.repetitions)
+            c, p = statistics.median(cpp), statistics.median(py)
+            print(f"frame 1920 x 1080, 1e4 points, against holo_bench: C++ {c:.2f} ms, Python {p:.2f} ms (medians of "
+                  f"{len(cpp)} repetitions of 8 frames): Python costs {100 * (p / c - 1):+.2f} %")
 
     if not args.skip_field:
         with tempfile.TemporaryDirectory() as tmp:

@@ -407,6 +407,21 @@ class PyRenderer {
     std::size_t RequiredBytes() { return Query([](holo::Renderer& r) { return r.RequiredBytes(); }); }
     FrameTimings Timings() { return Query([](holo::Renderer& r) { return r.LastTimings(); }); }
     std::array<double, kChannels> Energy() { return Query([](holo::Renderer& r) { return r.LastChannelEnergy(); }); }
+    // For bench/python_bench.py: the same frames rendered by holo::Renderer::RenderFrame called
+    // straight from C++ on this thread (no worker, no NumPy array), milliseconds each.
+    std::vector<double> TimeDirect(const std::vector<int>& frames) {
+        return Query([&](holo::Renderer& r) {
+            const std::size_t plane = std::size_t(r.Width()) * r.Height();
+            std::vector<uint8_t> out(kChannels * plane);
+            std::vector<double> ms;
+            for (int frame : frames) {
+                const auto start = std::chrono::steady_clock::now();
+                r.RenderFrame(frame, PhaseBuffers{{out.data(), out.data() + plane, out.data() + 2 * plane}, 0});
+                ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+            }
+            return ms;
+        });
+    }
 
 };
 
@@ -727,6 +742,9 @@ values raise holo.Error with the CLI's message.)")
         .def_property_readonly("channel_energy", [](PyRenderer& self) { return self.Energy(); },
                                "The energy each channel's recording planes received in the last frame (r, g, b).");
 
+    m.def("_time_frames_in_cpp", [](PyRenderer& renderer, const std::vector<int>& frames) {
+        return renderer.TimeDirect(frames);
+    }, py::arg("renderer"), py::arg("frames"));
     m.def("point_field", &PointField, py::arg("x"), py::arg("y"), py::arg("z"), py::arg("amplitude"), py::arg("phase"),
           py::arg("channel"), py::arg("config") = py::none(), py::arg("propagate") = true,
           "The SLM field of hologram-space points (metres, z = z_w - d'), as holo field computes it.");
