@@ -408,9 +408,13 @@ class PyRenderer {
     FrameTimings Timings() { return Query([](holo::Renderer& r) { return r.LastTimings(); }); }
     std::array<double, kChannels> Energy() { return Query([](holo::Renderer& r) { return r.LastChannelEnergy(); }); }
     // For bench/python_bench.py: the same frames rendered by holo::Renderer::RenderFrame called
-    // straight from C++ on this thread (no worker, no NumPy array), milliseconds each.
+    // straight from C++ (no NumPy array, no Python between frames), timed around each call, on
+    // the worker thread that render_frame uses (so that both run in the same oneTBB arena).
     std::vector<double> TimeDirect(const std::vector<int>& frames) {
-        return Query([&](holo::Renderer& r) {
+        auto state = state_;
+        return Interruptible([state, frames] {
+            std::lock_guard lock(state->mutex);
+            holo::Renderer& r = *state->renderer;
             const std::size_t plane = std::size_t(r.Width()) * r.Height();
             std::vector<uint8_t> out(kChannels * plane);
             std::vector<double> ms;
