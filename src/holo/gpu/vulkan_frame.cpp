@@ -194,13 +194,13 @@ class VulkanFrameBackend final : public FrameBackend {
         pendingKernel_ = &kernel;  // its fragments arrive with the frame, in Encode()
 
         // Record: every tile of every plane is written (so no clear), binned or not.
-        CheckVulkan(vkResetCommandBuffer(commands_, 0), "vkResetCommandBuffer");
+        CheckVulkan(vkResetCommandBuffer(slot_.commands, 0), "vkResetCommandBuffer");
         VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
         begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
-        CheckVulkan(vkBeginCommandBuffer(commands_, &begin), "vkBeginCommandBuffer");
-        if (queries_) {
-            vkCmdResetQueryPool(commands_, queries_, 0, kTimestamps);
-            vkCmdWriteTimestamp(commands_, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, queries_, kStart);
+        CheckVulkan(vkBeginCommandBuffer(slot_.commands, &begin), "vkBeginCommandBuffer");
+        if (slot_.queries) {
+            vkCmdResetQueryPool(slot_.commands, slot_.queries, 0, kTimestamps);
+            vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, kStart);
         }
         const SplatPush push{width_,
                              height_,
@@ -212,7 +212,7 @@ class VulkanFrameBackend final : public FrameBackend {
                              kCotQuarterPi,
                              kCotThreeEighthsPi};
         if (mesh_)  // render.splat = "mesh": the same disks, drawn (vulkan_mesh_splat.h)
-            mesh_->Record(commands_, disks_, meshSlot_, push.fastTrig != 0, fragments_, wrp_);
+            mesh_->Record(slot_.commands, disks_, meshSlot_, push.fastTrig != 0, fragments_, wrp_);
         else
             Dispatch(context_.SplatKernel(), splatSet_, &push, sizeof(push), uint32_t(tileCount_),
                      uint32_t(planeSlots_));
@@ -236,8 +236,8 @@ class VulkanFrameBackend final : public FrameBackend {
         MarkSplatDone();
         propagated_ = true;
         if (planes_.onSlm) {  // recorded on the SLM plane itself: nothing to propagate
-            if (queries_)
-                vkCmdWriteTimestamp(commands_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, kPropagateDone);
+            if (slot_.queries)
+                vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, slot_.queries, kPropagateDone);
             return;
         }
         const uint32_t planeCount = uint32_t(planes_.depths.size());
@@ -245,8 +245,8 @@ class VulkanFrameBackend final : public FrameBackend {
         if (!linear_) {
             // In place on the planes: all of them forward, their products with the transfer
             // functions summed into plane 0's slots, those three inverse.
-            forward_->Record(commands_, false);
-            Barrier(commands_);
+            forward_->Record(slot_.commands, false);
+            Barrier(slot_.commands);
             if (planeCount == 1) {
                 const uint32_t count = uint32_t(kChannels * planePixels_);
                 Dispatch(context_.MultiplyKernel(), multiplySet_, &count, sizeof(count), Groups(count, 16384), 1);
@@ -255,7 +255,7 @@ class VulkanFrameBackend final : public FrameBackend {
                                            uint32_t(kChannels * planePixels_), 0, 1};
                 Dispatch(context_.SpectrumSumKernel(), sumSet_, &push, sizeof(push), Groups(push.count, 16384), 1);
             }
-            (inverse_ ? inverse_ : forward_)->Record(commands_, true);
+            (inverse_ ? inverse_ : forward_)->Record(slot_.commands, true);
         } else {
             // Linear padding: each plane's three channels embedded in the larger grid, forward,
             // its products added into the sum (or, for one plane, multiplied in place); one inverse.
@@ -265,8 +265,8 @@ class VulkanFrameBackend final : public FrameBackend {
                                       fftLayout_.gridHeight,  fftLayout_.inX,
                                       fftLayout_.inY,         uint32_t(k * kChannels * planePixels_), count};
                 Dispatch(context_.EmbedKernel(), embedSet_, &embed, sizeof(embed), Groups(count, 16384), 1);
-                forward_->Record(commands_, false);
-                Barrier(commands_);
+                forward_->Record(slot_.commands, false);
+                Barrier(slot_.commands);
                 if (planeCount == 1) {
                     Dispatch(context_.MultiplyKernel(), multiplySet_, &count, sizeof(count), Groups(count, 16384), 1);
                 } else {
@@ -274,10 +274,10 @@ class VulkanFrameBackend final : public FrameBackend {
                     Dispatch(context_.SpectrumSumKernel(), sumSet_, &push, sizeof(push), Groups(count, 16384), 1);
                 }
             }
-            forward_->Record(commands_, true, &output_buffer().buffer);
+            forward_->Record(slot_.commands, true, &output_buffer().buffer);
         }
-        if (queries_) vkCmdWriteTimestamp(commands_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, kPropagateDone);
-        Barrier(commands_);
+        if (slot_.queries) vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, slot_.queries, kPropagateDone);
+        Barrier(slot_.commands);
     }
 
     void Submit(bool fields) override {
@@ -288,8 +288,8 @@ class VulkanFrameBackend final : public FrameBackend {
         readFields_ = fields || doublePhase;
         const bool readFields = readFields_;
         // Without Propagate() (holo field --no-propagate) the propagation took no time.
-        if (queries_ && !propagated_)
-            vkCmdWriteTimestamp(commands_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, queries_, kPropagateDone);
+        if (slot_.queries && !propagated_)
+            vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, slot_.queries, kPropagateDone);
         // The SLM window of the planes, or of the linear padding's grid once propagated there.
         const OutputView& view = views_[linear_ && propagated_ ? 1 : 0];
         if (!doublePhase) {
@@ -300,22 +300,22 @@ class VulkanFrameBackend final : public FrameBackend {
         }
         if (readFields) {
             EnsureFieldReadback();
-            vkCmdCopyBuffer(commands_, view.buffer->buffer, fieldReadback_.buffer, uint32_t(view.regions.size()),
+            vkCmdCopyBuffer(slot_.commands, view.buffer->buffer, fieldReadback_.buffer, uint32_t(view.regions.size()),
                             view.regions.data());
         }
-        if (queries_) vkCmdWriteTimestamp(commands_, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, queries_, kEncodeDone);
+        if (slot_.queries) vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, slot_.queries, kEncodeDone);
         VkMemoryBarrier toHost{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
         toHost.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
         toHost.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-        vkCmdPipelineBarrier(commands_, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+        vkCmdPipelineBarrier(slot_.commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
                              VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &toHost, 0, nullptr, 0, nullptr);
-        CheckVulkan(vkEndCommandBuffer(commands_), "vkEndCommandBuffer");
+        CheckVulkan(vkEndCommandBuffer(slot_.commands), "vkEndCommandBuffer");
         {
             std::lock_guard<std::mutex> guard(context_.QueueMutex());
             VkSubmitInfo submit{VK_STRUCTURE_TYPE_SUBMIT_INFO};
             submit.commandBufferCount = 1;
-            submit.pCommandBuffers = &commands_;
-            CheckVulkan(vkQueueSubmit(context_.Queue(), 1, &submit, fence_), "vkQueueSubmit");
+            submit.pCommandBuffers = &slot_.commands;
+            CheckVulkan(vkQueueSubmit(context_.Queue(), 1, &submit, slot_.fence), "vkQueueSubmit");
         }
         submitted_ = true;
     }
@@ -327,8 +327,8 @@ class VulkanFrameBackend final : public FrameBackend {
         submitted_ = false;
         const bool doublePhase = options_.encode.doublePhase;
         const bool readFields = readFields_;
-        CheckVulkan(vkWaitForFences(context_.Device(), 1, &fence_, VK_TRUE, UINT64_MAX), "vkWaitForFences");
-        CheckVulkan(vkResetFences(context_.Device(), 1, &fence_), "vkResetFences");
+        CheckVulkan(vkWaitForFences(context_.Device(), 1, &slot_.fence, VK_TRUE, UINT64_MAX), "vkWaitForFences");
+        CheckVulkan(vkResetFences(context_.Device(), 1, &slot_.fence), "vkResetFences");
         // Non-coherent readback memory would need vkInvalidateMappedMemoryRanges; CreateBuffer
         // asks for coherent memory.
 
@@ -362,9 +362,9 @@ class VulkanFrameBackend final : public FrameBackend {
         }
         if (fields) *fields = std::move(slm);
 
-        if (queries_) {
+        if (slot_.queries) {
             uint64_t ticks[kTimestamps];
-            CheckVulkan(vkGetQueryPoolResults(context_.Device(), queries_, 0, kTimestamps, sizeof(ticks), ticks,
+            CheckVulkan(vkGetQueryPoolResults(context_.Device(), slot_.queries, 0, kTimestamps, sizeof(ticks), ticks,
                                               sizeof(uint64_t), VK_QUERY_RESULT_64_BIT | VK_QUERY_RESULT_WAIT_BIT),
                         "vkGetQueryPoolResults");
             const double msPerTick = double(context_.TimestampPeriodNs()) * 1e-6;
@@ -538,23 +538,7 @@ class VulkanFrameBackend final : public FrameBackend {
         }
         for (OutputView& view : views_) view.regions = FieldRegions(view);
 
-        VkCommandPoolCreateInfo commandPoolInfo{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
-        commandPoolInfo.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
-        commandPoolInfo.queueFamilyIndex = context_.QueueFamily();
-        CheckVulkan(vkCreateCommandPool(device, &commandPoolInfo, nullptr, &commandPool_), "vkCreateCommandPool");
-        VkCommandBufferAllocateInfo commandInfo{VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
-        commandInfo.commandPool = commandPool_;
-        commandInfo.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
-        commandInfo.commandBufferCount = 1;
-        CheckVulkan(vkAllocateCommandBuffers(device, &commandInfo, &commands_), "vkAllocateCommandBuffers");
-        VkFenceCreateInfo fenceInfo{VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
-        CheckVulkan(vkCreateFence(device, &fenceInfo, nullptr, &fence_), "vkCreateFence");
-        if (context_.HasTimestamps()) {
-            VkQueryPoolCreateInfo queryInfo{VK_STRUCTURE_TYPE_QUERY_POOL_CREATE_INFO};
-            queryInfo.queryType = VK_QUERY_TYPE_TIMESTAMP;
-            queryInfo.queryCount = kTimestamps;
-            CheckVulkan(vkCreateQueryPool(device, &queryInfo, nullptr, &queries_), "vkCreateQueryPool");
-        }
+        slot_ = context_.CreateCommandSlot(kTimestamps);  // the frame's command buffer, fence, timestamps
         // The transforms: in place on the planes (all of them forward, plane 0's three inverse),
         // or on the linear padding's grid (three at a time, the inverse on the sum).
         if (options_.render.splat == SplatPath::Mesh)
@@ -573,22 +557,16 @@ class VulkanFrameBackend final : public FrameBackend {
 
     void Destroy() {
         VkDevice device = context_.Device();
-        if (submitted_) vkWaitForFences(device, 1, &fence_, VK_TRUE, UINT64_MAX);  // its buffers are in use
+        if (submitted_) vkWaitForFences(device, 1, &slot_.fence, VK_TRUE, UINT64_MAX);  // its buffers are in use
         submitted_ = false;
         forward_.reset();
         inverse_.reset();
         mesh_.reset();
-        if (queries_) vkDestroyQueryPool(device, queries_, nullptr);
-        if (fence_) vkDestroyFence(device, fence_, nullptr);
-        if (commandPool_) vkDestroyCommandPool(device, commandPool_, nullptr);  // frees commands_
+        context_.DestroyCommandSlot(slot_);
         if (descriptorPool_) vkDestroyDescriptorPool(device, descriptorPool_, nullptr);
         for (VulkanBuffer* b : {&wrp_, &work_, &sum_, &total_, &transfer_, &lut_, &levels_, &offsets_, &fragments_,
                                 &disks_, &tileDisks_, &fieldReadback_})
             context_.DestroyBuffer(*b);
-        queries_ = VK_NULL_HANDLE;
-        fence_ = VK_NULL_HANDLE;
-        commandPool_ = VK_NULL_HANDLE;
-        commands_ = VK_NULL_HANDLE;
         descriptorPool_ = VK_NULL_HANDLE;
         created_ = recording_ = false;
         pendingKernel_ = nullptr;
@@ -612,11 +590,11 @@ class VulkanFrameBackend final : public FrameBackend {
     // Records one compute dispatch and, unless told otherwise, the barrier after it.
     void Dispatch(const ComputeKernel& kernel, VkDescriptorSet set, const void* push, uint32_t pushBytes, uint32_t x,
                   uint32_t y, bool barrier = true) {
-        vkCmdBindPipeline(commands_, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.pipeline);
-        vkCmdBindDescriptorSets(commands_, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.layout, 0, 1, &set, 0, nullptr);
-        vkCmdPushConstants(commands_, kernel.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes, push);
-        vkCmdDispatch(commands_, x, y, 1);
-        if (barrier) Barrier(commands_);
+        vkCmdBindPipeline(slot_.commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.pipeline);
+        vkCmdBindDescriptorSets(slot_.commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.layout, 0, 1, &set, 0, nullptr);
+        vkCmdPushConstants(slot_.commands, kernel.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes, push);
+        vkCmdDispatch(slot_.commands, x, y, 1);
+        if (barrier) Barrier(slot_.commands);
     }
 
     // The splat's timestamp, once the splat (and any accumulation) is recorded.
@@ -624,9 +602,9 @@ class VulkanFrameBackend final : public FrameBackend {
         if (splatMarked_) return;
         splatMarked_ = true;
         // The mesh path's last splat command is a copy.
-        if (queries_)
-            vkCmdWriteTimestamp(commands_, mesh_ ? VK_PIPELINE_STAGE_ALL_COMMANDS_BIT : VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                                queries_, kSplatDone);
+        if (slot_.queries)
+            vkCmdWriteTimestamp(slot_.commands, mesh_ ? VK_PIPELINE_STAGE_ALL_COMMANDS_BIT : VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                                slot_.queries, kSplatDone);
     }
 
     // Grows a per-frame upload buffer to hold `count` items (doubling, so that frames of a
@@ -688,10 +666,7 @@ class VulkanFrameBackend final : public FrameBackend {
     VkDescriptorSet splatSet_ = VK_NULL_HANDLE, multiplySet_ = VK_NULL_HANDLE, encodeSet_ = VK_NULL_HANDLE,
                     sumSet_ = VK_NULL_HANDLE, embedSet_ = VK_NULL_HANDLE, accumulateSet_ = VK_NULL_HANDLE,
                     encodePaddedSet_ = VK_NULL_HANDLE;
-    VkCommandPool commandPool_ = VK_NULL_HANDLE;
-    VkCommandBuffer commands_ = VK_NULL_HANDLE;
-    VkFence fence_ = VK_NULL_HANDLE;
-    VkQueryPool queries_ = VK_NULL_HANDLE;
+    CommandSlot slot_;
     std::unique_ptr<VulkanFft> forward_, inverse_;
     std::unique_ptr<MeshSplat> mesh_;  // render.splat = "mesh"
     bool recording_ = false, propagated_ = false, splatMarked_ = false, submitted_ = false, readFields_ = false;
