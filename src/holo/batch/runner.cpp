@@ -11,6 +11,7 @@
 #include "holo/batch/item.h"
 #include "holo/io/file.h"
 #include "holo/propagate/asm.h"
+#include "holo/util/one_line.h"
 #include "holo/util/parallel.h"
 #include "holo/util/error.h"
 
@@ -22,12 +23,6 @@ namespace {
 
 double NowSeconds() {
     return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-
-std::string OneLine(std::string text) {
-    for (char& c : text)
-        if (c == '\n' || c == '\r') c = ' ';
-    return text;
 }
 
 // Items whose folder and manifest entry are complete, and the rest to render.

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <exception>
+#include <utility>
 
 #include <fmt/core.h>
 
@@ -10,15 +11,15 @@
 #include "holo/scene/import_guard.h"
 #include "holo/util/limits.h"
 #include "holo/util/error.h"
+#include "holo/util/one_line.h"
 
 namespace holo::cli {
 
 namespace {
 
 // One line, no trailing newline inside: messages from libraries may span lines.
-std::string OneLine(std::string message) {
-    for (char& c : message)
-        if (c == '\n' || c == '\r') c = ' ';
+std::string MessageLine(std::string message) {
+    message = OneLine(std::move(message));
     while (!message.empty() && message.back() == ' ') message.pop_back();
     return message;
 }
@@ -66,18 +67,18 @@ int Main(int argc, char** argv) {
     } catch (const CLI::CallForVersion& e) {
         return app.exit(e);
     } catch (const CLI::ParseError& e) {
-        fmt::print(stderr, "holo: {}\n", OneLine(e.what()));
+        fmt::print(stderr, "holo: {}\n", MessageLine(e.what()));
         return 2;
     } catch (const ExitStatus& e) {
         return e.status;
     } catch (const InputError& e) {
-        fmt::print(stderr, "holo: {}\n", OneLine(e.what()));
+        fmt::print(stderr, "holo: {}\n", MessageLine(e.what()));
         return 2;
     } catch (const std::bad_alloc&) {
         fmt::print(stderr, "holo: out of memory\n");
         return 1;
     } catch (const std::exception& e) {
-        fmt::print(stderr, "holo: {}\n", OneLine(e.what()));
+        fmt::print(stderr, "holo: {}\n", MessageLine(e.what()));
         return 1;
     }
     return 0;

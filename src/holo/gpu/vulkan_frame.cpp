@@ -225,7 +225,7 @@ class VulkanFrameBackend final : public FrameBackend {
         if (!total_.buffer) {
             total_ = context_.CreateBuffer(VkDeviceSize(planeSlots_ * planePixels_ * sizeof(Complex)), kStorage,
                                            MemoryUse::Device);
-            Bind(accumulateSet_, {&planes_buffer(), &total_});
+            Bind(accumulateSet_, {&wrp_, &total_});
         }
         const AccumulatePush push{uint32_t(planeSlots_ * planePixels_), first ? 1u : 0u};
         Dispatch(context_.AccumulateKernel(), accumulateSet_, &push, sizeof(push), Groups(push.count, 16384), 1);
@@ -437,7 +437,6 @@ class VulkanFrameBackend final : public FrameBackend {
         created_ = true;
     }
 
-    VulkanBuffer& planes_buffer() { return wrp_; }
     // The buffer the SLM window is read from.
     VulkanBuffer& output_buffer() {
         if (!linear_) return wrp_;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "holo/io/cleanup.h"
+#include "holo/util/one_line.h"
 
 namespace holo {
 namespace {
@@ -42,13 +43,6 @@ std::size_t Store(char* buffer, std::size_t size, const std::string& text) {
     std::memcpy(buffer, text.data(), n);
     buffer[n] = '\0';
     return n;
-}
-
-// A file name on one line: a newline in it would split the message.
-std::string OneLine(std::string text) {
-    for (char& c : text)
-        if (c == '\n' || c == '\r') c = ' ';
-    return text;
 }
 
 }  // namespace
