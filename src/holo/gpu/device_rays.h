@@ -40,6 +40,10 @@ class DeviceRays {
     // The scene changed (not the camera): refit or rebuild the acceleration structures.
     virtual void UpdateScene(const Scene& scene) = 0;
     virtual std::string DeviceName() const = 0;
+    // How the occlusion rays are cast: "ray-tracing pipeline" (the default, every device with
+    // ray tracing), "ray queries" (HOLO_VULKAN_RAY_QUERY=1 where the device has them), or with
+    // HOLO_VULKAN_RAY_QUERY=1 on a device without them the pipeline and why.
+    virtual std::string OcclusionPath() const = 0;
 };
 
 // The GPU's rays against `scene`, or nullptr with `why` saying why not (a build

@@ -19,6 +19,7 @@
 #include "holo/gpu/shaders/intersect_rmiss.spv.h"
 #include "holo/gpu/shaders/multiply.spv.h"
 #include "holo/gpu/shaders/sum.spv.h"
+#include "holo/gpu/shaders/occlude.spv.h"
 #include "holo/gpu/shaders/occlusion_rgen.spv.h"
 #include "holo/gpu/shaders/occlusion_rmiss.spv.h"
 #include "holo/gpu/shaders/shade_rgen.spv.h"
@@ -166,6 +167,7 @@ VulkanContext::VulkanContext() {
             VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
         VkPhysicalDeviceRayTracingPipelineFeaturesKHR rayFeatures{
             VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
+        VkPhysicalDeviceRayQueryFeaturesKHR queryFeatures{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
         rayTracingProblem_ = RayTracingMissing();
         if (rayTracingProblem_.empty()) {
             vulkan12.bufferDeviceAddress = VK_TRUE;
@@ -179,6 +181,15 @@ VulkanContext::VulkanContext() {
                                      VK_KHR_DEFERRED_HOST_OPERATIONS_EXTENSION_NAME})
                 extensions.push_back(name);
             features.shaderInt64 = VK_TRUE;
+            rayQueryProblem_ = RayQueryMissing();
+            if (rayQueryProblem_.empty()) {
+                queryFeatures.rayQuery = VK_TRUE;
+                queryFeatures.pNext = const_cast<void*>(deviceInfo.pNext);
+                deviceInfo.pNext = &queryFeatures;
+                extensions.push_back(VK_KHR_RAY_QUERY_EXTENSION_NAME);
+            }
+        } else {
+            rayQueryProblem_ = rayTracingProblem_;
         }
         deviceInfo.enabledExtensionCount = uint32_t(extensions.size());
         deviceInfo.ppEnabledExtensionNames = extensions.data();
@@ -301,6 +312,25 @@ std::string VulkanContext::RayTracingMissing() const {
     if (!vulkan12.bufferDeviceAddress) missing += " bufferDeviceAddress";
     if (!features.features.shaderInt64) missing += " shaderInt64";
     return missing.empty() ? std::string() : fmt::format("{} lacks the features{}", deviceName_, missing);
+}
+
+std::string VulkanContext::RayQueryMissing() const {
+    if (const char* off = std::getenv("HOLO_VULKAN_NO_RAY_QUERY"); off && *off && std::string(off) != "0")
+        return "ray queries switched off by HOLO_VULKAN_NO_RAY_QUERY";
+    if (!MissingExtensions(physical_, {VK_KHR_RAY_QUERY_EXTENSION_NAME}).empty())
+        return fmt::format("{} lacks {}", deviceName_, VK_KHR_RAY_QUERY_EXTENSION_NAME);
+    VkPhysicalDeviceRayQueryFeaturesKHR query{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
+    VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+    features.pNext = &query;
+    vkGetPhysicalDeviceFeatures2(physical_, &features);
+    return query.rayQuery ? std::string() : fmt::format("{} lacks the rayQuery feature", deviceName_);
+}
+
+const ComputeKernel& VulkanContext::OccludeKernel() {
+    HOLO_CHECK(HasRayQuery());
+    std::lock_guard<std::mutex> guard(rayKernelMutex_);
+    if (!occlude_.pipeline) occlude_ = MakeKernel(kOccludeSpirv, sizeof(kOccludeSpirv), 4, 0, true);
+    return occlude_;
 }
 
 const RayKernel& VulkanContext::OcclusionKernel() {
@@ -448,6 +478,7 @@ void VulkanContext::Release() {
         DestroyKernel(spectrumSum_);
         DestroyKernel(embed_);
         DestroyKernel(accumulate_);
+        DestroyKernel(occlude_);
         DestroyRayKernel(occlusion_);
         DestroyRayKernel(shade_);
         DestroyRayKernel(intersect_);
@@ -461,14 +492,16 @@ void VulkanContext::Release() {
     }
 }
 
-ComputeKernel VulkanContext::MakeKernel(const uint32_t* code, std::size_t bytes, int bindings, uint32_t pushBytes) {
+ComputeKernel VulkanContext::MakeKernel(const uint32_t* code, std::size_t bytes, int bindings, uint32_t pushBytes,
+                                        bool sceneBinding) {
     ComputeKernel kernel;
     kernel.bindings = bindings;
     std::vector<VkDescriptorSetLayoutBinding> layoutBindings(bindings);
     for (int b = 0; b < bindings; ++b) {
         layoutBindings[b] = {};
         layoutBindings[b].binding = uint32_t(b);
-        layoutBindings[b].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+        layoutBindings[b].descriptorType = b == 0 && sceneBinding ? VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR
+                                                                  : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
         layoutBindings[b].descriptorCount = 1;
         layoutBindings[b].stageFlags = VK_SHADER_STAGE_COMPUTE_BIT;
     }
@@ -480,7 +513,7 @@ ComputeKernel VulkanContext::MakeKernel(const uint32_t* code, std::size_t bytes,
     VkPipelineLayoutCreateInfo layoutInfo{VK_STRUCTURE_TYPE_PIPELINE_LAYOUT_CREATE_INFO};
     layoutInfo.setLayoutCount = 1;
     layoutInfo.pSetLayouts = &kernel.setLayout;
-    layoutInfo.pushConstantRangeCount = 1;
+    layoutInfo.pushConstantRangeCount = pushBytes > 0 ? 1 : 0;
     layoutInfo.pPushConstantRanges = &push;
     CheckVulkan(vkCreatePipelineLayout(device_, &layoutInfo, nullptr, &kernel.layout), "vkCreatePipelineLayout");
     VkShaderModuleCreateInfo moduleInfo{VK_STRUCTURE_TYPE_SHADER_MODULE_CREATE_INFO};

@@ -31,8 +31,9 @@ enum class MemoryUse {
     Readback,  // host-visible and preferably cached, read by the host each frame
 };
 
-// One compute pipeline: its descriptor-set layout (storage buffers 0..bindings-1), layout
-// with a push-constant range, and the pipeline.
+// One compute pipeline: its descriptor-set layout (storage buffers 0..bindings-1; binding 0
+// the scene's top level for a ray-query kernel), layout with a push-constant range, and the
+// pipeline.
 struct ComputeKernel {
     VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
     VkPipelineLayout layout = VK_NULL_HANDLE;
@@ -115,6 +116,13 @@ class VulkanContext {
     const std::string& RayTracingProblem() const { return rayTracingProblem_; }
     const RayTracingFunctions& Rt() const { return rt_; }
     VkDeviceSize ScratchAlignment() const { return scratchAlignment_; }
+    // Ray queries (VK_KHR_ray_query with the rayQuery feature), enabled beside ray tracing where
+    // the device has them: the occlusion rays' compute kernel (shaders/occlude.comp, binding 0
+    // the top level, 1..3 as occlusion.rgen's), made on first use. RayQueryProblem() says
+    // what is missing ("" when nothing is; HOLO_VULKAN_NO_RAY_QUERY=1 switches them off).
+    bool HasRayQuery() const { return rayQueryProblem_.empty(); }
+    const std::string& RayQueryProblem() const { return rayQueryProblem_; }
+    const ComputeKernel& OccludeKernel();
     // The occlusion rays' pipeline (shaders/occlusion.rgen, .rmiss), made on first use;
     // requires HasRayTracing().
     const RayKernel& OcclusionKernel();
@@ -154,9 +162,13 @@ class VulkanContext {
   private:
     VulkanContext();
     void Release();
-    ComputeKernel MakeKernel(const uint32_t* code, std::size_t bytes, int bindings, uint32_t pushBytes);
+    // Binding 0 an acceleration structure when `sceneBinding`, the rest storage buffers; no
+    // push constants when pushBytes is 0.
+    ComputeKernel MakeKernel(const uint32_t* code, std::size_t bytes, int bindings, uint32_t pushBytes,
+                             bool sceneBinding = false);
     void DestroyKernel(ComputeKernel& kernel);
     std::string RayTracingMissing() const;
+    std::string RayQueryMissing() const;
     RayKernel MakeRayKernel(const uint32_t* raygen, std::size_t raygenBytes, const uint32_t* miss,
                             std::size_t missBytes, int bindings, const uint32_t* closestHit = nullptr,
                             std::size_t closestHitBytes = 0);
@@ -186,6 +198,8 @@ class VulkanContext {
     VkDeviceSize scratchAlignment_ = 256;
     std::mutex rayKernelMutex_;
     RayKernel occlusion_, shade_, intersect_;
+    std::string rayQueryProblem_ = "not asked";
+    ComputeKernel occlude_;
 };
 
 template <class Record>

@@ -9,9 +9,11 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <initializer_list>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include "holo/gpu/device_rays.h"
@@ -78,7 +80,10 @@ class VulkanRays final : public DeviceRays {
         frame.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
         std::memcpy(frame_.mapped, &frame, sizeof(frame));
 
-        Trace(kernel_, set_, frame.launchWidth, n, "gpu_occlusion", stats);
+        if (queryKernel_)
+            Query(frame.launchWidth, n, stats);
+        else
+            Trace(kernel_, set_, frame.launchWidth, n, "gpu_occlusion", stats);
 
         const auto* words = static_cast<const uint32_t*>(masks_.mapped);
         for (std::size_t p = 0; p < n; ++p) masks[p] = uint16_t(words[p]);
@@ -169,7 +174,47 @@ class VulkanRays final : public DeviceRays {
 
     std::string DeviceName() const override { return context_.DeviceName(); }
 
+    std::string OcclusionPath() const override {
+        if (queryKernel_) return "ray queries";
+        if (WantsRayQueries() && !context_.HasRayQuery())
+            return fmt::format("ray-tracing pipeline ({})", context_.RayQueryProblem());
+        return "ray-tracing pipeline";
+    }
+
   private:
+    // Where the occlusion rays run: ray queries from a compute kernel (occlude.comp) with
+    // HOLO_VULKAN_RAY_QUERY=1 where the device has them, else the ray-tracing pipeline
+    // (occlusion.rgen), the path every ray-tracing device runs (docs/gpu.md "Rays").
+    static bool WantsRayQueries() {
+        const char* want = std::getenv("HOLO_VULKAN_RAY_QUERY");
+        return want && *want && std::string(want) != "0";
+    }
+
+    // The occlusion rays through occlude.comp: one invocation per point, rows of `width`.
+    void Query(uint32_t width, std::size_t count, Stats* stats) {
+        context_.BeginCommands(slot_);
+        VkCommandBuffer commands = slot_.commands;
+        if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
+        vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, queryKernel_->pipeline);
+        vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_COMPUTE, queryKernel_->layout, 0, 1, &querySet_, 0,
+                                nullptr);
+        vkCmdDispatch(commands, (width + 63) / 64, uint32_t((count + width - 1) / width), 1);
+        Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, "gpu_occlusion", stats);
+    }
+
+    // Ends a dispatch: its second timestamp, the barrier to the host's reads, the submission
+    // and the wait; the device time goes to stats[timer].
+    void Finish(VkPipelineStageFlags stage, const char* timer, Stats* stats) {
+        VkCommandBuffer commands = slot_.commands;
+        if (slot_.queries) vkCmdWriteTimestamp(commands, VkPipelineStageFlagBits(stage), slot_.queries, 1);
+        VkMemoryBarrier toHost{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+        toHost.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+        toHost.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+        vkCmdPipelineBarrier(commands, stage, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &toHost, 0, nullptr, 0, nullptr);
+        context_.SubmitCommands(slot_);
+        if (slot_.queries && stats) stats->AddTime(timer, context_.TimestampMs(slot_, 0, 1));
+    }
+
     // One dispatch of `kernel` over `count` points in rows of `width`, submitted and waited
     // for; its device time goes to stats[timer].
     void Trace(const RayKernel& kernel, VkDescriptorSet set, uint32_t width, std::size_t count,
@@ -183,15 +228,7 @@ class VulkanRays final : public DeviceRays {
         const uint32_t height = uint32_t((count + width - 1) / width);
         context_.Rt().cmdTraceRays(commands, &kernel.raygen, &kernel.miss, &kernel.hit, &kernel.callable,
                                    width, height, 1);
-        if (slot_.queries)
-            vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, slot_.queries, 1);
-        VkMemoryBarrier toHost{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-        toHost.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-        toHost.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-        vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR,
-                             VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &toHost, 0, nullptr, 0, nullptr);
-        context_.SubmitCommands(slot_);
-        if (slot_.queries && stats) stats->AddTime(timer, context_.TimestampMs(slot_, 0, 1));
+        Finish(VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, timer, stats);
     }
 
     // The shading's buffers and descriptor set, made on its first use and grown like the
@@ -240,7 +277,8 @@ class VulkanRays final : public DeviceRays {
         Write(intersectSet_, {&intersectFrame_, &hostRays_, &hits_});
     }
 
-    VkDescriptorSet AllocateSet(const RayKernel& kernel) {
+    template <class Kernel>
+    VkDescriptorSet AllocateSet(const Kernel& kernel) {
         VkDescriptorSetAllocateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
         setInfo.descriptorPool = pool_;
         setInfo.descriptorSetCount = 1;
@@ -287,15 +325,20 @@ class VulkanRays final : public DeviceRays {
     void Create() {
         VkDevice device = context_.Device();
         frame_ = context_.CreateBuffer(sizeof(GpuOcclusionFrame), kStorage, MemoryUse::Upload);
-        // Three sets: the occlusion's, the shading's and the closest hits'.
-        const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 3},
-                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 10}};
+        // Four sets: the occlusion's (the pipeline's and the ray queries'), the shading's and the
+        // closest hits'.
+        const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 4},
+                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 13}};
         VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-        poolInfo.maxSets = 3;
+        poolInfo.maxSets = 4;
         poolInfo.poolSizeCount = 2;
         poolInfo.pPoolSizes = sizes;
         CheckVulkan(vkCreateDescriptorPool(device, &poolInfo, nullptr, &pool_), "vkCreateDescriptorPool");
         set_ = AllocateSet(kernel_);
+        if (WantsRayQueries() && context_.HasRayQuery()) {
+            queryKernel_ = &context_.OccludeKernel();
+            querySet_ = AllocateSet(*queryKernel_);
+        }
         Grow(1024);
         slot_ = context_.CreateCommandSlot(2);
     }
@@ -323,7 +366,10 @@ class VulkanRays final : public DeviceRays {
         BindSet();
     }
 
-    void BindSet() { Write(set_, {&frame_, &points_, &masks_}); }
+    void BindSet() {
+        Write(set_, {&frame_, &points_, &masks_});
+        if (querySet_) Write(querySet_, {&frame_, &points_, &masks_});
+    }
 
     VulkanContext& context_;
     const RayKernel& kernel_;
@@ -332,6 +378,8 @@ class VulkanRays final : public DeviceRays {
     std::size_t capacity_ = 0;
     VkDescriptorPool pool_ = VK_NULL_HANDLE;
     VkDescriptorSet set_ = VK_NULL_HANDLE;
+    const ComputeKernel* queryKernel_ = nullptr;  // the ray queries' kernel, when they cast the occlusion rays
+    VkDescriptorSet querySet_ = VK_NULL_HANDLE;
     std::mutex mutex_;  // one caller at a time: the buffers and the command slot are shared
     CommandSlot slot_;
     const RayKernel* shadeKernel_ = nullptr;

@@ -107,6 +107,45 @@ TEST(VulkanRays, OcclusionMasksMatchTheCpuOnTheHiddenGap) {
     ExpectMasksMatchTheCpu(PointPipeline(testing::HiddenGapScene(), o), o, 0.01);
 }
 
+// The occlusion rays cast with ray queries from a compute kernel (occlude.comp,
+// HOLO_VULKAN_RAY_QUERY=1) against the ray-tracing pipeline's (occlusion.rgen) and the CPU's:
+// the same rays, so the same masks for at least 99.9% of segments (measured on lavapipe:
+// identical to the pipeline's, 0.99998 against Embree's). Skipped where the device has no
+// ray queries.
+TEST(VulkanRays, RayQueriesCastTheSameOcclusionRays) {
+    const RunOptions o = Options({"render.points=4000"});
+    const PointPipeline pipeline(o);
+    HOLO_REQUIRE_GPU_RAYS(pipeline.GetScene(), traced);
+    ASSERT_EQ(traced->OcclusionPath(), "ray-tracing pipeline");
+    setenv("HOLO_VULKAN_RAY_QUERY", "1", 1);
+    std::unique_ptr<DeviceRays> queried = MakeDeviceRays(pipeline.GetScene(), why);
+    unsetenv("HOLO_VULKAN_RAY_QUERY");
+    ASSERT_TRUE(queried) << why;
+    if (queried->OcclusionPath() != "ray queries")
+        GTEST_SKIP() << "no ray queries on " << queried->DeviceName() << ": " << queried->OcclusionPath();
+    FramePoints frame;
+    for (int f = 0; f < 2; ++f) {
+        pipeline.Frame(f, frame);
+        const OcclusionSettings settings = Settings(o, pipeline, uint64_t(f));
+        std::vector<uint16_t> cpu, pipelineMasks, queryMasks;
+        ComputeSegmentMasks(pipeline.Tracer(), frame.camera, frame.scene, frame.hologram.channel.data(), settings, cpu);
+        Stats pipelineStats, queryStats;
+        const OcclusionStats a = traced->SegmentMasks(frame.camera, frame.scene, frame.hologram.channel.data(),
+                                                      settings, pipelineMasks, &pipelineStats);
+        const OcclusionStats b = queried->SegmentMasks(frame.camera, frame.scene, frame.hologram.channel.data(),
+                                                       settings, queryMasks, &queryStats);
+        const double same = SegmentAgreement(queryMasks, pipelineMasks), cpuSame = SegmentAgreement(queryMasks, cpu);
+        fmt::print("frame {}: {} rays; ray queries against the pipeline {:.6f}, against Embree {:.6f}; "
+                   "gpu_occlusion {:.1f} ms (queries) {:.1f} ms (pipeline)\n",
+                   f, b.rays, same, cpuSame, queryStats.milliseconds["gpu_occlusion"],
+                   pipelineStats.milliseconds["gpu_occlusion"]);
+        EXPECT_EQ(a.rays, b.rays);
+        EXPECT_GE(same, 0.999);
+        EXPECT_GE(cpuSame, 0.999);
+        EXPECT_EQ(queryStats.milliseconds.count("gpu_occlusion"), 1u);
+    }
+}
+
 // The diffuse shading's shadow rays on the GPU against shade/shade.cpp on Embree, on the
 // points the CPU scattered and shaded (the demo's point light at the camera; the hidden-gap
 // scene's directional light): radiance within 1e-5 of the brightest point's for at least
