@@ -117,7 +117,9 @@ if(HOLO_VULKAN)
               ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_disk.h ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_rays.h
               ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/splat/occlusion_math.h
               ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/util/random_math.h
-              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/shade/shade_math.h ${HOLO_SHADER_INCLUDES}
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/shade/shade_math.h
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/scatter/image_sampling_math.h
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/scene/camera_math.h ${HOLO_SHADER_INCLUDES}
       COMMENT "glslangValidator ${shader_file}"
       VERBATIM)
     list(APPEND HOLO_SHADER_HEADERS ${header})

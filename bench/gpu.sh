@@ -98,7 +98,7 @@ run)
             --out "/tmp/rays-$rays" >/dev/null
         cp "/tmp/rays-$rays/timings.json" "$out/timings-rays-$rays.json"
         echo "rays on $rays, n_p 100000 (1e5 primary, ~1e5 shadow, 1.6e6 occlusion rays a frame):"
-        grep -E '"(rays_device|scatter|shade|gpu_shade|occlusion|gpu_occlusion|occlusion_rays)"' "/tmp/rays-$rays/timings.json" | head -8
+        grep -E '"(rays_device|scatter|gpu_scatter|shade|gpu_shade|occlusion|gpu_occlusion|occlusion_rays)"' "/tmp/rays-$rays/timings.json" | head -10
     done
     ;;
 *)

@@ -1,11 +1,13 @@
 // `holo points [CONFIG] --out FILE.ply [--frame F]`: the scattered, shaded, assigned and
 // projected points of a scene: scene position, hologram-space x y z (z = z_w - d'), channel,
-// amplitude, phase, disk radius, radiance. The file loads back into `holo field`.
+// amplitude, phase, disk radius, radiance. The file loads back into `holo field`. With
+// --backend vulkan (or render.rays = "gpu") the rays that make and shade them run on the GPU.
 #include <fmt/core.h>
 
 #include "holo/cli/cli.h"
-#include "holo/pipeline/sources.h"
+#include "holo/gpu/device_rays.h"
 #include "holo/io/ply.h"
+#include "holo/pipeline/sources.h"
 #include "holo/project/pipeline.h"
 #include "holo/util/error.h"
 #include "holo/util/parallel.h"
@@ -58,9 +60,16 @@ void RunPoints(const PointsArgs& args) {
         .Float("green", s.radiance[1])
         .Float("blue", s.radiance[2]);
     writer.Write(args.out, args.ascii ? PlyFormat::Ascii : PlyFormat::BinaryLittleEndian);
-    if (args.common.stats)
-        fmt::print(stderr, "points {}  rays {}  shadow rays {}  scatter {:.2f} ms  shade {:.2f} ms\n", stats.points,
-                   stats.rays, stats.shadowRays, stats.scatterMs, stats.shadeMs);
+    if (args.common.stats) {
+        // render.rays on the GPU: the device's own times beside the host's, and its name.
+        const DeviceRays* gpuRays = pipeline.GpuRays();
+        const std::string device =
+            gpuRays ? fmt::format("  gpu_scatter {:.2f} ms  gpu_shade {:.2f} ms  rays on {}",
+                                  stats.gpuScatterMs, stats.gpuShadeMs, gpuRays->DeviceName())
+                    : std::string("  rays on cpu");
+        fmt::print(stderr, "points {}  rays {}  shadow rays {}  scatter {:.2f} ms  shade {:.2f} ms{}\n",
+                   stats.points, stats.rays, stats.shadowRays, stats.scatterMs, stats.shadeMs, device);
+    }
     fmt::print("{}: {} points\n", args.out, n);
 }
 
@@ -70,6 +79,7 @@ void AddPointsCommand(CLI::App& app) {
     auto* command = app.add_subcommand("points", "write a scene's scattered, shaded, projected points as PLY");
     static PointsArgs args;
     AddCommonOptions(command, args.common);
+    AddBackendOption(command, args.common);  // vulkan: the rays on the GPU (render.rays = "auto")
     command->add_option("--out", args.out, "output .ply")->required();
     command->add_option("--scene", args.scene, "scene file (default: the demo scene)");
     command->add_option("--points", args.points, "n_p (render.points)");

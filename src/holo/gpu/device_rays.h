@@ -3,7 +3,7 @@
 // occlusion rays of the splatting stage come first (16 per point, the largest ray cost):
 // the same rays as splat/occlusion.cpp ComputeSegmentMasks, cast against the scene's
 // acceleration structures on the device; then the shadow rays of the diffuse shading
-// (shade/shade.cpp Shade).
+// (shade/shade.cpp Shade); then the scatterers' primary rays, made on the device too.
 #pragma once
 
 #include <cstdint>
@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "holo/scatter/image_sampling_math.h"
 #include "holo/scatter/scene_points.h"
 #include "holo/scene/camera.h"
 #include "holo/scene/ray_tracer.h"
@@ -21,6 +22,33 @@
 #include "holo/util/stats.h"
 
 namespace holo {
+
+// The primary rays of a scatterer, made on the device by the formulas the CPU runs
+// (scatter/image_sampling_math.h, scene/camera_math.h), of one of two kinds:
+//  samples     (pixelGrid false) the raycast scatterer's: sample i's image position by
+//              `sampling` (with its foveated CDF table `foveaCdf`) and its lens point on the
+//              circle of confusion, from the streams of the frame key `frameKey`
+//              (RandomFrameKey(seed, frame));
+//  pixel grid  the gbuffer's and viewports:K's: pixel p = j width + i through the centre of
+//              pixel (i, j) of a width x height view, from the lens offset (lensX, lensY)
+//              along the camera's right and up.
+struct PrimaryRays {
+    bool pixelGrid = false;
+    ImageSampling sampling{};
+    std::span<const double> foveaCdf;
+    uint64_t frameKey = 0;
+    int width = 0, height = 0;
+    double lensX = 0.0, lensY = 0.0;
+};
+
+// One primary ray's sample and closest hit.
+struct PrimarySample {
+    Hit hit;             // t, the barycentrics u, v, primId (Hit::kNone: a miss); no normal
+    float ndcX, ndcY;    // the image position
+    float weight;        // ImageSample::weight (1 on a pixel grid)
+    float lensX, lensY;  // the lens point along the camera's right and up
+    float dx, dy, dz;    // the ray's direction, lens point to image-plane point
+};
 
 class DeviceRays {
   public:
@@ -37,6 +65,10 @@ class DeviceRays {
     // primId; primId Hit::kNone for a miss; the geometric normal is not filled). Adds
     // gpu_intersect (GPU timestamps) to `stats` when given.
     virtual void Intersect(std::span<const Ray> rays, std::span<Hit> hits, Stats* stats) = 0;
+    // `count` primary rays made and traced on the device (samples[i] for ray i; a pixel grid
+    // has width x height). Adds gpu_scatter (GPU timestamps) to `stats` when given.
+    virtual void PrimaryHits(const Camera& camera, const PrimaryRays& rays, std::size_t count,
+                             std::vector<PrimarySample>& samples, Stats* stats) = 0;
     // The scene changed (not the camera): refit or rebuild the acceleration structures.
     virtual void UpdateScene(const Scene& scene) = 0;
     virtual std::string DeviceName() const = 0;

@@ -1,10 +1,13 @@
 // The layout of the buffers the GPU's rays read and write (shaders/occlusion.rgen,
-// shaders/shade.rgen, vulkan_rays.cpp), shared by C++ and GLSL like gpu_disk.h; std430.
+// shaders/shade.rgen, shaders/intersect.rgen, shaders/primary.rgen, vulkan_rays.cpp), shared by C++ and GLSL
+// like gpu_disk.h; std430.
 #ifndef HOLO_GPU_GPU_RAYS_H
 #define HOLO_GPU_GPU_RAYS_H
 
 #ifdef __cplusplus
 #include <cstdint>
+
+#include "holo/scatter/image_sampling_math.h"
 namespace holo {
 #define HOLO_GPU_UINT uint32_t
 #else
@@ -75,7 +78,38 @@ struct GpuHit {
     HOLO_GPU_UINT primitive;  // the triangle, 0xffffffff for a miss
 };
 
+// The primary rays made on the device (primary.rgen, device_rays.h PrimaryRays): the camera,
+// in double as the CPU's, and what the kind of rays needs. Where image_sampling_math.h is
+// included (C++; primary.rgen includes it first, with its CDF table's buffer).
+#ifdef HOLO_SCATTER_IMAGE_SAMPLING_MATH_H
+struct GpuPrimaryFrame {
+    double cameraPosition[3];
+    double cameraRight[3];
+    double cameraUp[3];
+    double cameraForward[3];
+    double tanHalfFovX, tanHalfFovY;
+    double lensRadius;    // the circle of confusion's (samples)
+    double lensX, lensY;  // the view's lens offset (pixel grid)
+    uint64_t frameKey;    // RandomFrameKey(seed, frame) (samples)
+    ImageSampling sampling;
+    HOLO_GPU_UINT count, launchWidth;
+    HOLO_GPU_UINT pixelGrid;  // 1: a pixel grid of width x height, 0: samples
+    int width, height;
+    HOLO_GPU_UINT padding;
+};
+// One primary ray's closest hit, image position, weight, lens point and direction.
+struct GpuPrimarySample {
+    GpuHit hit;
+    float ndcX, ndcY, weight, lensX, lensY;
+    float direction[3];
+};
+#endif
+
 #ifdef __cplusplus
+static_assert(sizeof(ImageSampling) == 80, "ImageSampling must match its std430 layout");
+static_assert(sizeof(GpuPrimaryFrame) == 248, "GpuPrimaryFrame must match the std430 layout of primary.rgen");
+static_assert(sizeof(GpuPrimarySample) == 48,
+              "GpuPrimarySample must match the std430 layout of primary.rgen");
 static_assert(sizeof(GpuHit) == 16, "GpuHit must match the std430 layout of intersect.rgen");
 static_assert(sizeof(GpuShadeFrame) == 32, "GpuShadeFrame must match the std430 layout of shade.rgen");
 static_assert(sizeof(GpuLight) == 32, "GpuLight must match the std430 layout of shade.rgen");

@@ -6,8 +6,8 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
-#include <type_traits>
 #include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 #include "holo/gpu/gpu_disk.h"
@@ -18,11 +18,12 @@
 #include "holo/gpu/shaders/intersect_rgen.spv.h"
 #include "holo/gpu/shaders/intersect_rmiss.spv.h"
 #include "holo/gpu/shaders/multiply.spv.h"
-#include "holo/gpu/shaders/sum.spv.h"
 #include "holo/gpu/shaders/occlusion_rgen.spv.h"
 #include "holo/gpu/shaders/occlusion_rmiss.spv.h"
+#include "holo/gpu/shaders/primary_rgen.spv.h"
 #include "holo/gpu/shaders/shade_rgen.spv.h"
 #include "holo/gpu/shaders/splat.spv.h"
+#include "holo/gpu/shaders/sum.spv.h"
 #include "holo/util/error.h"
 
 namespace holo {
@@ -330,6 +331,16 @@ const RayKernel& VulkanContext::IntersectKernel() {
     return intersect_;
 }
 
+const RayKernel& VulkanContext::PrimaryKernel() {
+    HOLO_CHECK(HasRayTracing());
+    std::lock_guard<std::mutex> guard(rayKernelMutex_);
+    if (!primary_.pipeline)
+        primary_ = MakeRayKernel(kPrimaryRgenSpirv, sizeof(kPrimaryRgenSpirv), kIntersectRmissSpirv,
+                                 sizeof(kIntersectRmissSpirv), 4, kIntersectRchitSpirv,
+                                 sizeof(kIntersectRchitSpirv));
+    return primary_;
+}
+
 RayKernel VulkanContext::MakeRayKernel(const uint32_t* raygen, std::size_t raygenBytes, const uint32_t* miss,
                                        std::size_t missBytes, int bindings, const uint32_t* closestHit,
                                        std::size_t closestHitBytes) {
@@ -451,6 +462,7 @@ void VulkanContext::Release() {
         DestroyRayKernel(occlusion_);
         DestroyRayKernel(shade_);
         DestroyRayKernel(intersect_);
+        DestroyRayKernel(primary_);
         if (commandPool_ != VK_NULL_HANDLE) vkDestroyCommandPool(device_, commandPool_, nullptr);
         vkDestroyDevice(device_, nullptr);
         device_ = VK_NULL_HANDLE;

@@ -122,6 +122,9 @@ class VulkanContext {
     const RayKernel& ShadeKernel();
     // Closest hits of host rays (shaders/intersect.rgen, .rmiss, .rchit), likewise.
     const RayKernel& IntersectKernel();
+    // The scatterers' primary rays made on the device (shaders/primary.rgen, intersect.rmiss,
+    // .rchit), likewise.
+    const RayKernel& PrimaryKernel();
 
     // A command slot with `timestamps` queries; freed by DestroyCommandSlot.
     CommandSlot CreateCommandSlot(uint32_t timestamps);
@@ -185,7 +188,7 @@ class VulkanContext {
     VkPhysicalDeviceRayTracingPipelinePropertiesKHR rayProperties_{};
     VkDeviceSize scratchAlignment_ = 256;
     std::mutex rayKernelMutex_;
-    RayKernel occlusion_, shade_, intersect_;
+    RayKernel occlusion_, shade_, intersect_, primary_;
 };
 
 template <class Record>

@@ -3,7 +3,9 @@
 // (GpuOcclusionPoint), one ray-tracing dispatch casts the 16 rays of each point
 // (shaders/occlusion.rgen) and the masks are read back. Shading: positions, normals and
 // albedos go up (GpuShadePoint), the lights with them, one dispatch (shaders/shade.rgen)
-// casts each point's shadow rays and the radiances come back.
+// casts each point's shadow rays and the radiances come back. Primary rays: the camera and
+// the sampling's parameters go up (GpuPrimaryFrame, the foveated CDF table), one dispatch
+// (shaders/primary.rgen) makes and traces the rays and their samples and hits come back.
 #include <fmt/format.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
@@ -159,12 +161,65 @@ class VulkanRays final : public DeviceRays {
         }
     }
 
+    void PrimaryHits(const Camera& camera, const PrimaryRays& rays, std::size_t count,
+                     std::vector<PrimarySample>& samples, Stats* stats) override {
+        std::lock_guard<std::mutex> guard(mutex_);
+        samples.resize(count);
+        if (count == 0) return;
+        if (count >= (std::size_t(1) << 32))
+            ThrowInput("render.rays = \"gpu\": {} primary rays are too many at once", count);
+        HOLO_CHECK(!rays.pixelGrid || std::size_t(rays.width) * std::size_t(rays.height) == count);
+        GrowPrimary(count);
+        GpuPrimaryFrame frame{};
+        const Vec3 position = camera.position, right = camera.right, up = camera.up, forward = camera.forward;
+        for (int k = 0; k < 3; ++k) {
+            frame.cameraPosition[k] = position[k];
+            frame.cameraRight[k] = right[k];
+            frame.cameraUp[k] = up[k];
+            frame.cameraForward[k] = forward[k];
+        }
+        frame.tanHalfFovX = camera.TanHalfFovX();
+        frame.tanHalfFovY = camera.tanHalfFovY;
+        frame.lensRadius = camera.lensRadius;
+        frame.lensX = rays.lensX;
+        frame.lensY = rays.lensY;
+        frame.frameKey = rays.frameKey;
+        frame.sampling = rays.sampling;
+        frame.count = uint32_t(count);
+        frame.launchWidth = uint32_t(std::min<std::size_t>(count, kLaunchWidth));
+        frame.pixelGrid = rays.pixelGrid ? 1u : 0u;
+        frame.width = rays.width;
+        frame.height = rays.height;
+        std::memcpy(primaryFrame_.mapped, &frame, sizeof(frame));
+        if (!rays.pixelGrid && rays.sampling.mode == HOLO_SAMPLING_FOVEATED) {
+            HOLO_CHECK(rays.foveaCdf.size() == std::size_t(HOLO_FOVEA_TABLE + 1));
+            std::memcpy(foveaCdf_.mapped, rays.foveaCdf.data(), rays.foveaCdf.size_bytes());
+        }
+        Trace(*primaryKernel_, primarySet_, frame.launchWidth, count, "gpu_scatter", stats);
+        const auto* results = static_cast<const GpuPrimarySample*>(primarySamples_.mapped);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 4096), [&](const auto& range) {
+            for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                const GpuPrimarySample& g = results[i];
+                PrimarySample& s = samples[i];
+                s.hit = Hit{};
+                if (g.hit.primitive != 0xffffffffu) {
+                    s.hit.t = g.hit.t, s.hit.u = g.hit.u, s.hit.v = g.hit.v;
+                    s.hit.primId = g.hit.primitive;
+                    s.hit.geomId = 0;
+                }
+                s.ndcX = g.ndcX, s.ndcY = g.ndcY, s.weight = g.weight, s.lensX = g.lensX, s.lensY = g.lensY;
+                s.dx = g.direction[0], s.dy = g.direction[1], s.dz = g.direction[2];
+            }
+        });
+    }
+
     void UpdateScene(const Scene& scene) override {
         std::lock_guard<std::mutex> guard(mutex_);
         accel_.Update(scene);
         BindSet();
         if (shadeSet_) BindShadeSet();
         if (intersectSet_) Write(intersectSet_, {&intersectFrame_, &hostRays_, &hits_});
+        if (primarySet_) BindPrimarySet();
     }
 
     std::string DeviceName() const override { return context_.DeviceName(); }
@@ -240,6 +295,26 @@ class VulkanRays final : public DeviceRays {
         Write(intersectSet_, {&intersectFrame_, &hostRays_, &hits_});
     }
 
+    // The primary rays' buffers and set, likewise; the foveated CDF table has its fixed size.
+    void GrowPrimary(std::size_t count) {
+        if (!primarySet_) {
+            primaryKernel_ = &context_.PrimaryKernel();
+            primaryFrame_ = context_.CreateBuffer(sizeof(GpuPrimaryFrame), kStorage, MemoryUse::Upload);
+            foveaCdf_ =
+                context_.CreateBuffer((HOLO_FOVEA_TABLE + 1) * sizeof(double), kStorage, MemoryUse::Upload);
+            primarySet_ = AllocateSet(*primaryKernel_);
+        }
+        if (primarySamples_.buffer && primaryCapacity_ >= count) return;
+        const std::size_t capacity = Doubled(primaryCapacity_, count);
+        context_.DestroyBuffer(primarySamples_);
+        primarySamples_ =
+            context_.CreateBuffer(capacity * sizeof(GpuPrimarySample), kStorage, MemoryUse::Readback);
+        primaryCapacity_ = capacity;
+        BindPrimarySet();
+    }
+
+    void BindPrimarySet() { Write(primarySet_, {&primaryFrame_, &foveaCdf_, &primarySamples_}); }
+
     VkDescriptorSet AllocateSet(const RayKernel& kernel) {
         VkDescriptorSetAllocateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
         setInfo.descriptorPool = pool_;
@@ -287,11 +362,11 @@ class VulkanRays final : public DeviceRays {
     void Create() {
         VkDevice device = context_.Device();
         frame_ = context_.CreateBuffer(sizeof(GpuOcclusionFrame), kStorage, MemoryUse::Upload);
-        // Three sets: the occlusion's, the shading's and the closest hits'.
-        const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 3},
-                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 10}};
+        // Four sets: the occlusion's, the shading's, the closest hits' and the primary rays'.
+        const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 4},
+                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 13}};
         VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-        poolInfo.maxSets = 3;
+        poolInfo.maxSets = 4;
         poolInfo.poolSizeCount = 2;
         poolInfo.pPoolSizes = sizes;
         CheckVulkan(vkCreateDescriptorPool(device, &poolInfo, nullptr, &pool_), "vkCreateDescriptorPool");
@@ -305,8 +380,8 @@ class VulkanRays final : public DeviceRays {
         context_.DestroyCommandSlot(slot_);
         if (pool_) vkDestroyDescriptorPool(device, pool_, nullptr);
         for (VulkanBuffer* b :
-             {&frame_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_, &shadeResults_, &intersectFrame_,
-              &hostRays_, &hits_})
+             {&frame_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_, &shadeResults_,
+              &intersectFrame_, &hostRays_, &hits_, &primaryFrame_, &foveaCdf_, &primarySamples_})
             context_.DestroyBuffer(*b);
         pool_ = VK_NULL_HANDLE;
     }
@@ -342,6 +417,10 @@ class VulkanRays final : public DeviceRays {
     VulkanBuffer intersectFrame_, hostRays_, hits_;
     std::size_t intersectCapacity_ = 0;
     VkDescriptorSet intersectSet_ = VK_NULL_HANDLE;
+    const RayKernel* primaryKernel_ = nullptr;
+    VulkanBuffer primaryFrame_, foveaCdf_, primarySamples_;
+    std::size_t primaryCapacity_ = 0;
+    VkDescriptorSet primarySet_ = VK_NULL_HANDLE;
 };
 
 }  // namespace

@@ -3,6 +3,7 @@
 // sizes, for lavapipe in CI. Where no device with ray tracing is present (or holo was built
 // without HOLO_VULKAN) every test says so and is skipped.
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -155,34 +156,65 @@ TEST(VulkanRays, ShadingMatchesTheCpuOnTheHiddenGap) {
     ExpectShadingMatchesTheCpu(PointPipeline(testing::HiddenGapScene(), o));
 }
 
-// The raycast scatterer with its primary rays' closest hits on the GPU (render.rays = "gpu")
-// against Embree, for each image sampling: the same samples hit (the rays are the host's, the
-// same for both), positions within 1e-5 of the scene's bounding diagonal and the same channels
-// for at least 99.9% of points; then the whole frame on the GPU's rays.
+// A scatterer with its primary rays made and traced on the GPU (render.rays = "gpu":
+// raycast's image positions and lens points, gbuffer's and viewports:K's pixel grids, and
+// viewports:K's dense shading) against the CPU's Embree on the demo scene with the same seed:
+// the same number of points, and positions within 1e-5 of the scene's bounding diagonal with
+// the same channels for at least 99.9% of them; the device's time reported as gpu_scatter.
+// Measured on lavapipe (llvmpipe, LLVM 15.0.6): 100% of points agree for every case below;
+// the largest position error is 9.4e-8 to 1.4e-7 of the diagonal (uniform 1.3e-7, stratified
+// 1.4e-7, foveated 9.4e-8, foveated off-centre 1.1e-7, gbuffer 9.4e-8, viewports:2 1.4e-7):
+// the last bits of the two triangle tests' barycentrics and of the two float cosines.
+void ExpectPointsMatchTheCpu(const std::vector<std::string>& sets) {
+    const std::string what = fmt::format("{}", fmt::join(sets, " "));
+    std::vector<std::string> gpuSets = sets;
+    gpuSets.push_back("render.rays=\"gpu\"");
+    const RunOptions cpuOptions = Options(sets), gpuOptions = Options(gpuSets);
+    const PointPipeline cpu(cpuOptions), gpu(gpuOptions);
+    if (!gpu.GpuRays()) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
+    PointStats stats;
+    const FramePoints a = gpu.Frame(0, &stats), b = cpu.Frame(0);
+    ASSERT_EQ(a.scene.size(), b.scene.size()) << what;
+    ASSERT_GT(a.scene.size(), 0u) << what;
+    const double diagonal = cpu.GetScene().ComputeBounds().Diagonal();
+    std::size_t close = 0;
+    double worst = 0.0;
+    for (std::size_t i = 0; i < a.scene.size(); ++i) {
+        double d = 0.0;
+        for (int k = 0; k < 3; ++k)
+            d = std::max(d, double(std::abs(a.scene.position[k][i] - b.scene.position[k][i])));
+        worst = std::max(worst, d / diagonal);
+        close += d <= 1e-5 * diagonal && a.hologram.channel[i] == b.hologram.channel[i];
+    }
+    const double share = double(close) / double(a.scene.size());
+    fmt::print(
+        "{}: {} points, {:.6f} within 1e-5 of the diagonal with the same channel, largest error {:.2g}, "
+        "gpu_scatter {:.1f} ms\n",
+        what, a.scene.size(), share, worst, stats.gpuScatterMs);
+    EXPECT_GE(share, 0.999) << what;
+    EXPECT_GT(stats.gpuScatterMs, 0.0) << what;
+}
+
 TEST(VulkanRays, RaycastPointsMatchTheCpu) {
     HOLO_SKIP_UNDER_ASAN();
-    for (const char* sampling : {"uniform", "stratified", "foveated"}) {
-        const std::vector<std::string> sets = {"render.points=4000",
-                                               fmt::format("render.image_sampling=\"{}\"", sampling)};
-        std::vector<std::string> gpuSets = sets;
-        gpuSets.push_back("render.rays=\"gpu\"");
-        const RunOptions cpuOptions = Options(sets), gpuOptions = Options(gpuSets);
-        const PointPipeline cpu(cpuOptions), gpu(gpuOptions);
-        if (!gpu.GpuRays()) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
-        const FramePoints a = gpu.Frame(0), b = cpu.Frame(0);
-        ASSERT_EQ(a.scene.size(), b.scene.size()) << sampling;
-        const double diagonal = cpu.GetScene().ComputeBounds().Diagonal();
-        std::size_t close = 0;
-        for (std::size_t i = 0; i < a.scene.size(); ++i) {
-            double d = 0.0;
-            for (int k = 0; k < 3; ++k) d = std::max(d, double(std::abs(a.scene.position[k][i] - b.scene.position[k][i])));
-            close += d <= 1e-5 * diagonal && a.hologram.channel[i] == b.hologram.channel[i];
-        }
-        const double share = double(close) / double(a.scene.size());
-        fmt::print("raycast {}: {} points, {:.6f} within 1e-5 of the diagonal with the same channel\n", sampling,
-                   a.scene.size(), share);
-        EXPECT_GE(share, 0.999) << sampling;
-    }
+    for (const char* sampling : {"uniform", "stratified", "foveated"})
+        ExpectPointsMatchTheCpu(
+            {"render.points=4000", fmt::format("render.image_sampling=\"{}\"", sampling)});
+}
+
+// Foveated sampling off-centre with a steep falloff: most samples need the inverse CDF's far
+// end and many are rejected at the borders (the ImageRejection stream).
+TEST(VulkanRays, FoveatedPointsOffCentreMatchTheCpu) {
+    HOLO_SKIP_UNDER_ASAN();
+    ExpectPointsMatchTheCpu({"render.points=4000", "render.image_sampling=\"foveated\"",
+                             "render.gaze=[0.8,-0.6]", "render.fovea_falloff=8.0"});
+}
+
+TEST(VulkanRays, GbufferAndViewportPointsMatchTheCpu) {
+    HOLO_SKIP_UNDER_ASAN();
+    ExpectPointsMatchTheCpu({"render.points=4000", "render.scatter=\"gbuffer\""});
+    ExpectPointsMatchTheCpu(
+        {"render.points=4000", "render.scatter=\"viewports:2\"", "render.gbuffer_scale=0.5"});
 }
 
 // A point behind the edge of an opaque half-plane (occlusion_test.cpp's geometry): exactly
@@ -289,6 +321,28 @@ TEST(VulkanRays, RenderWithGpuRaysOnTheCpuBackend) {
         GTEST_SKIP() << "the Vulkan device has no ray tracing: " << run.out;
     for (const char* key : {"\"rays_device\"", "\"gpu_shade\"", "\"gpu_occlusion\"", "\"backend\": \"cpu\""})
         EXPECT_NE(timings.find(key), std::string::npos) << key << "\n" << timings;
+}
+
+// `holo points --backend vulkan` (render.rays = "auto" on Vulkan) writes the GPU's points:
+// --stats names the device and its gpu_scatter time, and the file has as many points as the
+// CPU's (render.rays = "cpu").
+TEST(VulkanRays, PointsCommandWritesTheGpusPoints) {
+    HOLO_SKIP_UNDER_ASAN();
+    if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
+    const testing::ScopedTempDir dir;
+    const std::string small = "--set slm.width=64 --set slm.height=36 --points 500 --stats";
+    const testing::CommandRun gpu =
+        testing::RunHolo(fmt::format("points --backend vulkan {} --out {}", small, dir.File("gpu.ply")));
+    ASSERT_EQ(gpu.status, 0) << gpu.out;
+    if (gpu.out.find("rays on cpu") != std::string::npos) GTEST_SKIP() << "no GPU rays: " << gpu.out;
+    EXPECT_NE(gpu.out.find("gpu_scatter"), std::string::npos) << gpu.out;
+    const testing::CommandRun cpu = testing::RunHolo(
+        fmt::format("points --backend vulkan --set render.rays=cpu {} --out {}", small, dir.File("cpu.ply")));
+    ASSERT_EQ(cpu.status, 0) << cpu.out;
+    EXPECT_NE(cpu.out.find("rays on cpu"), std::string::npos) << cpu.out;
+    auto header = [](const std::string& text) { return text.substr(0, text.find("end_header")); };
+    EXPECT_EQ(header(testing::ReadText(dir.File("gpu.ply"))), header(testing::ReadText(dir.File("cpu.ply"))));
+    EXPECT_NE(header(testing::ReadText(dir.File("gpu.ply"))).find("element vertex"), std::string::npos);
 }
 
 TEST(VulkanRays, UnknownRaysValueIsAnInputError) {

@@ -53,7 +53,8 @@ Json TimingsJson(const std::vector<Stats>& perFrame, int framesRendered) {
         median[stage] = values.empty() ? 0.0 : Median(values);
     }
     // A GPU backend's device time per stage (docs/gpu.md), beside the host's wall times.
-    for (const char* stage : {"gpu_shade", "gpu_occlusion", "gpu_splat", "gpu_propagate", "gpu_encode", "gpu_total"}) {
+    for (const char* stage : {"gpu_scatter", "gpu_shade", "gpu_occlusion", "gpu_splat", "gpu_propagate",
+                              "gpu_encode", "gpu_total"}) {
         std::vector<double> values;
         for (const Stats& s : perFrame)
             if (s.milliseconds.count(stage)) values.push_back(s.milliseconds.at(stage));

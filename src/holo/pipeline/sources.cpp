@@ -46,6 +46,7 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         pipeline->Frame(f, *frame, &pointStats);
         stats.AddTime("scatter", pointStats.scatterMs);
         stats.AddTime("shade", pointStats.shadeMs);
+        if (pointStats.gpuScatterMs > 0.0) stats.AddTime("gpu_scatter", pointStats.gpuScatterMs);
         if (pointStats.gpuShadeMs > 0.0) stats.AddTime("gpu_shade", pointStats.gpuShadeMs);
         DeviceRays* gpuRays = pipeline->GpuRays();
         // Where the shading's and the occlusion's rays ran (render.rays): "cpu" or the GPU's name.

@@ -72,12 +72,14 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats) const 
         local.rays = scatterStats.rays;
         local.shadowRays = scatterStats.shadowRays;
         local.samples = scatterStats.samples;
+        local.gpuScatterMs = scatterStats.gpuScatterMs;
+        local.gpuShadeMs = scatterStats.gpuShadeMs;  // viewports:K shades its views itself
 
         start = std::chrono::steady_clock::now();
         if (!out.scene.shaded && gpuRays_) {
             Stats device;
             local.shadowRays += gpuRays_->Shade(lighting_, out.scene, &device).shadowRays;
-            local.gpuShadeMs = device.milliseconds["gpu_shade"];
+            local.gpuShadeMs += device.milliseconds["gpu_shade"];
         } else if (!out.scene.shaded) {
             local.shadowRays += Shade(*tracer_, lighting_, out.scene).shadowRays;
         }

@@ -9,12 +9,16 @@
 // the inverse square of a minimum angle of resolution growing linearly with eccentricity,
 // the acuity model foveated renderers use (as in Hong et al.'s foveated holography).
 // falloff = 0 is uniform.
+//
+// The per-sample maths is image_sampling_math.h's, which the GPU's primary rays run too;
+// this class holds the parameters and the foveated radial CDF table they read.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
 #include "holo/core/options.h"
+#include "holo/scatter/image_sampling_math.h"
 #include "holo/util/random.h"
 
 namespace holo {
@@ -34,21 +38,21 @@ class ImageSampler {
     ImageSample Sample(const FrameRandom& random, uint64_t index) const;
 
     // The foveated density over NDC, normalised: it integrates to 1 over [-1, 1]^2.
-    double FoveatedDensity(double x, double y) const;
+    double FoveatedDensity(double x, double y) const { return FoveatedDensityAt(sampling_, x, y); }
     // Unnormalised acuity weight w(e).
-    double AcuityWeight(double eccentricity) const;
-    double Eccentricity(double x, double y) const;
+    double AcuityWeight(double eccentricity) const { return AcuityWeightAt(sampling_, eccentricity); }
+    double Eccentricity(double x, double y) const { return FoveaEccentricity(sampling_, x, y); }
+
+    // What the GPU's primary rays need: the parameters, and for foveated sampling the radial
+    // CDF at HOLO_FOVEA_TABLE + 1 evenly spaced e in [0, maxEccentricity] (else empty).
+    const ImageSampling& Parameters() const { return sampling_; }
+    const std::vector<double>& FoveaCdf() const { return cdfTable_; }
 
   private:
     double RadialCdf(double e) const;  // integral of s w(s) ds over [0, e]
 
-    enum class Mode { Uniform, Stratified, Foveated } mode_;
-    double aspect_;
-    double gazeX_, gazeY_, foveaRadius_, falloff_;
-    int64_t stridesX_ = 1, stridesY_ = 1;  // stratified grid, stridesX_ * stridesY_ <= count
-    double normalisation_ = 4.0;           // integral of w over the image
-    double maxEccentricity_ = 0.0;
-    std::vector<double> cdfTable_;  // RadialCdf at kTable evenly spaced e in [0, maxEccentricity_]
+    ImageSampling sampling_{};
+    std::vector<double> cdfTable_;
 };
 
 }  // namespace holo

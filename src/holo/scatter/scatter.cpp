@@ -49,6 +49,31 @@ void StoreSurface(const SurfaceSample& s, Vec3 view, const Camera& camera, Scene
     points.viewDepth[i] = float(Dot(s.position - camera.position, camera.forward));
 }
 
+// Slot i of `points` from a primary ray the device made and traced: its image position,
+// weight and lens point, and, when it hit, the surface. Returns whether it hit.
+bool StoreDeviceSample(const Scene& scene, const Camera& camera, const PrimarySample& sample,
+                       ScenePoints& points, std::size_t i) {
+    points.ndcX[i] = sample.ndcX, points.ndcY[i] = sample.ndcY, points.weight[i] = sample.weight;
+    points.lensX[i] = sample.lensX, points.lensY[i] = sample.lensY;
+    if (!sample.hit.Valid()) return false;
+    const Ray ray{0.0f, 0.0f, 0.0f, sample.dx, sample.dy, sample.dz};
+    StoreHit(scene, camera, ray, sample.hit, points, i);
+    return true;
+}
+
+// The device's primary rays into `samples`, reused per calling thread across frames (a
+// thread_local named in the parallel lambdas would be each worker's own); their device time
+// to stats.gpuScatterMs.
+std::vector<PrimarySample>& DevicePrimaryHits(DeviceRays& rays, const Camera& camera,
+                                              const PrimaryRays& primary, std::size_t count,
+                                              ScatterStats& stats) {
+    static thread_local std::vector<PrimarySample> store;
+    Stats device;
+    rays.PrimaryHits(camera, primary, count, store, &device);
+    stats.gpuScatterMs += device.milliseconds["gpu_scatter"];
+    return store;
+}
+
 }  // namespace
 
 ViewportLens ViewportLensPosition(int view, int views, double lensRadius) {
@@ -149,45 +174,42 @@ void Scatterer::Raycast(const FrameRandom& random, int64_t count, ScatterStats& 
     points.resize(std::size_t(count));
     std::vector<uint8_t> hit(std::size_t(count), 0);
     const Camera& camera = camera_;
-    auto makeRay = [&](std::size_t i, Ray& ray) {
-        ImageSample image = sampler.Sample(random, i);
-        uint64_t lensBits = random.Bits(i, RandomPurpose::Lens);
-        Vec3 offset = LensOffset(camera, UnitFloatHigh(lensBits), UnitFloatLow(lensBits));
-        Vec3 origin = camera.position + offset;
-        Vec3 direction = ImagePlanePoint(camera, image.x, image.y) - origin;
-        ray = Ray{float(origin.x), float(origin.y), float(origin.z), float(direction.x), float(direction.y),
-                  float(direction.z)};
-        points.ndcX[i] = image.x, points.ndcY[i] = image.y, points.weight[i] = image.weight;
-        points.lensX[i] = float(Dot(offset, camera.right)), points.lensY[i] = float(Dot(offset, camera.up));
-    };
-    auto onHit = [&](std::size_t i, const Ray& ray, const Hit& h) {
-        if (!h.Valid()) return;
-        hit[i] = 1;
-        StoreHit(scene_, camera, ray, h, points, i);
-    };
-    if (deviceRays_) {
-        // The same rays, their closest hits on the device (render.rays, docs/gpu.md "Rays").
-        // Reused per calling thread across frames, through references (a thread_local named in
-        // the parallel lambdas would be each worker's own).
-        static thread_local std::vector<Ray> rayStore;
-        static thread_local std::vector<Hit> hitStore;
-        std::vector<Ray>& rays = rayStore;
-        std::vector<Hit>& hits = hitStore;
-        rays.resize(std::size_t(count));
-        hits.resize(std::size_t(count));
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, std::size_t(count), RayTracer::kGrain),
-                          [&](const auto& range) {
-                              for (std::size_t i = range.begin(); i != range.end(); ++i) makeRay(i, rays[i]);
-                          });
-        deviceRays_->Intersect(rays, hits, nullptr);
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, std::size_t(count), RayTracer::kGrain),
-                          [&](const auto& range) {
-                              for (std::size_t i = range.begin(); i != range.end(); ++i) onHit(i, rays[i], hits[i]);
-                          });
-    } else {
-        tracer_.IntersectEach(std::size_t(count), makeRay, onHit);
-    }
     stats.rays += uint64_t(count);
+    if (deviceRays_) {
+        // The same rays made and traced on the device (render.rays, docs/gpu.md "Rays").
+        PrimaryRays primary;
+        primary.sampling = sampler.Parameters();
+        primary.foveaCdf = sampler.FoveaCdf();
+        primary.frameKey = RandomFrameKey(random.seed, random.frame);
+        const std::vector<PrimarySample>& samples =
+            DevicePrimaryHits(*deviceRays_, camera, primary, std::size_t(count), stats);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, std::size_t(count), RayTracer::kGrain),
+                          [&](const auto& range) {
+                              for (std::size_t i = range.begin(); i != range.end(); ++i)
+                                  hit[i] = StoreDeviceSample(scene_, camera, samples[i], points, i);
+                          });
+        Compact(points, hit);
+        return;
+    }
+    tracer_.IntersectEach(
+        std::size_t(count),
+        [&](std::size_t i, Ray& ray) {
+            ImageSample image = sampler.Sample(random, i);
+            uint64_t lensBits = random.Bits(i, RandomPurpose::Lens);
+            Vec3 offset = LensOffset(camera, UnitFloatHigh(lensBits), UnitFloatLow(lensBits));
+            Vec3 origin = camera.position + offset;
+            Vec3 direction = ImagePlanePoint(camera, image.x, image.y) - origin;
+            ray = Ray{float(origin.x),    float(origin.y),    float(origin.z),
+                      float(direction.x), float(direction.y), float(direction.z)};
+            points.ndcX[i] = image.x, points.ndcY[i] = image.y, points.weight[i] = image.weight;
+            points.lensX[i] = float(Dot(offset, camera.right)),
+            points.lensY[i] = float(Dot(offset, camera.up));
+        },
+        [&](std::size_t i, const Ray& ray, const Hit& h) {
+            if (!h.Valid()) return;
+            hit[i] = 1;
+            StoreHit(scene_, camera, ray, h, points, i);
+        });
     Compact(points, hit);
 }
 
@@ -196,12 +218,35 @@ void Scatterer::RenderView(double lensX, double lensY, ScenePoints& out, std::si
     const Camera& camera = camera_;
     const int width = viewWidth_, height = viewHeight_;
     const std::size_t pixels = std::size_t(width) * height;
+    stats.rays += pixels;
+    auto storeMiss = [&](std::size_t q) {
+        for (int k = 0; k < 3; ++k)
+            out.position[k][q] = out.normal[k][q] = out.geometricNormal[k][q] = out.albedo[k][q] =
+                out.radiance[k][q] = 0.0f;
+    };
+    if (deviceRays_) {
+        PrimaryRays primary;
+        primary.pixelGrid = true;
+        primary.width = width, primary.height = height;
+        primary.lensX = lensX, primary.lensY = lensY;
+        const std::vector<PrimarySample>& samples =
+            DevicePrimaryHits(*deviceRays_, camera, primary, pixels, stats);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pixels, RayTracer::kGrain),
+                          [&](const auto& range) {
+                              for (std::size_t p = range.begin(); p != range.end(); ++p) {
+                                  const std::size_t q = offset + p;
+                                  hit[q] = StoreDeviceSample(scene_, camera, samples[p], out, q);
+                                  if (!hit[q]) storeMiss(q);
+                              }
+                          });
+        return;
+    }
     Vec3 origin = camera.position + lensX * camera.right + lensY * camera.up;
     tracer_.IntersectEach(
         pixels,
         [&](std::size_t p, Ray& ray) {
-            int i = int(p % width), j = int(p / width);
-            float x = float((i + 0.5) * 2.0 / width - 1.0), y = float(1.0 - (j + 0.5) * 2.0 / height);
+            float x = 0.0f, y = 0.0f;
+            PixelCentreNdc(int(p % width), int(p / width), width, height, x, y);
             Vec3 direction = ImagePlanePoint(camera, x, y) - origin;
             ray = Ray{float(origin.x),    float(origin.y),    float(origin.z),
                       float(direction.x), float(direction.y), float(direction.z)};
@@ -215,11 +260,8 @@ void Scatterer::RenderView(double lensX, double lensY, ScenePoints& out, std::si
             if (h.Valid())
                 StoreHit(scene_, camera, ray, h, out, q);
             else
-                for (int k = 0; k < 3; ++k)
-                    out.position[k][q] = out.normal[k][q] = out.geometricNormal[k][q] = out.albedo[k][q] =
-                        out.radiance[k][q] = 0.0f;
+                storeMiss(q);
         });
-    stats.rays += pixels;
 }
 
 void Scatterer::Gbuffer(const FrameRandom& random, int64_t count, ScatterStats& stats,
@@ -260,7 +302,13 @@ void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats
         RenderView(lens.x, lens.y, views, std::size_t(view) * pixels, hit, stats);
     }
     // Dense shading of every view pixel (misses have zero albedo, hence zero radiance).
-    stats.shadowRays += Shade(tracer_, lighting_, views).shadowRays;
+    if (deviceRays_) {
+        Stats device;
+        stats.shadowRays += deviceRays_->Shade(lighting_, views, &device).shadowRays;
+        stats.gpuShadeMs += device.milliseconds["gpu_shade"];
+    } else {
+        stats.shadowRays += Shade(tracer_, lighting_, views).shadowRays;
+    }
     // CDF over luminance, then one binary search per sample.
     std::vector<double>& cdf = viewCdf_;
     cdf.resize(total);

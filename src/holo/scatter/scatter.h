@@ -53,6 +53,9 @@ struct ScatterStats {
     uint64_t rays = 0;        // primary rays cast
     uint64_t shadowRays = 0;  // shading rays cast inside the scatterer (viewports)
     uint64_t samples = 0;     // samples drawn
+    // The device's times (render.rays on the GPU, GPU timestamps), else 0: the primary rays,
+    // and viewports:K's dense shading.
+    double gpuScatterMs = 0, gpuShadeMs = 0;
 };
 
 class DeviceRays;
@@ -71,8 +74,9 @@ class Scatterer {
     // allocated, which matters (fresh pages cost more than the rays on a VM).
     void Scatter(int frame, int64_t count, ScenePoints& out, ScatterStats* stats = nullptr) const;
 
-    // render.rays on the GPU: the raycast scatterer's primary rays go to `rays` (closest hits
-    // on the device; the rays and the points are made on the host as before). nullptr: Embree.
+    // render.rays on the GPU: the primary rays of raycast, gbuffer and viewports:K are made
+    // and traced by `rays` (the host stores the surfaces they hit), and viewports:K shades its
+    // views there. nullptr: Embree.
     void UseDeviceRays(DeviceRays* rays) { deviceRays_ = rays; }
 
     ScatterMethod Method() const { return render_.scatterMethod; }

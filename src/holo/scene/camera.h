@@ -9,6 +9,7 @@
 #pragma once
 
 #include "holo/core/slm.h"
+#include "holo/scene/camera_math.h"
 #include "holo/scene/vec3.h"
 
 namespace holo {
@@ -39,13 +40,11 @@ double CircleOfConfusionRadius(const SlmSpec& slm);
 // r_c sqrt(u), polar angle 2 pi v measured from `right` towards `up`. A sector of the disk
 // (angles [2 pi v0, 2 pi v1)) is v in [v0, v1) with u anywhere, which the occlusion stage
 // uses to jitter one ray per disk segment (paper 3.4).
+// camera_math.h LensOffsetAlong, which the GPU's primary rays run too.
 inline Vec3 LensOffset(const Camera& camera, double u, double v) {
-    double radius = camera.lensRadius * std::sqrt(u);
-    // Single precision is ample for a direction in the lens plane (error ~1e-7 r_c) and
-    // halves the cost of the sine and cosine, a tenth of the raycast scatterer's time.
-    float angle = float(kTwoPi * v);
-    double c = std::cos(angle), s = std::sin(angle);
-    return radius * c * camera.right + radius * s * camera.up;
+    double alongRight = 0.0, alongUp = 0.0;
+    LensOffsetAlong(camera.lensRadius, u, v, alongRight, alongUp);
+    return alongRight * camera.right + alongUp * camera.up;
 }
 inline Vec3 LensPoint(const Camera& camera, double u, double v) {
     return camera.position + LensOffset(camera, u, v);

@@ -13,16 +13,16 @@ namespace holo {
 
 // What a random number is for: two stages drawing for the same point never share a stream.
 enum class RandomPurpose : uint32_t {
-    ImagePosition = 1,   // raycast: image sample (x, y)
-    ImageRejection,      // foveated sampling: attempts after the first
-    Lens,                // raycast: point on the circle of confusion
-    GbufferPixel,        // gbuffer: which pixel a sample takes
-    ViewportSample,      // viewports: the CDF draw
-    SurfaceTriangle,     // surface: triangle by area
-    SurfaceBarycentric,  // surface: position inside the triangle
-    Channel,             // Eq. 3: xi_i
-    Phase,               // phi_i of a diffuse point
-    Occlusion,           // occlusion rays of the splatting stage (per segment)
+    ImagePosition = HOLO_PURPOSE_IMAGE_POSITION,    // raycast: image sample (x, y)
+    ImageRejection = HOLO_PURPOSE_IMAGE_REJECTION,  // foveated sampling: attempts after the first
+    Lens = HOLO_PURPOSE_LENS,                       // raycast: point on the circle of confusion
+    GbufferPixel = 4,                               // gbuffer: which pixel a sample takes
+    ViewportSample,                                 // viewports: the CDF draw
+    SurfaceTriangle,                                // surface: triangle by area
+    SurfaceBarycentric,                             // surface: position inside the triangle
+    Channel,                                        // Eq. 3: xi_i
+    Phase,                                          // phi_i of a diffuse point
+    Occlusion,                                      // occlusion rays of the splatting stage (per segment)
 };
 
 // 64 random bits for (seed, frame, index, purpose).

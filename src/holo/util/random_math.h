@@ -28,6 +28,12 @@ HOLO_RANDOM_FN uint64_t MixBits(uint64_t x) {
 
 #define HOLO_RANDOM_GOLDEN HOLO_U64(0x9e3779b9u, 0x7f4a7c15u)
 
+// The purposes (random.h RandomPurpose) whose streams the shaders draw themselves: the
+// raycast scatterer's image position, foveated rejection attempts and lens point.
+#define HOLO_PURPOSE_IMAGE_POSITION 1u
+#define HOLO_PURPOSE_IMAGE_REJECTION 2u
+#define HOLO_PURPOSE_LENS 3u
+
 // The part of the hash that depends on (seed, frame) only: one value per frame, which the
 // host computes once and hands to a shader.
 HOLO_RANDOM_FN uint64_t RandomFrameKey(uint64_t seed, uint64_t frame) {
