@@ -256,8 +256,9 @@ TEST(VulkanRays, EdgeHidesItsSideOfTheApertureAndRefits) {
 }
 
 // The point source of the frame renderer: render.rays = "auto" with render.backend =
-// "vulkan" shades and casts the occlusion rays on the GPU and says so in the frame's stats
-// (timings.json's rays_device); "cpu" keeps them on Embree. The same points and masks.
+// "vulkan" makes the primary rays, shades and casts the occlusion rays on the GPU and says so
+// in the frame's stats (timings.json's rays_device); "cpu" keeps them on Embree. The same
+// points and masks.
 TEST(VulkanRays, PointSourceChoosesTheDevice) {
     HOLO_SKIP_UNDER_ASAN();
     const RunOptions o = Options({"render.points=500", "render.backend=\"vulkan\""});
@@ -266,6 +267,7 @@ TEST(VulkanRays, PointSourceChoosesTheDevice) {
     Stats gpuStats;
     const SplatInput gpu = ScenePointSource(pipeline)(0, gpuStats);
     EXPECT_EQ(gpuStats.labels["rays_device"], occlusion->DeviceName());
+    EXPECT_EQ(gpuStats.milliseconds.count("gpu_scatter"), 1u);
     EXPECT_EQ(gpuStats.milliseconds.count("gpu_occlusion"), 1u);
     EXPECT_EQ(gpuStats.milliseconds.count("gpu_shade"), 1u);
     RunOptions cpuOptions = o;
@@ -303,10 +305,10 @@ TEST(VulkanRays, NoRayTracingFallsBackToTheCpuWithAMessage) {
               std::string::npos);
 }
 
-// `holo render --set render.rays=gpu` on the CPU backend: the shading and the occlusion rays
-// on the device, the splat on the host, which timings.json says. (With --backend vulkan the
-// first frame pays lavapipe's FFT compilation, some 15 s: PointSourceChoosesTheDevice covers
-// "auto" there.)
+// `holo render --set render.rays=gpu` on the CPU backend: the primary rays, the shading and
+// the occlusion rays on the device, the splat on the host, which timings.json says. (With
+// --backend vulkan the first frame pays lavapipe's FFT compilation, some 15 s:
+// PointSourceChoosesTheDevice covers "auto" there.)
 TEST(VulkanRays, RenderWithGpuRaysOnTheCpuBackend) {
     HOLO_SKIP_UNDER_ASAN();
     if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
@@ -319,7 +321,8 @@ TEST(VulkanRays, RenderWithGpuRaysOnTheCpuBackend) {
     const std::string timings = testing::ReadText((out / "timings.json").string());
     if (timings.find("\"rays_device\": \"cpu\"") != std::string::npos)
         GTEST_SKIP() << "the Vulkan device has no ray tracing: " << run.out;
-    for (const char* key : {"\"rays_device\"", "\"gpu_shade\"", "\"gpu_occlusion\"", "\"backend\": \"cpu\""})
+    for (const char* key :
+         {"\"rays_device\"", "\"gpu_scatter\"", "\"gpu_shade\"", "\"gpu_occlusion\"", "\"backend\": \"cpu\""})
         EXPECT_NE(timings.find(key), std::string::npos) << key << "\n" << timings;
 }
 

@@ -202,7 +202,7 @@ void Scatterer::Raycast(const FrameRandom& random, int64_t count, ScatterStats& 
             ray = Ray{float(origin.x),    float(origin.y),    float(origin.z),
                       float(direction.x), float(direction.y), float(direction.z)};
             points.ndcX[i] = image.x, points.ndcY[i] = image.y, points.weight[i] = image.weight;
-            points.lensX[i] = float(Dot(offset, camera.right)),
+            points.lensX[i] = float(Dot(offset, camera.right));
             points.lensY[i] = float(Dot(offset, camera.up));
         },
         [&](std::size_t i, const Ray& ray, const Hit& h) {
