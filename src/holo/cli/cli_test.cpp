@@ -162,6 +162,11 @@ TEST(Cli, RenderWritesTheContractFilesAndReconstructs) {
     for (const char* key : {"\"milliseconds\"", "\"scatter\"", "\"shade\"", "\"splat\"", "\"propagate\"",
                             "\"encode\"", "\"total\"", "\"counters\"", "\"points\"", "\"fragments\""})
         EXPECT_NE(timings.find(key), std::string::npos) << key;
+    // Where each stage ran: all on the CPU here; builtin points have no scene stages.
+    for (const char* key : {"\"stage_devices\"", "\"splat\": \"cpu\"", "\"propagate\": \"cpu\"",
+                            "\"encode\": \"cpu\""})
+        EXPECT_NE(timings.find(key), std::string::npos) << key << "\n" << timings;
+    EXPECT_EQ(timings.find("\"scatter\": \"cpu\""), std::string::npos) << timings;
     // No staging folder left behind.
     for (auto& entry : fs::directory_iterator(out)) EXPECT_NE(entry.path().filename().string()[0], '.');
 

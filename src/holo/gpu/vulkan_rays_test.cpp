@@ -361,8 +361,12 @@ TEST(VulkanRays, RenderWithGpuRaysOnTheCpuBackend) {
     if (timings.find("\"rays_device\": \"cpu\"") != std::string::npos)
         GTEST_SKIP() << "the Vulkan device has no ray tracing: " << run.out;
     for (const char* key :
-         {"\"rays_device\"", "\"gpu_scatter\"", "\"gpu_shade\"", "\"gpu_occlusion\"", "\"backend\": \"cpu\""})
+         {"\"rays_device\"", "\"gpu_scatter\"", "\"gpu_shade\"", "\"gpu_occlusion\"", "\"backend\": \"cpu\"",
+          "\"stage_devices\"", "\"project\": \"cpu\"", "\"splat\": \"cpu\"", "\"encode\": \"cpu\""})
         EXPECT_NE(timings.find(key), std::string::npos) << key << "\n" << timings;
+    // The rays' stages name the device, not the CPU.
+    for (const char* key : {"\"scatter\": \"cpu\"", "\"shade\": \"cpu\"", "\"occlusion\": \"cpu\""})
+        EXPECT_EQ(timings.find(key), std::string::npos) << key << "\n" << timings;
 }
 
 // `holo points --backend vulkan` (render.rays = "auto" on Vulkan) writes the GPU's points:

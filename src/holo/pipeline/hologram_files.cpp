@@ -81,6 +81,15 @@ Json TimingsJson(const std::vector<Stats>& perFrame, int framesRendered) {
     if (all.labels.count("device")) timings["device"] = all.labels.at("device");
     // Where the shading's and the occlusion's rays ran (render.rays): "cpu" or the GPU's name.
     if (all.labels.count("rays_device")) timings["rays_device"] = all.labels.at("rays_device");
+    // Where each stage ran: "cpu" or the Vulkan device's name (the splat, propagation and
+    // encoding with render.backend = "vulkan"; the point stages' rays with render.rays).
+    Json devices = Json::MakeObject();
+    const std::string backend = all.labels.count("device") ? all.labels.at("device") : "cpu";
+    for (const char* stage : {"scatter", "shade", "project", "occlusion"})
+        if (all.labels.count(std::string("device_") + stage)) devices[stage] = all.labels.at(std::string("device_") + stage);
+    for (const char* stage : {"splat", "propagate", "encode"})
+        if (all.milliseconds.count(stage)) devices[stage] = backend;
+    timings["stage_devices"] = devices;
     // hologram.wrp's layout (recording_planes.h), chosen at the first frame.
     if (all.labels.count("recording_planes")) timings["recording_planes"] = all.labels.at("recording_planes");
     MachineInfo machine = DescribeMachine();

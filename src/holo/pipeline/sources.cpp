@@ -51,6 +51,14 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         DeviceRays* gpuRays = pipeline->GpuRays();
         // Where the shading's and the occlusion's rays ran (render.rays): "cpu" or the GPU's name.
         stats.labels["rays_device"] = gpuRays ? gpuRays->DeviceName() : "cpu";
+        // Where each point stage ran (timings.json "stage_devices"): the surface scatterer casts
+        // no rays; the projection (channels, depth remap) is the host's.
+        const std::string rays = gpuRays ? gpuRays->DeviceName() : "cpu";
+        const RenderOptions& render = pipeline->Options().render;
+        stats.labels["device_scatter"] = render.scatterMethod == ScatterMethod::Surface ? "cpu" : rays;
+        stats.labels["device_shade"] = rays;
+        stats.labels["device_project"] = "cpu";
+        if (render.occlusion) stats.labels["device_occlusion"] = rays;
         stats.AddTime("project", pointStats.projectMs);
         stats.Count("rays", int64_t(pointStats.rays));
         stats.Count("shadow_rays", int64_t(pointStats.shadowRays));
