@@ -93,12 +93,20 @@ run)
     # The raycast, shading and occlusion rays (16 per point) on the GPU's ray-tracing pipeline
     # against Embree on the host, on the CPU backend so that nothing else differs (render.rays,
     # docs/gpu.md "Rays").
-    for rays in gpu cpu; do
-        timeout 45 "$holo" render --backend cpu --set render.rays=$rays --points 100000 --frames 4 \
-            --out "/tmp/rays-$rays" >/dev/null
+    # "query": the occlusion rays as ray queries from a compute kernel (HOLO_VULKAN_RAY_QUERY=1),
+    # where the device has VK_KHR_ray_query (else the pipeline again, which timings say).
+    # Rays per second: occlusion_rays / 4 frames over the median gpu_occlusion.
+    for rays in gpu query cpu; do
+        setting=$rays && [[ $rays == query ]] && setting=gpu
+        HOLO_VULKAN_RAY_QUERY=$([[ $rays == query ]] && echo 1 || echo 0) \
+            timeout 45 "$holo" render --backend cpu --set render.rays=$setting --points 100000 --frames 4 \
+            --out "/tmp/rays-$rays" >/dev/null || continue
         cp "/tmp/rays-$rays/timings.json" "$out/timings-rays-$rays.json"
         echo "rays on $rays, n_p 100000 (1e5 primary, ~1e5 shadow, 1.6e6 occlusion rays a frame):"
         grep -E '"(rays_device|scatter|gpu_scatter|shade|gpu_shade|occlusion|gpu_occlusion|occlusion_rays)"' "/tmp/rays-$rays/timings.json" | head -10
+        awk -F'[:,]' '/"gpu_occlusion"/ && !ms { ms = $2 } /"occlusion_rays"/ { rays = $2 }
+            END { if (ms > 0) printf "occlusion rays per second on the device: %.3g\n", rays / 4 / (ms * 1e-3) }' \
+            "/tmp/rays-$rays/timings.json"
     done
     ;;
 *)
