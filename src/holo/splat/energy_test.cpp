@@ -140,5 +140,29 @@ TEST(SplatEnergy, CoverDiskCountsThePixelsTheKernelWrites) {
             }
 }
 
+// The SIMD pixel count (cover.cpp) is the scalar definition's to the pixel, over centres on and
+// off the grid (integers, halves, values a hair beside them) and radii from 0 to 300 pixels.
+TEST(SplatEnergy, SimdPixelCountIsTheScalarCount) {
+    uint64_t state = 12345;
+    auto next = [&state] {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        return double(state >> 11) * 0x1p-53;
+    };
+    for (int n = 0; n < 4000; ++n) {
+        const double radius = n < 100 ? n * 0.5 : 300.0 * next() * next();
+        double column = std::floor(2000.0 * next() - 500.0), row = std::floor(1400.0 * next() - 200.0);
+        switch (n % 4) {
+            case 0: break;
+            case 1: column += 0.5, row += 0.5; break;
+            case 2: column = std::nextafter(column, 1e9), row = std::nextafter(row, -1e9); break;
+            default: column += next(), row += next(); break;
+        }
+        const double r2 = radius * radius;
+        const int j0 = int(std::floor(row - radius)) - 1, j1 = int(std::ceil(row + radius)) + 1;
+        EXPECT_EQ(CountDiskPixels(column, row, r2, j0, j1), CountDiskPixelsScalar(column, row, r2, j0, j1))
+            << column << " " << row << " " << radius;
+    }
+}
+
 }  // namespace
 }  // namespace holo

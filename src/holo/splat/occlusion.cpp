@@ -4,6 +4,7 @@
 #include <bit>
 
 #include "holo/util/error.h"
+#include "holo/util/huge_pages.h"
 #include "holo/util/random.h"
 
 namespace holo {
@@ -42,15 +43,16 @@ OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera
     masks.assign(n, kAllSegments);
     // Reused per thread across frames (128 MB at 4e6 points: fresh pages cost a fault each);
     // through references, which the parallel lambda below captures.
-    static thread_local std::vector<uint8_t> occludedStore, selfStore;
-    std::vector<uint8_t>& occluded = occludedStore;
-    occluded.resize(n * kDiskSegments);
+    static thread_local AlignedVector<uint8_t> occludedStore, selfStore;
+    AlignedVector<uint8_t>& occluded = occludedStore;
+    ResizeOnHugePages(occluded, n * kDiskSegments);
     const FrameRandom random{settings.seed, settings.frame};
     // Ray i is segment i % 16 of point i / 16. A segment whose aperture location lies behind
     // the point's surface gets a zero-length ray (never occluded by the scene) and is marked
     // culled through `selfOccluded`.
-    std::vector<uint8_t>& selfOccluded = selfStore;
-    selfOccluded.assign(n * kDiskSegments, 0);
+    AlignedVector<uint8_t>& selfOccluded = selfStore;
+    ResizeOnHugePages(selfOccluded, n * kDiskSegments);
+    std::fill(selfOccluded.begin(), selfOccluded.end(), uint8_t(0));
     const std::array<double, 3> cone = OcclusionCones(camera, settings);
     const bool geometric = points.geometricNormal[0].size() == n;
     tracer.OccludedEach(

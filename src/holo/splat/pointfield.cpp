@@ -15,6 +15,7 @@
 
 #include "holo/core/slm.h"
 #include "holo/util/error.h"
+#include "holo/util/huge_pages.h"
 
 namespace holo {
 namespace {
@@ -108,7 +109,7 @@ namespace {
 // binned into tiles once (a counting sort; within a tile, disks stay in point order); each
 // task owns whole tiles and accumulates every plane's disks of its tile in turn, then adds
 // the tile onto that plane (disjoint pixels, no atomics, the same bytes for any thread count).
-void SplatPrepared(const std::vector<PreparedDisk>& disks, const std::vector<uint8_t>& target,
+void SplatPrepared(const AlignedVector<PreparedDisk>& disks, const std::vector<uint8_t>& target,
                    const PointFieldSettings& settings, const PlaneGeometry& grid,
                    std::span<ComplexPlane* const> planes, KernelStats* stats) {
     const TileGrid tiles{settings.tile.width, settings.tile.height,
@@ -126,9 +127,9 @@ void SplatPrepared(const std::vector<PreparedDisk>& disks, const std::vector<uin
         binnedPoints += any;
     }
     for (std::size_t t = 0; t < tileCount; ++t) offsets[t + 1] += offsets[t];
-    static thread_local std::vector<uint32_t> binnedStore;  // reused across calls, as the disks
-    std::vector<uint32_t>& binned = binnedStore;
-    binned.resize(offsets[tileCount]);
+    static thread_local AlignedVector<uint32_t> binnedStore;  // reused across calls, as the disks
+    AlignedVector<uint32_t>& binned = binnedStore;
+    ResizeOnHugePages(binned, offsets[tileCount]);
     {
         std::vector<uint32_t> cursor(offsets.begin(), offsets.end() - 1);
         for (std::size_t n = 0; n < disks.size(); ++n)
@@ -194,9 +195,9 @@ void AddPointField(const HologramPoints& points, int channel, const PointFieldSe
     if (selected.empty() || grid.width == 0 || grid.height == 0) return;
 
     // Prepare: per point constants in double, independent of each other.
-    static thread_local std::vector<PreparedDisk> diskStore;  // reused, as in AddPointFieldsOnPlanes
-    std::vector<PreparedDisk>& disks = diskStore;
-    disks.resize(selected.size());
+    static thread_local AlignedVector<PreparedDisk> diskStore;  // reused, as in AddPointFieldsOnPlanes
+    AlignedVector<PreparedDisk>& disks = diskStore;
+    ResizeOnHugePages(disks, selected.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, selected.size(), 1024),
                       [&](const tbb::blocked_range<std::size_t>& range) {
                           for (std::size_t n = range.begin(); n != range.end(); ++n) {
@@ -232,11 +233,13 @@ void AddPointFieldsOnPlanes(const HologramPoints& points, const std::array<Point
     // Kept per thread across calls: at 4e6 points the disks are 600 MB, and faulting in fresh
     // pages every frame cost more than preparing them.
     // (References: a thread_local named inside the parallel lambdas would be each worker's own.)
-    static thread_local std::vector<PreparedDisk> diskStore;
+    // Aligned storage: from 4 MiB on, 2 MiB pages (util/aligned.h). The tiles read the disks in
+    // point order from all over the array; on 4 KiB pages each disk cost a TLB miss.
+    static thread_local AlignedVector<PreparedDisk> diskStore;
     static thread_local std::vector<uint8_t> targetStore;
-    std::vector<PreparedDisk>& disks = diskStore;
+    AlignedVector<PreparedDisk>& disks = diskStore;
     std::vector<uint8_t>& target = targetStore;
-    disks.resize(all.size());
+    ResizeOnHugePages(disks, all.size());
     target.resize(all.size());
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, all.size(), 1024),
                       [&](const tbb::blocked_range<std::size_t>& range) {

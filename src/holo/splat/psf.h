@@ -170,6 +170,22 @@ struct DiskCoverage {
 // rounding of the amplitude).
 inline constexpr double kExactInverseR2Pixels = 1024.0;
 
+// Sum of end - begin over the rows j0..j1 of DiskRowOf that hold pixels: the pixel count of
+// CoverDisk. The scalar form is the definition; on the CPU CountDiskPixels (cover.cpp) gives the
+// same count from the same expressions in SIMD lanes.
+HOLO_HOST_DEVICE inline double CountDiskPixelsScalar(double column, double row, double radiusSquared, int j0,
+                                                     int j1) {
+    double pixels = 0.0;
+    for (int j = j0; j <= j1; ++j) {
+        const DiskRow r = DiskRowOf(column, row, radiusSquared, j);
+        if (r.end > r.begin) pixels += double(r.end - r.begin);
+    }
+    return pixels;
+}
+#if !defined(__CUDACC__) && !defined(__HIPCC__)
+double CountDiskPixels(double column, double row, double radiusSquared, int j0, int j1);
+#endif
+
 HOLO_HOST_DEVICE inline DiskCoverage CoverDisk(double column, double row, double radiusSquared, double depthPixels,
                                                bool inverseR) {
     DiskCoverage cover;
@@ -177,10 +193,11 @@ HOLO_HOST_DEVICE inline DiskCoverage CoverDisk(double column, double row, double
     const double radius = std::sqrt(radiusSquared);
     const double depth2 = depthPixels * depthPixels;
     const int j0 = int(FloorToInt(row - radius)) - 1, j1 = int(CeilToInt(row + radius)) + 1;
-    for (int j = j0; j <= j1; ++j) {
-        const DiskRow r = DiskRowOf(column, row, radiusSquared, j);
-        if (r.end > r.begin) cover.pixels += double(r.end - r.begin);
-    }
+#if defined(__CUDACC__) || defined(__HIPCC__)
+    cover.pixels = CountDiskPixelsScalar(column, row, radiusSquared, j0, j1);
+#else
+    cover.pixels = CountDiskPixels(column, row, radiusSquared, j0, j1);
+#endif
     if (!inverseR) return cover;
     if (cover.pixels > kExactInverseR2Pixels && radiusSquared > 0.0) {
         cover.inverseR2 = cover.pixels * std::log1p(radiusSquared / depth2) / radiusSquared;
