@@ -117,98 +117,177 @@ HWY_INLINE void PrepareRows(const PreparedDisk& disk, int j0, int rows, int colu
     }
 }
 
-// Adds one run of `count` fragments of row r of `batch`, starting at column offset dx0, onto
-// the tile row re/im. The row's constants live in registers for the loop.
+// The constants of row r of `batch` in vectors, for the fragments of that row.
+template <int kTerms, bool kExact, bool kInverseR>
+struct RowVectors {
+    using D = hn::ScalableTag<float>;
+    using V = hn::Vec<D>;
+    V phase[kTerms + 1];
+    V amplitude[kInverseR ? kAmplitudeTerms : 1];
+    V dySquared;
+
+    HWY_INLINE RowVectors(const RowBatch<kTerms, kInverseR>& batch, int r, const PreparedDisk& disk) {
+        const D d;
+        for (int m = 0; m <= kTerms; ++m) phase[m] = hn::Set(d, batch.phase[m][r]);
+        if constexpr (kInverseR && !kExact)
+            for (int m = 0; m < kAmplitudeTerms; ++m) amplitude[m] = hn::Set(d, batch.amplitude[m][r]);
+        if constexpr (kExact) amplitude[0] = hn::Set(d, float(disk.amplitude[0]));
+        dySquared = hn::Set(d, kExact ? batch.dySquared[r] : 0.0f);
+    }
+};
+
+// The disk's constants of the exact form, in vectors.
+struct DiskVectors {
+    using D = hn::ScalableTag<float>;
+    using V = hn::Vec<D>;
+    V depthPixels, depthSquared, pitchTurns;
+
+    HWY_INLINE explicit DiskVectors(const PreparedDisk& disk)
+        : depthPixels(hn::Set(D(), float(disk.depthPixels))),
+          depthSquared(hn::Set(D(), float(disk.depthPixels * disk.depthPixels))),
+          pitchTurns(hn::Set(D(), float(disk.pitchTurns))) {}
+};
+
+// Adds the fragments of one row at column offsets dx onto the tile values re, im.
 template <int kTerms, bool kExact, bool kInverseR, bool kFast>
-HWY_INLINE void AddRun(float* HWY_RESTRICT re, float* HWY_RESTRICT im, int count, float dx0,
-                       const RowBatch<kTerms, kInverseR>& batch, int r, const PreparedDisk& disk,
-                       const TrigVectors<kInverseR>& trig) {
+HWY_INLINE void AddFragments(hn::Vec<hn::ScalableTag<float>> dx, hn::Vec<hn::ScalableTag<float>>& reValue,
+                             hn::Vec<hn::ScalableTag<float>>& imValue, const RowVectors<kTerms, kExact, kInverseR>& row,
+                             const DiskVectors& disk, const TrigVectors<kInverseR>& trig) {
     using D = hn::ScalableTag<float>;
     using V = hn::Vec<D>;
     const D d;
-    V phase[kTerms + 1];
-    for (int m = 0; m <= kTerms; ++m) phase[m] = hn::Set(d, batch.phase[m][r]);
-    V amplitude[kInverseR ? kAmplitudeTerms : 1];
-    if constexpr (kInverseR && !kExact)
-        for (int m = 0; m < kAmplitudeTerms; ++m) amplitude[m] = hn::Set(d, batch.amplitude[m][r]);
-    if constexpr (kExact) amplitude[0] = hn::Set(d, float(disk.amplitude[0]));
-    const V dySquared = hn::Set(d, kExact ? batch.dySquared[r] : 0.0f);
-    const V depthPixels = hn::Set(d, float(disk.depthPixels));
-    const V depthSquared = hn::Set(d, float(disk.depthPixels * disk.depthPixels));
-    const V pitchTurns = hn::Set(d, float(disk.pitchTurns));
-
-    // Adds the fragments at column offsets dx onto the tile values re, im.
-    auto update = [&](V dx, V& reValue, V& imValue) HWY_ATTR {
-        const V q = hn::Mul(dx, dx);
-        // Phase in turns and, with 1/R, the amplitude.
-        V turns, a;
-        if constexpr (kExact) {
-            const V s = hn::Add(q, dySquared);
-            const V radius = hn::Sqrt(hn::Add(s, depthSquared));  // R / p
-            turns = hn::MulAdd(hn::Div(s, hn::Add(radius, depthPixels)), pitchTurns, phase[0]);
-            if constexpr (kInverseR) a = hn::Div(amplitude[0], hn::Max(radius, hn::Set(d, 0.5f)));
-        } else {
-            turns = phase[kTerms];
-            for (int m = kTerms - 1; m >= 0; --m) turns = hn::MulAdd(turns, q, phase[m]);
-            if constexpr (kInverseR) {
-                a = amplitude[kAmplitudeTerms - 1];
-                for (int m = kAmplitudeTerms - 2; m >= 0; --m) a = hn::MulAdd(a, q, amplitude[m]);
-            }
+    const V q = hn::Mul(dx, dx);
+    // Phase in turns and, with 1/R, the amplitude.
+    V turns, a;
+    if constexpr (kExact) {
+        const V s = hn::Add(q, row.dySquared);
+        const V radius = hn::Sqrt(hn::Add(s, disk.depthSquared));  // R / p
+        turns = hn::MulAdd(hn::Div(s, hn::Add(radius, disk.depthPixels)), disk.pitchTurns, row.phase[0]);
+        if constexpr (kInverseR) a = hn::Div(row.amplitude[0], hn::Max(radius, hn::Set(d, 0.5f)));
+    } else {
+        turns = row.phase[kTerms];
+        for (int m = kTerms - 1; m >= 0; --m) turns = hn::MulAdd(turns, q, row.phase[m]);
+        if constexpr (kInverseR) {
+            a = row.amplitude[kAmplitudeTerms - 1];
+            for (int m = kAmplitudeTerms - 2; m >= 0; --m) a = hn::MulAdd(a, q, row.amplitude[m]);
         }
-        const V t = hn::Sub(turns, hn::Round(turns));
-        if constexpr (kFast) {
-            // Paper 3.4 parabolas on v = 2t (psf.h SinCosTurnsFast), times a.
-            const V v = hn::Add(t, t);
-            const V absV = hn::Abs(v);
-            const V one = hn::Set(d, 1.0f);
-            const V h = hn::Sub(absV, hn::Set(d, 0.5f));
-            V scale = trig.fourAmplitude;
-            if constexpr (kInverseR) scale = hn::Mul(scale, a);
-            imValue = hn::MulAdd(hn::Mul(v, scale), hn::Sub(one, absV), imValue);
-            reValue = hn::NegMulAdd(hn::Mul(h, scale), hn::Sub(one, hn::Abs(h)), reValue);
+    }
+    const V t = hn::Sub(turns, hn::Round(turns));
+    if constexpr (kFast) {
+        // Paper 3.4 parabolas on v = 2t (psf.h SinCosTurnsFast), times a.
+        const V v = hn::Add(t, t);
+        const V absV = hn::Abs(v);
+        const V one = hn::Set(d, 1.0f);
+        const V h = hn::Sub(absV, hn::Set(d, 0.5f));
+        V scale = trig.fourAmplitude;
+        if constexpr (kInverseR) scale = hn::Mul(scale, a);
+        imValue = hn::MulAdd(hn::Mul(v, scale), hn::Sub(one, absV), imValue);
+        reValue = hn::NegMulAdd(hn::Mul(h, scale), hn::Sub(one, hn::Abs(h)), reValue);
+    } else {
+        // Minimax polynomials (psf.h SinCosTurnsAccurate).
+        const V t2 = hn::Mul(t, t);
+        V s = trig.sine[4];
+        s = hn::MulAdd(s, t2, trig.sine[3]);
+        s = hn::MulAdd(s, t2, trig.sine[2]);
+        s = hn::MulAdd(s, t2, trig.sine[1]);
+        s = hn::MulAdd(s, t2, trig.sine[0]);
+        V c = trig.cosine[5];
+        c = hn::MulAdd(c, t2, trig.cosine[4]);
+        c = hn::MulAdd(c, t2, trig.cosine[3]);
+        c = hn::MulAdd(c, t2, trig.cosine[2]);
+        c = hn::MulAdd(c, t2, trig.cosine[1]);
+        c = hn::MulAdd(c, t2, trig.cosine[0]);
+        if constexpr (kInverseR) {
+            imValue = hn::MulAdd(s, hn::Mul(t, a), imValue);
+            reValue = hn::MulAdd(c, a, reValue);
         } else {
-            // Minimax polynomials (psf.h SinCosTurnsAccurate).
-            const V t2 = hn::Mul(t, t);
-            V s = trig.sine[4];
-            s = hn::MulAdd(s, t2, trig.sine[3]);
-            s = hn::MulAdd(s, t2, trig.sine[2]);
-            s = hn::MulAdd(s, t2, trig.sine[1]);
-            s = hn::MulAdd(s, t2, trig.sine[0]);
-            V c = trig.cosine[5];
-            c = hn::MulAdd(c, t2, trig.cosine[4]);
-            c = hn::MulAdd(c, t2, trig.cosine[3]);
-            c = hn::MulAdd(c, t2, trig.cosine[2]);
-            c = hn::MulAdd(c, t2, trig.cosine[1]);
-            c = hn::MulAdd(c, t2, trig.cosine[0]);
-            if constexpr (kInverseR) {
-                imValue = hn::MulAdd(s, hn::Mul(t, a), imValue);
-                reValue = hn::MulAdd(c, a, reValue);
-            } else {
-                imValue = hn::MulAdd(s, t, imValue);
-                reValue = hn::Add(c, reValue);
-            }
+            imValue = hn::MulAdd(s, t, imValue);
+            reValue = hn::Add(c, reValue);
         }
-    };
+    }
+}
 
+// Adds fragments [i, count) of a run whose fragment n lies at re[n], im[n] and column offset
+// dx0 + n (dx: the offsets of fragments i, i + 1, ...). The last vector keeps the old values in
+// lanes past the run (row padding).
+template <int kTerms, bool kExact, bool kInverseR, bool kFast>
+HWY_INLINE void AddRunFrom(float* HWY_RESTRICT re, float* HWY_RESTRICT im, int i, int count,
+                           hn::Vec<hn::ScalableTag<float>> dx, const RowVectors<kTerms, kExact, kInverseR>& row,
+                           const DiskVectors& disk, const TrigVectors<kInverseR>& trig) {
+    using D = hn::ScalableTag<float>;
+    using V = hn::Vec<D>;
+    const D d;
     const int lanes = int(hn::Lanes(d));
-    V dx = hn::Add(hn::Set(d, dx0), hn::Iota(d, 0.0f));
     const V step = hn::Set(d, float(lanes));
-    int i = 0;
     for (; i + lanes <= count; i += lanes) {
         V reValue = hn::LoadU(d, re + i), imValue = hn::LoadU(d, im + i);
-        update(dx, reValue, imValue);
+        AddFragments<kTerms, kExact, kInverseR, kFast>(dx, reValue, imValue, row, disk, trig);
         hn::StoreU(reValue, d, re + i);
         hn::StoreU(imValue, d, im + i);
         dx = hn::Add(dx, step);
     }
-    if (i < count) {  // tail: lanes past the run keep their values (row padding)
+    if (i < count) {
         const auto mask = hn::FirstN(d, size_t(count - i));
         const V re0 = hn::LoadU(d, re + i), im0 = hn::LoadU(d, im + i);
         V reValue = re0, imValue = im0;
-        update(dx, reValue, imValue);
+        AddFragments<kTerms, kExact, kInverseR, kFast>(dx, reValue, imValue, row, disk, trig);
         hn::StoreU(hn::IfThenElse(mask, reValue, re0), d, re + i);
         hn::StoreU(hn::IfThenElse(mask, imValue, im0), d, im + i);
     }
+}
+
+// One run of `count` fragments of row r of `batch`, starting at column offset dx0, onto the
+// tile row re/im.
+template <int kTerms, bool kExact, bool kInverseR, bool kFast>
+HWY_INLINE void AddRun(float* HWY_RESTRICT re, float* HWY_RESTRICT im, int count, float dx0,
+                       const RowBatch<kTerms, kInverseR>& batch, int r, const PreparedDisk& disk,
+                       const DiskVectors& diskVectors, const TrigVectors<kInverseR>& trig) {
+    const hn::ScalableTag<float> d;
+    const RowVectors<kTerms, kExact, kInverseR> row(batch, r, disk);
+    AddRunFrom<kTerms, kExact, kInverseR, kFast>(re, im, 0, count, hn::Add(hn::Set(d, dx0), hn::Iota(d, 0.0f)), row,
+                                                 diskVectors, trig);
+}
+
+// Two whole rows r and r + 1 of `batch` (all segments visible) together: the vectors of both
+// rows alternate in one loop while both have whole vectors left, then each row finishes on its
+// own. A disk row of the SLM plane holds only a few vectors; one row at a time, each row's
+// loop exit left little to overlap, two rows give the core two independent chains. Every
+// fragment is computed and added as by AddRun, so the bytes are the same.
+template <int kTerms, bool kExact, bool kInverseR, bool kFast>
+HWY_INLINE void AddRowPair(TileAccumulator& tile, const RowBatch<kTerms, kInverseR>& batch, int j0, int r,
+                           const PreparedDisk& disk, const DiskVectors& diskVectors,
+                           const TrigVectors<kInverseR>& trig) {
+    using D = hn::ScalableTag<float>;
+    using V = hn::Vec<D>;
+    const D d;
+    const int lanes = int(hn::Lanes(d));
+    const int column0 = tile.Column0(), row0 = tile.Row0();
+    const int countA = std::max(0, batch.end[r] - batch.begin[r]);
+    const int countB = std::max(0, batch.end[r + 1] - batch.begin[r + 1]);
+    float* HWY_RESTRICT reA = tile.Re(j0 + r - row0) + (batch.begin[r] - column0);
+    float* HWY_RESTRICT imA = tile.Im(j0 + r - row0) + (batch.begin[r] - column0);
+    float* HWY_RESTRICT reB = tile.Re(j0 + r + 1 - row0) + (batch.begin[r + 1] - column0);
+    float* HWY_RESTRICT imB = tile.Im(j0 + r + 1 - row0) + (batch.begin[r + 1] - column0);
+    const RowVectors<kTerms, kExact, kInverseR> rowA(batch, r, disk), rowB(batch, r + 1, disk);
+    V dxA = hn::Add(hn::Set(d, batch.dx0[r]), hn::Iota(d, 0.0f));
+    V dxB = hn::Add(hn::Set(d, batch.dx0[r + 1]), hn::Iota(d, 0.0f));
+    const V step = hn::Set(d, float(lanes));
+    const int both = std::min(countA, countB);
+    int i = 0;
+    for (; i + lanes <= both; i += lanes) {
+        V reValueA = hn::LoadU(d, reA + i), imValueA = hn::LoadU(d, imA + i);
+        V reValueB = hn::LoadU(d, reB + i), imValueB = hn::LoadU(d, imB + i);
+        AddFragments<kTerms, kExact, kInverseR, kFast>(dxA, reValueA, imValueA, rowA, diskVectors, trig);
+        AddFragments<kTerms, kExact, kInverseR, kFast>(dxB, reValueB, imValueB, rowB, diskVectors, trig);
+        hn::StoreU(reValueA, d, reA + i);
+        hn::StoreU(imValueA, d, imA + i);
+        hn::StoreU(reValueB, d, reB + i);
+        hn::StoreU(imValueB, d, imB + i);
+        dxA = hn::Add(dxA, step);
+        dxB = hn::Add(dxB, step);
+    }
+    AddRunFrom<kTerms, kExact, kInverseR, kFast>(reA, imA, i, countA, dxA, rowA, diskVectors, trig);
+    AddRunFrom<kTerms, kExact, kInverseR, kFast>(reB, imB, i, countB, dxB, rowB, diskVectors, trig);
 }
 
 // All rows of one disk inside the tile.
@@ -229,29 +308,40 @@ HWY_NOINLINE uint64_t AddDisk(TileAccumulator& tile, const PreparedDisk& disk) {
     HOLO_CHECK(kRowBatch % int(hn::Lanes(hn::ScalableTag<double>())) == 0);
     uint64_t fragments = 0;
     const TrigVectors<kInverseR> trig(float(disk.amplitude[0]));
+    const DiskVectors diskVectors(disk);
     RowBatch<kTerms, kInverseR> batch;
     for (int j0 = jBegin; j0 < jEnd; j0 += kRowBatch) {
         const int rows = std::min(kRowBatch, jEnd - j0);
         PrepareRows<kTerms, kExact, kInverseR>(disk, j0, rows, column0, column1, batch);
+        if (disk.segmentMask == kAllSegments) {
+            int r = 0;
+            for (; r + 1 < rows; r += 2) {
+                AddRowPair<kTerms, kExact, kInverseR, kFast>(tile, batch, j0, r, disk, diskVectors, trig);
+                fragments += uint64_t(std::max(0, batch.end[r] - batch.begin[r]) +
+                                      std::max(0, batch.end[r + 1] - batch.begin[r + 1]));
+            }
+            if (r < rows && batch.end[r] > batch.begin[r]) {
+                const int begin = batch.begin[r], end = batch.end[r];
+                AddRun<kTerms, kExact, kInverseR, kFast>(tile.Re(j0 + r - row0) + (begin - column0),
+                                                         tile.Im(j0 + r - row0) + (begin - column0), end - begin,
+                                                         batch.dx0[r], batch, r, disk, diskVectors, trig);
+                fragments += uint64_t(end - begin);
+            }
+            continue;
+        }
         for (int r = 0; r < rows; ++r) {
             const int begin = batch.begin[r], end = batch.end[r];
             if (begin >= end) continue;
             const int j = j0 + r;
             float* re = tile.Re(j - row0);
             float* im = tile.Im(j - row0);
-            if (disk.segmentMask == kAllSegments) {
-                AddRun<kTerms, kExact, kInverseR, kFast>(re + (begin - column0), im + (begin - column0),
-                                                         end - begin, batch.dx0[r], batch, r, disk, trig);
-                fragments += uint64_t(end - begin);
-                continue;
-            }
             ColumnRun runs[8];
             const int runCount = VisibleRuns(disk, disk.row - j, begin, end, runs);
             for (int n = 0; n < runCount; ++n) {
                 const ColumnRun run = runs[n];
                 AddRun<kTerms, kExact, kInverseR, kFast>(
                     re + (run.begin - column0), im + (run.begin - column0), run.end - run.begin,
-                    float(run.begin - disk.column), batch, r, disk, trig);
+                    float(run.begin - disk.column), batch, r, disk, diskVectors, trig);
                 fragments += uint64_t(run.end - run.begin);
             }
         }
