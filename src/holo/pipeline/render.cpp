@@ -58,18 +58,24 @@ void FrameRenderer::RenderSequence(int first, int count, bool keepFields,
     if (count <= 0) return;
     using Clock = std::chrono::steady_clock;
     auto since = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
+    // A GPU backend: the next frame's points (its rays, on the host) while the device works on
+    // this one. The CPU backend: nothing would overlap them (Submit does nothing), they would
+    // only hold back this frame's result, and the first frame's total would hold two frames'
+    // points; so the frame is handed over first.
+    const bool overlap = options_.render.backend != RenderBackend::Cpu;
     FrameResult current;
     Clock::time_point mark = Clock::now();
     SplatInput input = source_(first, current.stats);
     for (int n = 0; n < count; ++n) {
         Start(input, keepFields, false, current);
-        // The next frame's points (its rays, on the host) while the device works on this one.
         FrameResult next;
-        if (n + 1 < count) input = source_(first + n + 1, next.stats);
+        const bool more = n + 1 < count;
+        if (overlap && more) input = source_(first + n + 1, next.stats);
         Finish(keepFields, current);
         current.stats.AddTime("total", since(mark));
         onFrame(first + n, current);
         mark = Clock::now();
+        if (!overlap && more) input = source_(first + n + 1, next.stats);
         current = std::move(next);
     }
 }

@@ -57,9 +57,10 @@ class FrameRenderer {
     // phase maps of the accumulation (superposition: the same field as all batches at once).
     FrameResult Accumulate(int frame, bool keepFields);
     // Frames first .. first + count - 1, each handed to onFrame in order (the same results as
-    // Render): the next frame's points are made while the backend finishes the current frame
-    // (on a GPU, its rays on the host overlap the device's splat, propagation and encoding).
-    // A frame's "total" is the time from the previous frame's hand-over to its own.
+    // Render). On a GPU backend the next frame's points are made while the backend finishes the
+    // current frame (its rays on the host overlap the device's splat, propagation and
+    // encoding); on the CPU, after the current frame is handed over. A frame's "total" is the
+    // time from the previous frame's hand-over to its own.
     void RenderSequence(int first, int count, bool keepFields, const std::function<void(int, FrameResult&)>& onFrame);
     void ResetAccumulation();
     int AccumulatedFrames() const { return accumulated_; }
