@@ -146,10 +146,13 @@ class CpuFrameBackend final : public FrameBackend {
     }
 
     void Splat(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) override {
-        for (ComplexPlane& wrp : wrps_) {
+        // The first frame's planes are fresh memory, zeroed as its pages are first touched:
+        // made side by side rather than one after the other.
+        tbb::parallel_for(std::size_t(0), wrps_.size(), [&](std::size_t n) {
+            ComplexPlane& wrp = wrps_[n];
             if (wrp.width != layout_.grid.width || wrp.height != layout_.grid.height) {
                 wrp = ComplexPlane(layout_.grid.width, layout_.grid.height);
-                continue;
+                return;
             }
             // Cleared by every core: one pass over 25 MB per plane at the holoeye-luna size.
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, wrp.size(), std::size_t(1) << 16),
@@ -157,7 +160,7 @@ class CpuFrameBackend final : public FrameBackend {
                                   std::fill(wrp.data.begin() + std::ptrdiff_t(r.begin()),
                                             wrp.data.begin() + std::ptrdiff_t(r.end()), Complex(0.0f, 0.0f));
                               });
-        }
+        });
         SplatPlanes(points, options_, layout_.grid, planes_.depths, wrps_, masks, &kernel);
     }
 
@@ -179,12 +182,16 @@ class CpuFrameBackend final : public FrameBackend {
         std::array<ComplexPlane, kChannels> slm;
         if (cutFields)
             for (int c = 0; c < kChannels; ++c) slm[c] = SlmWindow(wrps_[c], layout_);
+        // Each frame's levels are fresh buffers (new pages in the first frame): sized side by side.
+        if (!options_.encode.doublePhase)
+            tbb::parallel_for(0, kChannels, [&](int c) {
+                levels[c].resize(std::size_t(layout_.slmWidth) * std::size_t(layout_.slmHeight));
+            });
         for (int c = 0; c < kChannels; ++c) {
             if (options_.encode.doublePhase) {
                 levels[c] = EncodeDoublePhase(slm[c], luts_[c]);
                 continue;
             }
-            levels[c].resize(std::size_t(layout_.slmWidth) * std::size_t(layout_.slmHeight));
             EncodePhaseWindow(wrps_[c], layout_.windowX, layout_.windowY, layout_.slmWidth, layout_.slmHeight,
                               luts_[c], levels[c]);
         }
