@@ -1,5 +1,8 @@
 #include "holo/splat/occlusion.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <bit>
 
@@ -80,14 +83,16 @@ OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera
                          ray.dz);
         },
         occluded.data());
-    for (std::size_t p = 0; p < n; ++p) {
-        uint16_t mask = 0;
-        for (int s = 0; s < kDiskSegments; ++s) {
-            const std::size_t i = p * kDiskSegments + s;
-            if (!occluded[i] && !selfOccluded[i]) mask |= uint16_t(1u << s);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t p = r.begin(); p != r.end(); ++p) {
+            uint16_t mask = 0;
+            for (int s = 0; s < kDiskSegments; ++s) {
+                const std::size_t i = p * kDiskSegments + s;
+                if (!occluded[i] && !selfOccluded[i]) mask |= uint16_t(1u << s);
+            }
+            masks[p] = mask;
         }
-        masks[p] = mask;
-    }
+    });
     return CountOcclusion(masks);
 }
 

@@ -106,9 +106,10 @@ DiskOptics MakeDiskOptics(const PointFieldSettings& settings) {
 namespace {
 
 // The tiled splat over prepared disks: `target[n]` names the plane disk n goes to. Disks are
-// binned into tiles once (a counting sort; within a tile, disks stay in point order); each
-// task owns whole tiles and accumulates every plane's disks of its tile in turn, then adds
-// the tile onto that plane (disjoint pixels, no atomics, the same bytes for any thread count).
+// binned once by (tile, plane) (a counting sort; within a bin, disks stay in point order);
+// each task owns whole tiles and accumulates every plane's disks of its tile in turn, then
+// adds the tile onto that plane (disjoint pixels, no atomics, the same bytes for any thread
+// count).
 void SplatPrepared(const AlignedVector<PreparedDisk>& disks, const std::vector<uint8_t>& target,
                    const PointFieldSettings& settings, const PlaneGeometry& grid,
                    std::span<ComplexPlane* const> planes, KernelStats* stats) {
@@ -116,62 +117,53 @@ void SplatPrepared(const AlignedVector<PreparedDisk>& disks, const std::vector<u
                          (grid.width + settings.tile.width - 1) / settings.tile.width,
                          (grid.height + settings.tile.height - 1) / settings.tile.height};
     const std::size_t tileCount = std::size_t(tiles.columns) * std::size_t(tiles.rows);
-    std::vector<uint32_t> offsets(tileCount + 1, 0);
+    const std::size_t planeCount = planes.size();
+    // Bin b = tile * planeCount + plane: a tile's planes are neighbours, each its own list.
+    const std::size_t binCount = tileCount * planeCount;
+    std::vector<uint32_t> offsets(binCount + 1, 0);
     uint64_t binnedPoints = 0;
-    for (const PreparedDisk& disk : disks) {
+    for (std::size_t n = 0; n < disks.size(); ++n) {
         bool any = false;
-        ForEachTile(disk, grid, tiles, [&](int tile) {
-            ++offsets[tile + 1];
+        ForEachTile(disks[n], grid, tiles, [&](int tile) {
+            ++offsets[std::size_t(tile) * planeCount + target[n] + 1];
             any = true;
         });
         binnedPoints += any;
     }
-    for (std::size_t t = 0; t < tileCount; ++t) offsets[t + 1] += offsets[t];
+    for (std::size_t b = 0; b < binCount; ++b) offsets[b + 1] += offsets[b];
     static thread_local AlignedVector<uint32_t> binnedStore;  // reused across calls, as the disks
     AlignedVector<uint32_t>& binned = binnedStore;
-    ResizeOnHugePages(binned, offsets[tileCount]);
+    ResizeOnHugePages(binned, offsets[binCount]);
     {
         std::vector<uint32_t> cursor(offsets.begin(), offsets.end() - 1);
         for (std::size_t n = 0; n < disks.size(); ++n)
-            ForEachTile(disks[n], grid, tiles, [&](int tile) { binned[cursor[tile]++] = uint32_t(n); });
+            ForEachTile(disks[n], grid, tiles, [&](int tile) {
+                binned[cursor[std::size_t(tile) * planeCount + target[n]]++] = uint32_t(n);
+            });
     }
     std::vector<uint32_t> busyTiles;
     for (std::size_t t = 0; t < tileCount; ++t)
-        if (offsets[t + 1] > offsets[t]) busyTiles.push_back(uint32_t(t));
+        if (offsets[(t + 1) * planeCount] > offsets[t * planeCount]) busyTiles.push_back(uint32_t(t));
 
-    const std::size_t planeCount = planes.size();
     std::vector<uint64_t> tileFragments(busyTiles.size(), 0);
-    struct Scratch {
-        TileAccumulator tile;
-        std::vector<uint32_t> indices;
-    };
-    tbb::enumerable_thread_specific<Scratch> scratch;
+    tbb::enumerable_thread_specific<TileAccumulator> scratch;
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, busyTiles.size(), 1),
                       [&](const tbb::blocked_range<std::size_t>& range) {
-                          Scratch& local = scratch.local();
+                          TileAccumulator& tile = scratch.local();
                           for (std::size_t n = range.begin(); n != range.end(); ++n) {
                               const uint32_t t = busyTiles[n];
                               const int tx = int(t % uint32_t(tiles.columns)),
                                         ty = int(t / uint32_t(tiles.columns));
                               const int column0 = tx * tiles.width, row0 = ty * tiles.height;
-                              const uint32_t* list = binned.data() + offsets[t];
-                              const std::size_t count = offsets[t + 1] - offsets[t];
                               for (std::size_t k = 0; k < planeCount; ++k) {
-                                  const uint32_t* indices = list;
-                                  std::size_t planeDisks = count;
-                                  if (planeCount > 1) {
-                                      local.indices.clear();
-                                      for (std::size_t m = 0; m < count; ++m)
-                                          if (target[list[m]] == k) local.indices.push_back(list[m]);
-                                      indices = local.indices.data();
-                                      planeDisks = local.indices.size();
-                                      if (planeDisks == 0) continue;
-                                  }
-                                  local.tile.Reset(column0, row0, std::min(tiles.width, grid.width - column0),
-                                                   std::min(tiles.height, grid.height - row0));
-                                  tileFragments[n] += AccumulateDisks(local.tile, disks.data(), indices, planeDisks,
-                                                                      settings.trig, settings.inverseR);
-                                  local.tile.AddTo(*planes[k]);
+                                  const std::size_t bin = std::size_t(t) * planeCount + k;
+                                  const std::size_t planeDisks = offsets[bin + 1] - offsets[bin];
+                                  if (planeDisks == 0) continue;
+                                  tile.Reset(column0, row0, std::min(tiles.width, grid.width - column0),
+                                             std::min(tiles.height, grid.height - row0));
+                                  tileFragments[n] += AccumulateDisks(tile, disks.data(), binned.data() + offsets[bin],
+                                                                      planeDisks, settings.trig, settings.inverseR);
+                                  tile.AddTo(*planes[k]);
                               }
                           }
                       });
