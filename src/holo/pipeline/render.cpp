@@ -58,18 +58,24 @@ void FrameRenderer::RenderSequence(int first, int count, bool keepFields,
     if (count <= 0) return;
     using Clock = std::chrono::steady_clock;
     auto since = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
+    // A GPU backend: the next frame's points (its rays, on the host) while the device works on
+    // this one. The CPU backend: nothing would overlap them (Submit does nothing), they would
+    // only hold back this frame's result, and the first frame's total would hold two frames'
+    // points; so the frame is handed over first.
+    const bool overlap = options_.render.backend != RenderBackend::Cpu;
     FrameResult current;
     Clock::time_point mark = Clock::now();
     SplatInput input = source_(first, current.stats);
     for (int n = 0; n < count; ++n) {
         Start(input, keepFields, false, current);
-        // The next frame's points (its rays, on the host) while the device works on this one.
         FrameResult next;
-        if (n + 1 < count) input = source_(first + n + 1, next.stats);
+        const bool more = n + 1 < count;
+        if (overlap && more) input = source_(first + n + 1, next.stats);
         Finish(keepFields, current);
         current.stats.AddTime("total", since(mark));
         onFrame(first + n, current);
         mark = Clock::now();
+        if (!overlap && more) input = source_(first + n + 1, next.stats);
         current = std::move(next);
     }
 }
@@ -140,10 +146,13 @@ class CpuFrameBackend final : public FrameBackend {
     }
 
     void Splat(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) override {
-        for (ComplexPlane& wrp : wrps_) {
+        // The first frame's planes are fresh memory, zeroed as its pages are first touched:
+        // made side by side rather than one after the other.
+        tbb::parallel_for(std::size_t(0), wrps_.size(), [&](std::size_t n) {
+            ComplexPlane& wrp = wrps_[n];
             if (wrp.width != layout_.grid.width || wrp.height != layout_.grid.height) {
                 wrp = ComplexPlane(layout_.grid.width, layout_.grid.height);
-                continue;
+                return;
             }
             // Cleared by every core: one pass over 25 MB per plane at the holoeye-luna size.
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, wrp.size(), std::size_t(1) << 16),
@@ -151,7 +160,7 @@ class CpuFrameBackend final : public FrameBackend {
                                   std::fill(wrp.data.begin() + std::ptrdiff_t(r.begin()),
                                             wrp.data.begin() + std::ptrdiff_t(r.end()), Complex(0.0f, 0.0f));
                               });
-        }
+        });
         SplatPlanes(points, options_, layout_.grid, planes_.depths, wrps_, masks, &kernel);
     }
 
@@ -173,12 +182,16 @@ class CpuFrameBackend final : public FrameBackend {
         std::array<ComplexPlane, kChannels> slm;
         if (cutFields)
             for (int c = 0; c < kChannels; ++c) slm[c] = SlmWindow(wrps_[c], layout_);
+        // Each frame's levels are fresh buffers (new pages in the first frame): sized side by side.
+        if (!options_.encode.doublePhase)
+            tbb::parallel_for(0, kChannels, [&](int c) {
+                levels[c].resize(std::size_t(layout_.slmWidth) * std::size_t(layout_.slmHeight));
+            });
         for (int c = 0; c < kChannels; ++c) {
             if (options_.encode.doublePhase) {
                 levels[c] = EncodeDoublePhase(slm[c], luts_[c]);
                 continue;
             }
-            levels[c].resize(std::size_t(layout_.slmWidth) * std::size_t(layout_.slmHeight));
             EncodePhaseWindow(wrps_[c], layout_.windowX, layout_.windowY, layout_.slmWidth, layout_.slmHeight,
                               luts_[c], levels[c]);
         }

@@ -1,9 +1,13 @@
 #include "holo/splat/occlusion.h"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
 #include <algorithm>
 #include <bit>
 
 #include "holo/util/error.h"
+#include "holo/util/huge_pages.h"
 #include "holo/util/random.h"
 
 namespace holo {
@@ -42,15 +46,16 @@ OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera
     masks.assign(n, kAllSegments);
     // Reused per thread across frames (128 MB at 4e6 points: fresh pages cost a fault each);
     // through references, which the parallel lambda below captures.
-    static thread_local std::vector<uint8_t> occludedStore, selfStore;
-    std::vector<uint8_t>& occluded = occludedStore;
-    occluded.resize(n * kDiskSegments);
+    static thread_local AlignedVector<uint8_t> occludedStore, selfStore;
+    AlignedVector<uint8_t>& occluded = occludedStore;
+    ResizeOnHugePages(occluded, n * kDiskSegments);
     const FrameRandom random{settings.seed, settings.frame};
     // Ray i is segment i % 16 of point i / 16. A segment whose aperture location lies behind
     // the point's surface gets a zero-length ray (never occluded by the scene) and is marked
     // culled through `selfOccluded`.
-    std::vector<uint8_t>& selfOccluded = selfStore;
-    selfOccluded.assign(n * kDiskSegments, 0);
+    AlignedVector<uint8_t>& selfOccluded = selfStore;
+    ResizeOnHugePages(selfOccluded, n * kDiskSegments);
+    std::fill(selfOccluded.begin(), selfOccluded.end(), uint8_t(0));
     const std::array<double, 3> cone = OcclusionCones(camera, settings);
     const bool geometric = points.geometricNormal[0].size() == n;
     tracer.OccludedEach(
@@ -78,14 +83,16 @@ OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera
                          ray.dz);
         },
         occluded.data());
-    for (std::size_t p = 0; p < n; ++p) {
-        uint16_t mask = 0;
-        for (int s = 0; s < kDiskSegments; ++s) {
-            const std::size_t i = p * kDiskSegments + s;
-            if (!occluded[i] && !selfOccluded[i]) mask |= uint16_t(1u << s);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
+        for (std::size_t p = r.begin(); p != r.end(); ++p) {
+            uint16_t mask = 0;
+            for (int s = 0; s < kDiskSegments; ++s) {
+                const std::size_t i = p * kDiskSegments + s;
+                if (!occluded[i] && !selfOccluded[i]) mask |= uint16_t(1u << s);
+            }
+            masks[p] = mask;
         }
-        masks[p] = mask;
-    }
+    });
     return CountOcclusion(masks);
 }
 
