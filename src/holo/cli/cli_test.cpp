@@ -261,6 +261,19 @@ TEST(Cli, BenchJsonHoldsEveryFigure) {
     EXPECT_EQ(checked.status, 0) << "missing or not positive: " << checked.out;
 }
 
+// holo bench --sweep runs Tables 2 and 5 at the given n_p only; a bad count names the option.
+TEST(Cli, BenchSweepRunsTheGivenPointCounts) {
+    ScopedTempDir dir;
+    std::string json = dir.File("bench.json");
+    CommandRun run = holo::testing::RunCommand(std::string(HOLO_BINARY) + " bench --sweep 2000 --json " + kSmall +
+                                               " > " + json);
+    ASSERT_EQ(run.status, 0) << run.out;
+    const std::string text = holo::testing::ReadText(json);
+    EXPECT_NE(text.find("\"2000\""), std::string::npos) << text;
+    EXPECT_EQ(text.find("\"10000\""), std::string::npos) << text;
+    ExpectBadInput("bench --sweep 0 " + kSmall, "--sweep");
+}
+
 TEST(Cli, RenderBadInputWritesNothing) {
     ScopedTempDir dir;
     std::string out = dir.File("run");

@@ -35,6 +35,7 @@ struct BenchArgs {
     bool json = false;
     bool saveCosts = false;
     bool plan = false;
+    std::vector<int64_t> sweep;  // --sweep: Table 2's and Table 5's n_p instead of the mode's
 };
 
 // The FFT grids of a run: WRP -> SLM (the WRP grid, or with "linear" its padded grid) and,
@@ -164,9 +165,9 @@ void RunBench(const BenchArgs& args) {
     }
 
     // Table 2: per-stage times of one frame (n_h = 1, three channels) over the n_p sweep.
-    const std::vector<int64_t> sweep = args.full
-                                           ? std::vector<int64_t>{10000, 100000, 500000, 1000000, 4000000}
-                                           : std::vector<int64_t>{10000, 100000};
+    const std::vector<int64_t> sweep = !args.sweep.empty() ? args.sweep
+                                       : args.full ? std::vector<int64_t>{10000, 100000, 500000, 1000000, 4000000}
+                                                   : std::vector<int64_t>{10000, 100000};
     const int frameRepetitions = args.full ? 9 : 3;
     auto cell = [](const StageTiming& t) { return fmt::format("{:.2f} ({:.2f})", t.medianMs, t.sdMs); };
     std::vector<std::string> stages{"total",     "scatter", "shade",     "project",
@@ -331,6 +332,9 @@ void AddBenchCommand(CLI::App& app) {
     auto* quick = command->add_flag("--quick", args.quick, "small sweep (default)");
     command->add_flag("--full", args.full, "the paper's full sweep")->excludes(quick);
     command->add_flag("--json", args.json, "print one JSON document");
+    command->add_option("--sweep", args.sweep, "n_p of Table 2 and Table 5 instead of the mode's (e.g. --sweep 4000000)")
+        ->delimiter(',')
+        ->check(CLI::Range(int64_t(1), int64_t(1) << 32));
     command->add_flag("--save-costs", args.saveCosts,
                       "keep the measured fragment and FFT costs beside the FFT wisdom (frame_costs.json), for "
                       "hologram.wrp = \"auto\"");
