@@ -58,31 +58,45 @@ OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera
     std::fill(selfOccluded.begin(), selfOccluded.end(), uint8_t(0));
     const std::array<double, 3> cone = OcclusionCones(camera, settings);
     const bool geometric = points.geometricNormal[0].size() == n;
-    tracer.OccludedEach(
-        n * kDiskSegments,
-        [&](std::size_t i, Ray& ray) {
-            const std::size_t p = i / kDiskSegments;
-            const int segment = int(i % kDiskSegments);
-            const uint64_t bits = random.Bits(i, RandomPurpose::Occlusion);
-            const int channel = channels ? std::min<int>(channels[p], kChannels - 1) : 0;
-            const Vec3 target = SegmentApertureLocation(camera, cone[channel], segment, double(UnitFloatHigh(bits)),
-                                                        double(UnitFloatLow(bits)));
-            float nx, ny, nz;
-            OcclusionNormal(points, p, geometric, nx, ny, nz);
-            const float px = points.position[0][p], py = points.position[1][p], pz = points.position[2][p];
-            const float tx = float(target.x), ty = float(target.y), tz = float(target.z);
-            if (!FacesAperture(tx - px, ty - py, tz - pz, nx, ny, nz)) {
-                selfOccluded[i] = 1;
-                ray = Ray{px, py, pz, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f};
-                return;
+    // Batches of whole points (RayTracer::kBatch rays: 8 points of 16 segments); each point's 16
+    // aperture locations in SIMD lanes (SegmentApertureTargets), then its rays.
+    constexpr std::size_t kPointsPerBatch = std::size_t(RayTracer::kBatch) / kDiskSegments;
+    static_assert(kPointsPerBatch * kDiskSegments == std::size_t(RayTracer::kBatch));
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 64), [&](const tbb::blocked_range<std::size_t>& range) {
+        Ray rays[RayTracer::kBatch];
+        for (std::size_t first = range.begin(); first < range.end(); first += kPointsPerBatch) {
+            const std::size_t count = std::min(kPointsPerBatch, range.end() - first);
+            for (std::size_t q = 0; q < count; ++q) {
+                const std::size_t p = first + q;
+                float u[kDiskSegments], v[kDiskSegments], tx[kDiskSegments], ty[kDiskSegments], tz[kDiskSegments];
+                for (int segment = 0; segment < kDiskSegments; ++segment) {
+                    const uint64_t bits = random.Bits(p * kDiskSegments + std::size_t(segment), RandomPurpose::Occlusion);
+                    u[segment] = UnitFloatHigh(bits), v[segment] = UnitFloatLow(bits);
+                }
+                const int channel = channels ? std::min<int>(channels[p], kChannels - 1) : 0;
+                SegmentApertureTargets(camera, cone[channel], u, v, tx, ty, tz);
+                float nx, ny, nz;
+                OcclusionNormal(points, p, geometric, nx, ny, nz);
+                const float px = points.position[0][p], py = points.position[1][p], pz = points.position[2][p];
+                for (int segment = 0; segment < kDiskSegments; ++segment) {
+                    const std::size_t i = p * kDiskSegments + std::size_t(segment);
+                    Ray& ray = rays[q * kDiskSegments + std::size_t(segment)];
+                    if (!FacesAperture(tx[segment] - px, ty[segment] - py, tz[segment] - pz, nx, ny, nz)) {
+                        selfOccluded[i] = 1;
+                        ray = Ray{px, py, pz, 0.0f, 0.0f, 1.0f, 0.0f, 0.0f};
+                        continue;
+                    }
+                    // Direction to the aperture from the biased origin, stopping just short of it.
+                    ray.tNear = 0.0f;
+                    ray.tFar = HOLO_OCCLUSION_T_FAR;
+                    OcclusionRay(px, py, pz, nx, ny, nz, settings.bias, tx[segment], ty[segment], tz[segment], ray.ox,
+                                 ray.oy, ray.oz, ray.dx, ray.dy, ray.dz);
+                }
             }
-            // Direction to the aperture from the biased origin, stopping just short of it.
-            ray.tNear = 0.0f;
-            ray.tFar = HOLO_OCCLUSION_T_FAR;
-            OcclusionRay(px, py, pz, nx, ny, nz, settings.bias, tx, ty, tz, ray.ox, ray.oy, ray.oz, ray.dx, ray.dy,
-                         ray.dz);
-        },
-        occluded.data());
+            tracer.OccludedPacket(rays, occluded.data() + first * kDiskSegments, int(count * kDiskSegments));
+        }
+    });
+    tracer.ThrowPendingError();
     tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
         for (std::size_t p = r.begin(); p != r.end(); ++p) {
             uint16_t mask = 0;

@@ -50,6 +50,12 @@ struct OcclusionStats {
 inline Vec3 SegmentApertureLocation(const Camera& camera, double coneRadius, int segment, double u, double v) {
     return LensPointPolar(camera, SegmentApertureRadius(coneRadius, u), SegmentApertureAngle(segment, v));
 }
+// The 16 segments' aperture locations of one point, SegmentApertureLocation(camera, coneRadius,
+// s, u[s], v[s]) rounded to float, in SIMD lanes (aperture_targets.cpp): equal to the scalar
+// ones but where a 3-ulp difference of the double sine or cosine crosses a float rounding
+// boundary.
+void SegmentApertureTargets(const Camera& camera, double coneRadius, const float* u, const float* v, float* tx,
+                            float* ty, float* tz);
 static_assert(HOLO_OCCLUSION_SEGMENTS == kDiskSegments);
 static_assert(HOLO_OCCLUSION_SEGMENT_ANGLE == kTwoPi / kDiskSegments);
 

@@ -3,7 +3,11 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+
 #include "holo/scene/test_scenes.h"
+#include "holo/util/random.h"
 
 namespace holo {
 namespace {
@@ -93,6 +97,43 @@ TEST(Occlusion, ApertureLocationsLieOnTheirSegments) {
                 EXPECT_NEAR(std::sqrt(x * x + y * y), camera.lensRadius * std::sqrt(u), 1e-12);
                 EXPECT_EQ(SegmentOfOffset(x, y), s) << "segment " << s << " u " << u << " v " << v;
             }
+}
+
+// The SIMD aperture locations (SegmentApertureTargets, Highway's double sine and cosine) against
+// the scalar SegmentApertureLocation rounded to float, on 20000 points' worth of random jitters,
+// cones and tilted cameras placed away from the origin: equal coordinates but for a few that a
+// 3-ulp difference of a double moves across a float rounding boundary, and those by one float
+// ulp. Measured: 0 of 960000 coordinates differ.
+TEST(Occlusion, SimdApertureLocationsAreTheScalarOnes) {
+    FrameRandom random{7, 3};
+    uint64_t differ = 0, total = 0;
+    for (int trial = 0; trial < 20000; ++trial) {
+        const uint64_t base = uint64_t(trial) * 64;
+        const double r = 0.2 + 0.8 * random.Uniform(base, RandomPurpose::Occlusion);
+        const Camera camera = LookAtCamera({0.3 * r, -0.1, 0.5 + r}, {0.05, 0.02 * r, -1.0}, {0.1 * r, 1, 0}, 20.0,
+                                           16.0 / 9.0, 0.0711 * r);
+        const double cone = camera.lensRadius * (0.5 + r);
+        float u[kDiskSegments], v[kDiskSegments], t[3][kDiskSegments];
+        for (int s = 0; s < kDiskSegments; ++s) {
+            const uint64_t bits = random.Bits(base + 1 + uint64_t(s), RandomPurpose::Occlusion);
+            u[s] = UnitFloatHigh(bits), v[s] = UnitFloatLow(bits);
+        }
+        SegmentApertureTargets(camera, cone, u, v, t[0], t[1], t[2]);
+        for (int s = 0; s < kDiskSegments; ++s) {
+            const Vec3 l = SegmentApertureLocation(camera, cone, s, double(u[s]), double(v[s]));
+            const float scalar[3] = {float(l.x), float(l.y), float(l.z)};
+            for (int k = 0; k < 3; ++k) {
+                ++total;
+                if (t[k][s] == scalar[k]) continue;
+                ++differ;
+                EXPECT_EQ(std::abs(t[k][s] - scalar[k]), std::abs(std::nextafter(scalar[k], 2.0f * t[k][s]) - scalar[k]))
+                    << "segment " << s << " axis " << k;
+            }
+        }
+    }
+    std::printf("SIMD aperture locations: %llu of %llu coordinates differ from the scalar ones\n",
+                (unsigned long long)differ, (unsigned long long)total);
+    EXPECT_LE(double(differ), 1e-5 * double(total)) << differ << " of " << total;
 }
 
 TEST(Occlusion, EachChannelAndRadiusScaleTestsItsOwnCone) {
