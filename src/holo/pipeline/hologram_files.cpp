@@ -86,7 +86,7 @@ Json TimingsJson(const std::vector<Stats>& perFrame, int framesRendered) {
     Json devices = Json::MakeObject();
     const std::string backend = all.labels.count("device") ? all.labels.at("device") : "cpu";
     for (const char* stage : {"scatter", "shade", "project", "occlusion"})
-        if (all.labels.count(std::string("device_") + stage)) devices[stage] = all.labels.at(std::string("device_") + stage);
+        if (auto it = all.labels.find(std::string("device_") + stage); it != all.labels.end()) devices[stage] = it->second;
     for (const char* stage : {"splat", "propagate", "encode"})
         if (all.milliseconds.count(stage)) devices[stage] = backend;
     timings["stage_devices"] = devices;

@@ -49,11 +49,11 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         if (pointStats.gpuScatterMs > 0.0) stats.AddTime("gpu_scatter", pointStats.gpuScatterMs);
         if (pointStats.gpuShadeMs > 0.0) stats.AddTime("gpu_shade", pointStats.gpuShadeMs);
         DeviceRays* gpuRays = pipeline->GpuRays();
-        // Where the shading's and the occlusion's rays ran (render.rays): "cpu" or the GPU's name.
-        stats.labels["rays_device"] = gpuRays ? gpuRays->DeviceName() : "cpu";
-        // Where each point stage ran (timings.json "stage_devices"): the surface scatterer casts
-        // no rays; the projection (channels, depth remap) is the host's.
+        // Where the shading's and the occlusion's rays ran (render.rays): "cpu" or the GPU's name;
+        // and each point stage (timings.json "stage_devices"): the surface scatterer casts no
+        // rays, the projection (channels, depth remap) is the host's.
         const std::string rays = gpuRays ? gpuRays->DeviceName() : "cpu";
+        stats.labels["rays_device"] = rays;
         const RenderOptions& render = pipeline->Options().render;
         stats.labels["device_scatter"] = render.scatterMethod == ScatterMethod::Surface ? "cpu" : rays;
         stats.labels["device_shade"] = rays;
