@@ -22,12 +22,14 @@ enum SlotState : int { kFree = 0, kBusy = 1, kLive = 2 };
 struct Slot {
     std::atomic<int> state{kFree};
     int kind = 0;  // PartialKind
-    char path[4096];
+    char path[4096]{};
 };
 
-// Zero-initialised storage: untouched pages cost no memory. Plain loads and stores of the
-// atomics are lock-free, which the signal handler needs.
-std::array<Slot, 512> gSlots;
+// Zero-initialised storage, constant-initialised (constinit: no start-up code, which wrote
+// every slot's state and touched all 2 MB of pages at every process start): untouched pages
+// cost no memory. Plain loads and stores of the atomics are lock-free, which the signal
+// handler needs.
+constinit std::array<Slot, 512> gSlots{};
 std::atomic<uint64_t> gOrder{0};
 std::array<uint64_t, 512> gSlotOrder{};
 
