@@ -64,6 +64,11 @@ if(NOT HOLO_VULKAN)
   list(FILTER HOLO_SOURCES EXCLUDE REGEX "/gpu/vulkan_[^/]*\\.cpp$")
 endif()
 add_library(holo_core STATIC ${HOLO_SOURCES})
+# Position-independent, for the shared library and the Python module too (cmake/HoloInstall.cmake:
+# one compile serves the executable, the tests and both shared objects); no semantic
+# interposition, so that GCC inlines across the library's functions as without -fPIC.
+set_target_properties(holo_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_compile_options(holo_core PRIVATE -fno-semantic-interposition)
 target_include_directories(holo_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(holo_core PUBLIC HOLO_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
                                             HOLO_VERSION="${PROJECT_VERSION}")

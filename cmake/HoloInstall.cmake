@@ -11,31 +11,19 @@ endif()
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
-# holo_pic: holo_core's sources compiled position-independent (without the executable's own
-# parts: cli, eval, batch, view), for the two shared objects, libholo.so and the Python module.
-# holo_core stays as it was for the executable and the tests. No semantic interposition, so that
-# GCC inlines across its functions as it does without -fPIC.
-set(HOLO_PIC_SOURCES ${HOLO_SOURCES})
-list(FILTER HOLO_PIC_SOURCES EXCLUDE REGEX "/src/holo/(cli|eval|batch|view)/")
-add_library(holo_pic STATIC ${HOLO_PIC_SOURCES})
-foreach(property INCLUDE_DIRECTORIES COMPILE_DEFINITIONS COMPILE_OPTIONS LINK_LIBRARIES INTERFACE_INCLUDE_DIRECTORIES
-                 INTERFACE_COMPILE_DEFINITIONS INTERFACE_LINK_LIBRARIES)
-  get_target_property(value holo_core ${property})
-  if(value)
-    set_property(TARGET holo_pic PROPERTY ${property} "${value}")
-  endif()
-endforeach()
-set_target_properties(holo_pic PROPERTIES POSITION_INDEPENDENT_CODE ON)
-target_compile_options(holo_pic PRIVATE -fno-semantic-interposition)
-if(TARGET holo_shaders)
-  add_dependencies(holo_pic holo_shaders)
-endif()
+# holo_pic: what the two shared objects, libholo.so and the Python module, link: holo_core
+# itself, which is compiled position-independent (without semantic interposition, so that GCC
+# inlines across its functions as it does without -fPIC; CMakeLists.txt). The static archive
+# gives each shared object only the members it calls (not the executable's cli, eval, batch and
+# view), and --as-needed drops the shared libraries those members do not use. One compile of
+# the library instead of two.
+add_library(holo_pic ALIAS holo_core)
 
 # libholo.so: the public API (include/holo/holo.h) over holo_pic, which links in statically and
 # stays hidden (only holo::Renderer and holo::Error are the library's interface).
 add_library(holo_shared SHARED ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/api/holo_api.cpp)
 target_link_libraries(holo_shared PRIVATE holo_pic)
-target_link_options(holo_shared PRIVATE -Wl,--exclude-libs,ALL)
+target_link_options(holo_shared PRIVATE -Wl,--exclude-libs,ALL -Wl,--as-needed)
 target_include_directories(holo_shared INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
                                                  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(holo_shared INTERFACE cxx_std_17)

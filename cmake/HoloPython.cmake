@@ -26,6 +26,7 @@ pybind11_add_module(holo_python MODULE NO_EXTRAS ${CMAKE_CURRENT_SOURCE_DIR}/pyt
 set_target_properties(holo_python PROPERTIES OUTPUT_NAME _holo
                                              LIBRARY_OUTPUT_DIRECTORY ${HOLO_PYTHON_DIR}/holo)
 target_link_libraries(holo_python PRIVATE holo_pic Python3::NumPy)
+target_link_options(holo_python PRIVATE -Wl,--as-needed)
 
 # The pure-Python part of the package, copied beside the extension on every build.
 file(GLOB HOLO_PYTHON_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/python/holo/*)
