@@ -135,9 +135,10 @@ py::array AdoptPlane(ComplexPlane&& plane) {
     return Adopt<std::complex<float>>(std::move(plane), +[](ComplexPlane& p) { return p.data.data(); }, {h, w});
 }
 
-template <typename T>
-py::array AdoptVector(std::vector<T>&& values, std::vector<py::ssize_t> shape) {
-    return Adopt<T>(std::move(values), +[](std::vector<T>& v) { return v.data(); }, std::move(shape));
+template <typename T, typename Allocator>
+py::array AdoptVector(std::vector<T, Allocator>&& values, std::vector<py::ssize_t> shape) {
+    using Vector = std::vector<T, Allocator>;
+    return Adopt<T>(std::move(values), +[](Vector& v) { return v.data(); }, std::move(shape));
 }
 
 // `what`: "ARG: reason" prefix for messages, e.g. "point_field: x".

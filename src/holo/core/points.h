@@ -9,12 +9,14 @@
 #include <cstdint>
 #include <vector>
 
+#include "holo/util/aligned.h"
+
 namespace holo {
 
 struct HologramPoints {
-    std::vector<double> x, y, depth;
-    std::vector<float> amplitude, phase;
-    std::vector<uint8_t> channel;
+    PointArray<double> x, y, depth;
+    PointArray<float> amplitude, phase;
+    PointArray<uint8_t> channel;
 
     std::size_t size() const { return x.size(); }
     bool empty() const { return x.empty(); }

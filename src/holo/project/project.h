@@ -36,7 +36,7 @@ struct FramePoints {
     Camera camera;
     ScenePoints scene;
     HologramPoints hologram;         // x, y (metres), depth d', amplitude, phase, channel
-    std::vector<double> diskRadius;  // Eq. 5, metres on the WRP: r d' tan(theta_max(channel))
+    PointArray<double> diskRadius;  // Eq. 5, metres on the WRP: r d' tan(theta_max(channel))
 
     std::size_t size() const { return hologram.size(); }
 };

@@ -18,7 +18,7 @@ void Compact(ScenePoints& points, const std::vector<uint8_t>& keep) {
     std::size_t n = points.size(), kept = 0;
     for (std::size_t i = 0; i < n; ++i) kept += keep[i];
     if (kept == n) return;
-    auto compact = [&](std::vector<float>& values) {
+    auto compact = [&](PointArray<float>& values) {
         std::size_t j = 0;
         for (std::size_t i = 0; i < n; ++i)
             if (keep[i]) values[j++] = values[i];

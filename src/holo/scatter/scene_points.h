@@ -7,23 +7,25 @@
 #include <cstddef>
 #include <vector>
 
+#include "holo/util/aligned.h"
+
 namespace holo {
 
 struct ScenePoints {
-    std::array<std::vector<float>, 3> position;  // scene space
-    std::array<std::vector<float>, 3> normal;    // unit shading normal, on the side the point is seen from
+    std::array<PointArray<float>, 3> position;  // scene space
+    std::array<PointArray<float>, 3> normal;    // unit shading normal, on the side the point is seen from
     // Unit geometric (face) normal on the same side; zero where the maker had none (then the
     // shading normal stands in). Self-occlusion tests use it: the surface itself is flat.
-    std::array<std::vector<float>, 3> geometricNormal;
-    std::array<std::vector<float>, 3> albedo;    // linear RGB
-    std::array<std::vector<float>, 3> radiance;  // linear RGB, set by Shade (or by the viewports scatterer)
-    std::vector<float> ndcX, ndcY;               // the image position the sample was taken through
-    std::vector<float> lensX, lensY;  // its lens sample: offset from the projection centre along right, up
-    std::vector<float> viewDepth;     // (p - camera position) . forward
+    std::array<PointArray<float>, 3> geometricNormal;
+    std::array<PointArray<float>, 3> albedo;    // linear RGB
+    std::array<PointArray<float>, 3> radiance;  // linear RGB, set by Shade (or by the viewports scatterer)
+    PointArray<float> ndcX, ndcY;               // the image position the sample was taken through
+    PointArray<float> lensX, lensY;  // its lens sample: offset from the projection centre along right, up
+    PointArray<float> viewDepth;     // (p - camera position) . forward
     // Monte Carlo weight 1 / (n pdf) relative to uniform sampling of the image: 1 for uniform
     // and stratified samples; foveated and luminance-driven (viewports) samples carry the
     // ratio, so that a point's expected intensity stays proportional to its radiance.
-    std::vector<float> weight;
+    PointArray<float> weight;
     bool shaded = false;  // radiance filled
 
     std::size_t size() const { return viewDepth.size(); }

@@ -110,7 +110,7 @@ OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera
     return CountOcclusion(masks);
 }
 
-void ApplyVisibilityWeights(const std::vector<uint16_t>& masks, std::vector<float>& amplitude) {
+void ApplyVisibilityWeights(const std::vector<uint16_t>& masks, std::span<float> amplitude) {
     HOLO_CHECK(masks.size() == amplitude.size());
     for (std::size_t i = 0; i < masks.size(); ++i) amplitude[i] *= VisibilityWeight(masks[i]);
 }

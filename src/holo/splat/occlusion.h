@@ -88,6 +88,6 @@ inline float VisibilityWeight(uint16_t mask) {
 }
 
 // amplitude[i] *= VisibilityWeight(masks[i]) for every point.
-void ApplyVisibilityWeights(const std::vector<uint16_t>& masks, std::vector<float>& amplitude);
+void ApplyVisibilityWeights(const std::vector<uint16_t>& masks, std::span<float> amplitude);
 
 }  // namespace holo

@@ -24,19 +24,19 @@ inline void AdviseHugePages(void* p, std::size_t bytes) {
 #endif
 }
 
-template <typename T, std::size_t Alignment = 64>
+template <typename T, std::size_t Alignment = 64, std::size_t HugeFrom = kHugeAllocation>
 struct AlignedAllocator {
     using value_type = T;
     template <typename U>
     struct rebind {
-        using other = AlignedAllocator<U, Alignment>;
+        using other = AlignedAllocator<U, Alignment, HugeFrom>;
     };
     AlignedAllocator() = default;
     template <typename U>
-    AlignedAllocator(const AlignedAllocator<U, Alignment>&) {}
+    AlignedAllocator(const AlignedAllocator<U, Alignment, HugeFrom>&) {}
     T* allocate(std::size_t n) {
         const std::size_t need = n * sizeof(T);
-        if (need >= kHugeAllocation) {
+        if (need >= HugeFrom) {
             // Planes of megabytes (WRPs, FFT grids, transfer functions): 2 MiB pages where the
             // kernel offers them on request, 512 times fewer page faults on first touch and TLB
             // misses in the FFTs' strided passes. Advice only: without it they are 4 KiB pages.
@@ -53,11 +53,19 @@ struct AlignedAllocator {
     }
     void deallocate(T* p, std::size_t) { std::free(p); }
     template <typename U>
-    bool operator==(const AlignedAllocator<U, Alignment>&) const { return true; }
+    bool operator==(const AlignedAllocator<U, Alignment, HugeFrom>&) const { return true; }
 };
 
 template <typename T>
 using AlignedVector = std::vector<T, AlignedAllocator<T>>;
+
+// The per-frame point arrays (ScenePoints, HologramPoints): 2 MiB pages from 256 KiB on
+// (65536 floats), so that a first frame's fresh arrays fault in a few huge pages instead of
+// thousands of 4 KiB ones (at 1e5 points, 29 arrays: about 3000 faults, some 25 ms on the
+// 2-core VM); up to 1.75 MiB of an array's last page is unused, kept while the array lives.
+inline constexpr std::size_t kPointHugeFrom = std::size_t(256) << 10;
+template <typename T>
+using PointArray = std::vector<T, AlignedAllocator<T, 64, kPointHugeFrom>>;
 
 using Complex = std::complex<float>;
 
