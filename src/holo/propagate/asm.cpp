@@ -181,12 +181,26 @@ void FillTransferBins(const TransferSpec& spec, int refine, int qx, int qy, doub
     auto signedBin = [](int k, int n) { return 2 * k < n ? k : k - n; };
     std::vector<double> fx(spec.nx);
     for (int kx = 0; kx < spec.nx; ++kx) fx[kx] = double(signedBin(kx, spec.nx) * refine + qx) * du;
-    tbb::parallel_for(tbb::blocked_range<int>(0, spec.ny, 8), [&](const tbb::blocked_range<int>& rows) {
+    // Rows ky and ny - ky have frequencies fy and -fy. Where the fine grid's offset qy is 0 and
+    // the pupil (if any) is centred in y, the row's values depend on fy only through fy^2, |fy|
+    // and (fy / f_max)^2, which are the same bits for -fy: the upper half of the rows is computed
+    // and the lower half copied from its mirror, the same values at half the cost.
+    const bool mirrored = qy == 0 && (!row.pupil || row.pupil->cy == 0.0);
+    const int computed = mirrored ? spec.ny / 2 + 1 : spec.ny;  // rows 0 .. ny/2: signed bins >= 0
+    tbb::parallel_for(tbb::blocked_range<int>(0, computed, 8), [&](const tbb::blocked_range<int>& rows) {
         TransferRow r = row;
         for (int ky = rows.begin(); ky != rows.end(); ++ky) {
             // Rows count downward while y counts upward: the row frequency is -fy.
             r.fy = -double(signedBin(ky, spec.ny) * refine + qy) * dv;
             FillTransferRow(r, fx.data(), spec.nx, &values[std::size_t(ky) * spec.nx]);
+        }
+    });
+    if (!mirrored) return;
+    // Row ky > ny/2 has signed bin ky - ny, the mirror of row ny - ky (< ny/2).
+    tbb::parallel_for(tbb::blocked_range<int>(computed, spec.ny, 8), [&](const tbb::blocked_range<int>& rows) {
+        for (int ky = rows.begin(); ky != rows.end(); ++ky) {
+            const Complex* from = &values[std::size_t(spec.ny - ky) * spec.nx];
+            std::copy(from, from + spec.nx, &values[std::size_t(ky) * spec.nx]);
         }
     });
 }

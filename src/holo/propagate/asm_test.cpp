@@ -789,6 +789,64 @@ TEST(AsmTransferFill, MatchesDoublePrecisionTransferValue) {
     EXPECT_LT(worst, 1.5e-7);
 }
 
+// BuildTransferFunction computes rows 0 .. ny/2 and copies each lower row from its mirror
+// (fy -> -fy) where the pupil is centred in y: every bin must be the bits a row-by-row fill
+// gives (even and odd ny, band limit on and off, no pupil, a pupil off-centre in x only, and
+// one off-centre in y, which is filled row by row). Measured: 0 bins differ.
+TEST(AsmTransfer, MirroredRowsAreTheRowByRowValues) {
+    struct Case {
+        int nx, ny;
+        double z, wavelength;
+        BandLimit band;
+        std::optional<Pupil> pupil;
+    };
+    const double pitch = 4.5e-6;
+    const std::vector<Case> cases = {
+        {300, 200, -0.01, 638e-9, BandLimit::Matsushima, std::nullopt},
+        {301, 201, 0.004, 450e-9, BandLimit::Matsushima, std::nullopt},
+        {256, 191, 0.2, 520e-9, BandLimit::Off, std::nullopt},
+        {200, 150, 3e-3, 520e-9, BandLimit::Off, Pupil{0.3, 0.0, 0.5}},
+        {200, 151, 3e-3, 520e-9, BandLimit::Matsushima, Pupil{0.1, -0.2, 0.6}},
+    };
+    int64_t differing = 0, bins = 0;
+    for (const Case& c : cases) {
+        TransferSpec spec;
+        spec.wavelength = c.wavelength;
+        spec.z = c.z;
+        spec.pitch = pitch;
+        spec.nx = c.nx;
+        spec.ny = c.ny;
+        spec.pupil = c.pupil;
+        spec.bandLimit = c.band;
+        std::vector<Complex> built(std::size_t(c.nx) * c.ny);
+        BuildTransferFunction(spec, built.data());
+        const double du = 1.0 / (c.nx * pitch), dv = 1.0 / (c.ny * pitch);
+        const bool limited = c.band == BandLimit::Matsushima;
+        const double inf = std::numeric_limits<double>::infinity();
+        TransferRow row;
+        row.wavelength = c.wavelength;
+        row.z = c.z;
+        row.pitch = pitch;
+        row.uLimit = limited ? BandLimitFrequency(c.wavelength, c.z, du) : inf;
+        row.vLimit = limited ? BandLimitFrequency(c.wavelength, c.z, dv) : inf;
+        row.pupil = c.pupil ? &*c.pupil : nullptr;
+        row.norm = 1.0 / (double(c.nx) * double(c.ny));
+        auto signedBin = [](int k, int n) { return 2 * k < n ? k : k - n; };
+        std::vector<double> fx(c.nx);
+        for (int k = 0; k < c.nx; ++k) fx[k] = double(signedBin(k, c.nx)) * du;
+        std::vector<Complex> expected(c.nx);
+        for (int ky = 0; ky < c.ny; ++ky) {
+            row.fy = -double(signedBin(ky, c.ny)) * dv;
+            FillTransferRow(row, fx.data(), c.nx, expected.data());
+            for (int kx = 0; kx < c.nx; ++kx, ++bins)
+                differing += std::memcmp(&expected[kx], &built[std::size_t(ky) * c.nx + kx], sizeof(Complex)) != 0;
+        }
+    }
+    std::printf("mirrored transfer rows: %lld of %lld bins differ from the row-by-row fill\n", (long long)differing,
+                (long long)bins);
+    EXPECT_EQ(differing, 0);
+}
+
 // The disk cache ignores what it cannot trust: a wrong key, a flipped value byte (checksum),
 // a truncated or longer file; a propagator then builds anew, with the same bytes.
 TEST(AsmTransferDisk, CorruptFilesAreIgnored) {
