@@ -273,11 +273,13 @@ void RunBench(const BenchArgs& args) {
         const std::vector<FrameStageTimes> gpuTimes = BenchFrameStages(options, sweep, 1, frameRepetitions);
         const std::string device = gpuTimes.empty() ? std::string() : gpuTimes.front().device;
         root["device"] = device;
-        // gpu_scatter, gpu_occlusion: the primary and the occlusion rays on the device
-        // (render.rays, docs/gpu.md "Rays"), inside the host's scatter and occlusion times.
-        std::vector<std::string> gpuStages{
-            "total", "scatter",   "gpu_scatter", "shade",     "project",       "occlusion",  "gpu_occlusion",
-            "splat", "propagate", "encode",      "gpu_splat", "gpu_propagate", "gpu_encode", "gpu_total"};
+        // gpu_scatter, gpu_project, gpu_occlusion: the primary rays, the projection and the
+        // occlusion rays on the device (render.rays, docs/gpu.md "Rays"), inside the host's
+        // scatter, project and occlusion times.
+        std::vector<std::string> gpuStages{"total",         "scatter",     "gpu_scatter", "shade",
+                                           "project",       "gpu_project", "occlusion",   "gpu_occlusion",
+                                           "splat",         "propagate",   "encode",      "gpu_splat",
+                                           "gpu_propagate", "gpu_encode",  "gpu_total"};
         std::vector<TableColumn> gpuColumns{{"n_p", "n_p", -1}};
         for (const std::string& s : gpuStages) gpuColumns.push_back({s, s + " ms", -1});
         for (const char* s : {"total", "splat", "propagate"})

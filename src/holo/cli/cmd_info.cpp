@@ -3,10 +3,11 @@
 #include <fmt/core.h>
 
 #include "holo/cli/cli.h"
-#include "holo/core/slm.h"
 #include "holo/core/builtin_points.h"
+#include "holo/core/slm.h"
 #include "holo/pipeline/hologram.h"
 #include "holo/pipeline/recording_planes.h"
+#include "holo/project/assign_math.h"
 
 namespace holo::cli {
 

@@ -64,8 +64,9 @@ void RunPoints(const PointsArgs& args) {
         // render.rays on the GPU: the device's own times beside the host's, and its name.
         const DeviceRays* gpuRays = pipeline.GpuRays();
         const std::string device =
-            gpuRays ? fmt::format("  gpu_scatter {:.2f} ms  gpu_shade {:.2f} ms  rays on {}",
-                                  stats.gpuScatterMs, stats.gpuShadeMs, gpuRays->DeviceName())
+            gpuRays ? fmt::format(
+                          "  gpu_scatter {:.2f} ms  gpu_shade {:.2f} ms  gpu_project {:.2f} ms  rays on {}",
+                          stats.gpuScatterMs, stats.gpuShadeMs, stats.gpuProjectMs, gpuRays->DeviceName())
                     : std::string("  rays on cpu");
         fmt::print(stderr, "points {}  rays {}  shadow rays {}  scatter {:.2f} ms  shade {:.2f} ms{}\n",
                    stats.points, stats.rays, stats.shadowRays, stats.scatterMs, stats.shadeMs, device);

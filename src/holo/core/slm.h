@@ -52,9 +52,4 @@ inline const char* ChannelName(int channel) {
     return names[channel];
 }
 
-// Eq. 5: disk radius on the WRP, rho_max = r * d' * tan(theta_max).
-inline double DiskRadius(double radiusScale, double depth, double tanThetaMax) {
-    return radiusScale * depth * tanThetaMax;
-}
-
 }  // namespace holo

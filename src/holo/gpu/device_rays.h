@@ -3,7 +3,9 @@
 // occlusion rays of the splatting stage come first (16 per point, the largest ray cost):
 // the same rays as splat/occlusion.cpp ComputeSegmentMasks, cast against the scene's
 // acceleration structures on the device; then the shadow rays of the diffuse shading
-// (shade/shade.cpp Shade); then the scatterers' primary rays, made on the device too.
+// (shade/shade.cpp Shade); then the scatterers' primary rays, made on the device too; and the
+// projection after the shading (project/project.cpp AssignAndProject), which casts no rays but
+// reads the shading's points where they are.
 #pragma once
 
 #include <cstdint>
@@ -12,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "holo/project/project.h"
 #include "holo/scatter/image_sampling_math.h"
 #include "holo/scatter/scene_points.h"
 #include "holo/scene/camera.h"
@@ -61,6 +64,15 @@ class DeviceRays {
     // shade/shade.cpp Shade on the device: points.radiance from position, normal and albedo,
     // points.shaded set. Adds gpu_shade (GPU timestamps) to `stats` when given.
     virtual ShadeStats Shade(const Lighting& lighting, ScenePoints& points, Stats* stats) = 0;
+    // Shade (where frame.scene is not shaded yet; else its radiances go up) and then
+    // AssignAndProject on the device (gpu/shaders/project.comp: assign_math.h's formulas, the
+    // CPU's random streams), reading the positions, weights and radiances the shading left on
+    // the device: fills frame.hologram and frame.diskRadius from frame.scene, frame.frame
+    // and frame.camera with `constants` (ProjectConstantsOf(options, frame.frame)). Adds
+    // gpu_shade and gpu_project (GPU timestamps), and the host's wall time of the projection's
+    // part (dispatch and read-back) as `project`, to `stats` when given.
+    virtual ShadeStats ShadeAndProject(const Lighting& lighting, FramePoints& frame,
+                                       const ProjectConstants& constants, Stats* stats) = 0;
     // Closest hits, as RayTracer::Intersect: hits[i] for rays[i] (t, the barycentrics u, v,
     // primId; primId Hit::kNone for a miss; the geometric normal is not filled). Adds
     // gpu_intersect (GPU timestamps) to `stats` when given.

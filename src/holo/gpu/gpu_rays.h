@@ -1,6 +1,7 @@
 // The layout of the buffers the GPU's rays read and write (shaders/occlusion.rgen,
-// shaders/shade.rgen, shaders/intersect.rgen, shaders/primary.rgen, vulkan_rays.cpp), shared by C++ and GLSL
-// like gpu_disk.h; std430.
+// shaders/shade.rgen, shaders/intersect.rgen, shaders/primary.rgen, vulkan_rays.cpp) and the
+// projection after the shading (shaders/project.comp), shared by C++ and GLSL like
+// gpu_disk.h; std430.
 #ifndef HOLO_GPU_GPU_RAYS_H
 #define HOLO_GPU_GPU_RAYS_H
 
@@ -57,15 +58,42 @@ struct GpuLight {
 };
 
 // One point to shade, and what the shader writes back: radiance and the shadow rays cast.
+// The sample's Monte Carlo weight rides along for the projection (project.comp), which
+// reads these buffers where the shading left them.
 struct GpuShadePoint {
     float position[3];
     float normal[3];
     float albedo[3];
-    HOLO_GPU_UINT padding;
+    float weight;
 };
 struct GpuShadeResult {
     float radiance[3];
     HOLO_GPU_UINT rays;
+};
+
+// The projection's constants (project.comp, project.h ProjectConstants and the camera), in
+// double as the CPU's; doubles first.
+struct GpuProjectFrame {
+    double cameraPosition[3];
+    double cameraRight[3];
+    double cameraUp[3];
+    double cameraForward[3];
+    double tanHalfFovX, tanHalfFovY;
+    double halfWidth, halfHeight;  // metres: x = x_ndc W p / 2, y = y_ndc H p / 2
+    double dNear, dFar, dMin, dMax;
+    double radiusScale;
+    double tanThetaMax[3];
+    uint64_t frame, frameKey;
+    HOLO_GPU_UINT count, launchWidth;
+    HOLO_GPU_UINT randomPhase, evenSplit;  // render.point_phase = "random", render.channel_select = "even"
+};
+// One projected point: the hologram point (x, y, d', amplitude, phase, channel) and its
+// disk radius.
+struct GpuProjectedPoint {
+    double x, y, depth, diskRadius;
+    float amplitude, phase;
+    HOLO_GPU_UINT channel;
+    HOLO_GPU_UINT padding;
 };
 
 // Closest hits of host rays (intersect.rgen): the counts, and one hit per ray.
@@ -115,6 +143,9 @@ static_assert(sizeof(GpuShadeFrame) == 32, "GpuShadeFrame must match the std430 
 static_assert(sizeof(GpuLight) == 32, "GpuLight must match the std430 layout of shade.rgen");
 static_assert(sizeof(GpuShadePoint) == 40, "GpuShadePoint must match the std430 layout of shade.rgen");
 static_assert(sizeof(GpuShadeResult) == 16, "GpuShadeResult must match the std430 layout of shade.rgen");
+static_assert(sizeof(GpuProjectFrame) == 224, "GpuProjectFrame must match the std430 layout of project.comp");
+static_assert(sizeof(GpuProjectedPoint) == 48,
+              "GpuProjectedPoint must match the std430 layout of project.comp");
 static_assert(sizeof(GpuOcclusionFrame) == 128,
               "GpuOcclusionFrame must match the std430 layout of occlusion.rgen");
 static_assert(sizeof(GpuOcclusionPoint) == 32,

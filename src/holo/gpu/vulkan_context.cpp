@@ -22,6 +22,7 @@
 #include "holo/gpu/shaders/occlusion_rgen.spv.h"
 #include "holo/gpu/shaders/occlusion_rmiss.spv.h"
 #include "holo/gpu/shaders/primary_rgen.spv.h"
+#include "holo/gpu/shaders/project.spv.h"
 #include "holo/gpu/shaders/shade_rgen.spv.h"
 #include "holo/gpu/shaders/splat.spv.h"
 #include "holo/gpu/shaders/sum.spv.h"
@@ -334,6 +335,12 @@ const ComputeKernel& VulkanContext::OccludeKernel() {
     return occlude_;
 }
 
+const ComputeKernel& VulkanContext::ProjectKernel() {
+    std::lock_guard<std::mutex> guard(rayKernelMutex_);
+    if (!project_.pipeline) project_ = MakeKernel(kProjectSpirv, sizeof(kProjectSpirv), 4, 0);
+    return project_;
+}
+
 const RayKernel& VulkanContext::OcclusionKernel() {
     HOLO_CHECK(HasRayTracing());
     std::lock_guard<std::mutex> guard(rayKernelMutex_);
@@ -490,6 +497,7 @@ void VulkanContext::Release() {
         DestroyKernel(embed_);
         DestroyKernel(accumulate_);
         DestroyKernel(occlude_);
+        DestroyKernel(project_);
         DestroyRayKernel(occlusion_);
         DestroyRayKernel(shade_);
         DestroyRayKernel(intersect_);

@@ -134,6 +134,11 @@ class VulkanContext {
     // .rchit), likewise.
     const RayKernel& PrimaryKernel();
 
+    // AssignAndProject after the device's shading (shaders/project.comp: binding 0 the
+    // GpuProjectFrame, 1 and 2 the shading's points and radiances, 3 the projected points),
+    // made on first use.
+    const ComputeKernel& ProjectKernel();
+
     // A command slot with `timestamps` queries; freed by DestroyCommandSlot.
     CommandSlot CreateCommandSlot(uint32_t timestamps);
     void DestroyCommandSlot(CommandSlot& slot);
@@ -202,7 +207,7 @@ class VulkanContext {
     std::mutex rayKernelMutex_;
     RayKernel occlusion_, shade_, intersect_, primary_;
     std::string rayQueryProblem_ = "not asked";
-    ComputeKernel occlude_;
+    ComputeKernel occlude_, project_;
 };
 
 template <class Record>

@@ -6,11 +6,14 @@
 // casts each point's shadow rays and the radiances come back. Primary rays: the camera and
 // the sampling's parameters go up (GpuPrimaryFrame, the foveated CDF table), one dispatch
 // (shaders/primary.rgen) makes and traces the rays and their samples and hits come back.
+// Projection: after the shading, one compute dispatch (shaders/project.comp) reads the
+// shading's buffers where they are and the projected points come back.
 #include <fmt/format.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <cstring>
 #include <initializer_list>
@@ -94,51 +97,70 @@ class VulkanRays final : public DeviceRays {
 
     ShadeStats Shade(const Lighting& lighting, ScenePoints& points, Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
+        return ShadeLocked(lighting, points, stats);
+    }
+
+    ShadeStats ShadeAndProject(const Lighting& lighting, FramePoints& frame,
+                               const ProjectConstants& constants, Stats* stats) override {
+        std::lock_guard<std::mutex> guard(mutex_);
+        ScenePoints& points = frame.scene;
         const std::size_t n = points.size();
-        if (n >= (std::size_t(1) << 32))
-            ThrowInput("render.rays = \"gpu\": {} points are too many to shade", n);
-        points.shaded = true;
-        if (n == 0) return {};
-        GrowShade(n, lighting.lights.size());
-        auto* packed = static_cast<GpuShadePoint*>(shadePoints_.mapped);
+        ShadeStats shading;
+        if (!points.shaded) {
+            shading = ShadeLocked(lighting, points, stats);
+        } else if (n > 0) {
+            // Shaded already (viewports:K shades its views itself): the radiances go up here.
+            CheckShadeCount(n);
+            GrowShade(n, lighting.lights.size());
+            PackShadePoints(points);
+            auto* radiance = static_cast<GpuShadeResult*>(shadeResults_.mapped);
+            for (std::size_t p = 0; p < n; ++p)
+                for (int k = 0; k < 3; ++k) radiance[p].radiance[k] = points.radiance[k][p];
+        }
+        const auto start = std::chrono::steady_clock::now();
+        frame.hologram.resize(n);
+        frame.diskRadius.resize(n);
+        if (n == 0) return shading;
+        GrowProject(n);
+        GpuProjectFrame g{};
+        const Camera& camera = frame.camera;
+        for (int k = 0; k < 3; ++k) {
+            g.cameraPosition[k] = camera.position[k];
+            g.cameraRight[k] = camera.right[k];
+            g.cameraUp[k] = camera.up[k];
+            g.cameraForward[k] = camera.forward[k];
+            g.tanThetaMax[k] = constants.tanThetaMax[k];
+        }
+        g.tanHalfFovX = camera.TanHalfFovX();
+        g.tanHalfFovY = camera.tanHalfFovY;
+        g.halfWidth = constants.halfWidth;
+        g.halfHeight = constants.halfHeight;
+        g.dNear = constants.dNear, g.dFar = constants.dFar, g.dMin = constants.dMin, g.dMax = constants.dMax;
+        g.radiusScale = constants.radiusScale;
+        g.frame = constants.frame;
+        g.frameKey = constants.frameKey;
+        g.count = uint32_t(n);
+        g.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
+        g.randomPhase = constants.randomPhase ? 1u : 0u;
+        g.evenSplit = constants.evenSplit ? 1u : 0u;
+        std::memcpy(projectFrame_.mapped, &g, sizeof(g));
+        Dispatch(*projectKernel_, projectSet_, g.launchWidth, n, "gpu_project", stats);
+        const auto* results = static_cast<const GpuProjectedPoint*>(projected_.mapped);
+        HologramPoints& out = frame.hologram;
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
             for (std::size_t p = range.begin(); p != range.end(); ++p) {
-                GpuShadePoint& g = packed[p];
-                for (int k = 0; k < 3; ++k) {
-                    g.position[k] = points.position[k][p];
-                    g.normal[k] = points.normal[k][p];
-                    g.albedo[k] = points.albedo[k][p];
-                }
-                g.padding = 0;
+                const GpuProjectedPoint& r = results[p];
+                out.x[p] = r.x, out.y[p] = r.y, out.depth[p] = r.depth;
+                out.amplitude[p] = r.amplitude, out.phase[p] = r.phase;
+                out.channel[p] = uint8_t(r.channel);
+                frame.diskRadius[p] = r.diskRadius;
             }
         });
-        auto* lights = static_cast<GpuLight*>(lights_.mapped);
-        for (std::size_t l = 0; l < lighting.lights.size(); ++l) {
-            const Light& light = lighting.lights[l];
-            const bool point = light.type == Light::Type::Point;
-            const Vec3 where = point ? light.position : light.direction;
-            for (int k = 0; k < 3; ++k) {
-                lights[l].where[k] = float(where[k]);
-                lights[l].intensity[k] = light.intensity[k];
-            }
-            lights[l].type = point ? HOLO_LIGHT_POINT : HOLO_LIGHT_DIRECTIONAL;
-            lights[l].padding = 0;
-        }
-        GpuShadeFrame frame{};
-        for (int k = 0; k < 3; ++k) frame.ambient[k] = lighting.ambient[k];
-        frame.bias = lighting.shadowBias;
-        frame.count = uint32_t(n);
-        frame.lights = uint32_t(lighting.lights.size());
-        frame.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
-        std::memcpy(shadeFrame_.mapped, &frame, sizeof(frame));
-        Trace(*shadeKernel_, shadeSet_, frame.launchWidth, n, "gpu_shade", stats);
-        const auto* results = static_cast<const GpuShadeResult*>(shadeResults_.mapped);
-        uint64_t rays = 0;
-        for (std::size_t p = 0; p < n; ++p) {
-            for (int k = 0; k < 3; ++k) points.radiance[k][p] = results[p].radiance[k];
-            rays += results[p].rays;
-        }
-        return {rays};
+        if (stats)
+            stats->AddTime(
+                "project",
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+        return shading;
     }
 
     void Intersect(std::span<const Ray> rays, std::span<Hit> hits, Stats* stats) override {
@@ -237,6 +259,65 @@ class VulkanRays final : public DeviceRays {
     }
 
   private:
+    static void CheckShadeCount(std::size_t n) {
+        if (n >= (std::size_t(1) << 32))
+            ThrowInput("render.rays = \"gpu\": {} points are too many to shade", n);
+    }
+
+    // The points' positions, normals, albedos and weights into the shading's buffer.
+    void PackShadePoints(const ScenePoints& points) {
+        auto* packed = static_cast<GpuShadePoint*>(shadePoints_.mapped);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 4096), [&](const auto& range) {
+            for (std::size_t p = range.begin(); p != range.end(); ++p) {
+                GpuShadePoint& g = packed[p];
+                for (int k = 0; k < 3; ++k) {
+                    g.position[k] = points.position[k][p];
+                    g.normal[k] = points.normal[k][p];
+                    g.albedo[k] = points.albedo[k][p];
+                }
+                g.weight = points.weight[p];
+            }
+        });
+    }
+
+    // Shade under the caller's lock; the points stay in the shading's buffers for the
+    // projection.
+    ShadeStats ShadeLocked(const Lighting& lighting, ScenePoints& points, Stats* stats) {
+        const std::size_t n = points.size();
+        CheckShadeCount(n);
+        points.shaded = true;
+        if (n == 0) return {};
+        GrowShade(n, lighting.lights.size());
+        PackShadePoints(points);
+        auto* lights = static_cast<GpuLight*>(lights_.mapped);
+        for (std::size_t l = 0; l < lighting.lights.size(); ++l) {
+            const Light& light = lighting.lights[l];
+            const bool point = light.type == Light::Type::Point;
+            const Vec3 where = point ? light.position : light.direction;
+            for (int k = 0; k < 3; ++k) {
+                lights[l].where[k] = float(where[k]);
+                lights[l].intensity[k] = light.intensity[k];
+            }
+            lights[l].type = point ? HOLO_LIGHT_POINT : HOLO_LIGHT_DIRECTIONAL;
+            lights[l].padding = 0;
+        }
+        GpuShadeFrame frame{};
+        for (int k = 0; k < 3; ++k) frame.ambient[k] = lighting.ambient[k];
+        frame.bias = lighting.shadowBias;
+        frame.count = uint32_t(n);
+        frame.lights = uint32_t(lighting.lights.size());
+        frame.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
+        std::memcpy(shadeFrame_.mapped, &frame, sizeof(frame));
+        Trace(*shadeKernel_, shadeSet_, frame.launchWidth, n, "gpu_shade", stats);
+        const auto* results = static_cast<const GpuShadeResult*>(shadeResults_.mapped);
+        uint64_t rays = 0;
+        for (std::size_t p = 0; p < n; ++p) {
+            for (int k = 0; k < 3; ++k) points.radiance[k][p] = results[p].radiance[k];
+            rays += results[p].rays;
+        }
+        return {rays};
+    }
+
     // Where the occlusion rays run: ray queries from a compute kernel (occlude.comp) with
     // HOLO_VULKAN_RAY_QUERY=1 where the device has them, else the ray-tracing pipeline
     // (occlusion.rgen), the path every ray-tracing device runs (docs/gpu.md "Rays").
@@ -247,14 +328,21 @@ class VulkanRays final : public DeviceRays {
 
     // The occlusion rays through occlude.comp: one invocation per point, rows of `width`.
     void Query(uint32_t width, std::size_t count, Stats* stats) {
+        Dispatch(*queryKernel_, querySet_, width, count, "gpu_occlusion", stats);
+    }
+
+    // One dispatch of the compute `kernel` (64 invocations a group) over `count` points in rows
+    // of `width`, submitted and waited for; its device time goes to stats[timer].
+    void Dispatch(const ComputeKernel& kernel, VkDescriptorSet set, uint32_t width, std::size_t count,
+                  const char* timer, Stats* stats) {
         context_.BeginCommands(slot_);
         VkCommandBuffer commands = slot_.commands;
         if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
-        vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, queryKernel_->pipeline);
-        vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_COMPUTE, queryKernel_->layout, 0, 1, &querySet_, 0,
+        vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.pipeline);
+        vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.layout, 0, 1, &set, 0,
                                 nullptr);
         vkCmdDispatch(commands, (width + 63) / 64, uint32_t((count + width - 1) / width), 1);
-        Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, "gpu_occlusion", stats);
+        Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timer, stats);
     }
 
     // Ends a dispatch: its second timestamp, the barrier to the host's reads, the submission
@@ -315,6 +403,29 @@ class VulkanRays final : public DeviceRays {
         if (changed) BindShadeSet();
     }
 
+    // The projection's buffers and set (its own output; its inputs are the shading's
+    // buffers), made on first use and grown like the others. After GrowShade.
+    void GrowProject(std::size_t count) {
+        if (!projectSet_) {
+            projectKernel_ = &context_.ProjectKernel();
+            projectFrame_ = context_.CreateBuffer(sizeof(GpuProjectFrame), kStorage, MemoryUse::Upload);
+            projectSet_ = AllocateSet(*projectKernel_);
+        }
+        if (projected_.buffer && projectCapacity_ >= count) return;
+        const std::size_t capacity = Doubled(projectCapacity_, count);
+        context_.DestroyBuffer(projected_);
+        projected_ =
+            context_.CreateBuffer(capacity * sizeof(GpuProjectedPoint), kStorage, MemoryUse::Readback);
+        projectCapacity_ = capacity;
+        BindProjectSet();
+    }
+
+    // The projection reads the shading's buffers: rebound whenever either set's buffers change.
+    void BindProjectSet() {
+        if (projectSet_ && projected_.buffer)
+            Write(projectSet_, {&projectFrame_, &shadePoints_, &shadeResults_, &projected_}, false);
+    }
+
     // The closest hits' buffers and set, likewise.
     void GrowIntersect(std::size_t count) {
         if (!intersectSet_) {
@@ -370,10 +481,13 @@ class VulkanRays final : public DeviceRays {
         return capacity;
     }
 
-    void BindShadeSet() { Write(shadeSet_, {&shadeFrame_, &lights_, &shadePoints_, &shadeResults_}); }
+    void BindShadeSet() {
+        Write(shadeSet_, {&shadeFrame_, &lights_, &shadePoints_, &shadeResults_});
+        BindProjectSet();
+    }
 
-    // Binding 0 the top level, then the buffers.
-    void Write(VkDescriptorSet set, std::initializer_list<const VulkanBuffer*> buffers) {
+    // Binding 0 the top level, then the buffers; without `scene`, the buffers from binding 0.
+    void Write(VkDescriptorSet set, std::initializer_list<const VulkanBuffer*> buffers, bool scene = true) {
         VkAccelerationStructureKHR top = accel_.Top();
         VkWriteDescriptorSetAccelerationStructureKHR accelInfo{
             VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET_ACCELERATION_STRUCTURE_KHR};
@@ -381,18 +495,20 @@ class VulkanRays final : public DeviceRays {
         accelInfo.pAccelerationStructures = &top;
         std::vector<VkDescriptorBufferInfo> infos;
         for (const VulkanBuffer* b : buffers) infos.push_back({b->buffer, 0, VK_WHOLE_SIZE});
-        std::vector<VkWriteDescriptorSet> writes(infos.size() + 1);
+        const std::size_t first = scene ? 1 : 0;  // the first buffer's binding
+        std::vector<VkWriteDescriptorSet> writes(infos.size() + first);
         for (std::size_t k = 0; k < writes.size(); ++k) {
             writes[k] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
             writes[k].dstSet = set;
             writes[k].dstBinding = uint32_t(k);
             writes[k].descriptorCount = 1;
+            const bool top = scene && k == 0;
             writes[k].descriptorType =
-                k == 0 ? VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
-            if (k == 0)
+                top ? VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR : VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+            if (top)
                 writes[k].pNext = &accelInfo;
             else
-                writes[k].pBufferInfo = &infos[k - 1];
+                writes[k].pBufferInfo = &infos[k - first];
         }
         vkUpdateDescriptorSets(context_.Device(), uint32_t(writes.size()), writes.data(), 0, nullptr);
     }
@@ -400,12 +516,12 @@ class VulkanRays final : public DeviceRays {
     void Create() {
         VkDevice device = context_.Device();
         frame_ = context_.CreateBuffer(sizeof(GpuOcclusionFrame), kStorage, MemoryUse::Upload);
-        // Five sets: the occlusion's (the pipeline's and the ray queries'), the shading's, the
-        // closest hits' and the primary rays'.
+        // Six sets: the occlusion's (the pipeline's and the ray queries'), the shading's, the
+        // closest hits', the primary rays' and the projection's (no top level).
         const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 5},
-                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 16}};
+                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 20}};
         VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-        poolInfo.maxSets = 5;
+        poolInfo.maxSets = 6;
         poolInfo.poolSizeCount = 2;
         poolInfo.pPoolSizes = sizes;
         CheckVulkan(vkCreateDescriptorPool(device, &poolInfo, nullptr, &pool_), "vkCreateDescriptorPool");
@@ -422,9 +538,9 @@ class VulkanRays final : public DeviceRays {
         VkDevice device = context_.Device();
         context_.DestroyCommandSlot(slot_);
         if (pool_) vkDestroyDescriptorPool(device, pool_, nullptr);
-        for (VulkanBuffer* b :
-             {&frame_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_, &shadeResults_,
-              &intersectFrame_, &hostRays_, &hits_, &primaryFrame_, &foveaCdf_, &primarySamples_})
+        for (VulkanBuffer* b : {&frame_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_,
+                                &shadeResults_, &intersectFrame_, &hostRays_, &hits_, &primaryFrame_,
+                                &foveaCdf_, &primarySamples_, &projectFrame_, &projected_})
             context_.DestroyBuffer(*b);
         pool_ = VK_NULL_HANDLE;
     }
@@ -469,6 +585,10 @@ class VulkanRays final : public DeviceRays {
     VulkanBuffer primaryFrame_, foveaCdf_, primarySamples_;
     std::size_t primaryCapacity_ = 0;
     VkDescriptorSet primarySet_ = VK_NULL_HANDLE;
+    const ComputeKernel* projectKernel_ = nullptr;
+    VulkanBuffer projectFrame_, projected_;
+    std::size_t projectCapacity_ = 0;
+    VkDescriptorSet projectSet_ = VK_NULL_HANDLE;
 };
 
 }  // namespace

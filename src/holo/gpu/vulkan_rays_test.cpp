@@ -195,6 +195,112 @@ TEST(VulkanRays, ShadingMatchesTheCpuOnTheHiddenGap) {
     ExpectShadingMatchesTheCpu(PointPipeline(testing::HiddenGapScene(), o));
 }
 
+// Agreement of two projections of the same points: the share of points with the same
+// channel and x, y, d' and disk radius within 1e-5 of the SLM's width in metres, amplitude
+// within 1e-5 relative and phase within 1e-5 rad, and the largest such errors.
+struct ProjectionAgreement {
+    double share = 0, position = 0, amplitude = 0, phase = 0;  // position: of the SLM's width
+};
+ProjectionAgreement CompareProjections(const FramePoints& gpu, const FramePoints& cpu, double slmWidth) {
+    EXPECT_EQ(gpu.size(), cpu.size());
+    EXPECT_EQ(gpu.diskRadius.size(), cpu.diskRadius.size());
+    ProjectionAgreement a;
+    std::size_t close = 0;
+    const HologramPoints &g = gpu.hologram, &c = cpu.hologram;
+    for (std::size_t i = 0; i < std::min(gpu.size(), cpu.size()); ++i) {
+        const double position =
+            std::max({std::abs(g.x[i] - c.x[i]), std::abs(g.y[i] - c.y[i]), std::abs(g.depth[i] - c.depth[i]),
+                      std::abs(gpu.diskRadius[i] - cpu.diskRadius[i])}) /
+            slmWidth;
+        const double amplitude = std::abs(double(g.amplitude[i]) - double(c.amplitude[i])) /
+                                 std::max(double(c.amplitude[i]), 1e-30);
+        const double phase = std::abs(double(g.phase[i]) - double(c.phase[i]));
+        const bool same = g.channel[i] == c.channel[i] && position <= 1e-5 &&
+                          (c.amplitude[i] == 0.0f ? g.amplitude[i] == 0.0f : amplitude <= 1e-5) &&
+                          phase <= 1e-5;
+        close += same;
+        if (!same) continue;
+        a.position = std::max(a.position, position);
+        if (c.amplitude[i] > 0.0f) a.amplitude = std::max(a.amplitude, amplitude);
+        a.phase = std::max(a.phase, phase);
+    }
+    a.share = cpu.size() ? double(close) / double(cpu.size()) : 0.0;
+    return a;
+}
+
+// The projection on the GPU (DeviceRays::ShadeAndProject: project.comp on the shading's
+// buffers) against AssignAndProject on the CPU, on the demo's 4000 raycast points, for each
+// render.channel_select and render.point_phase. (1) The GPU shades and projects; the CPU
+// projects the radiances the GPU's shading read back, so both project the same inputs.
+// (2) The points come shaded by the CPU (the path of viewports:K), their radiances go up,
+// and the GPU's projection is compared with the CPU's frame. Both: the same channel, x, y,
+// d' and disk radius within 1e-5 of the SLM's width, amplitude within 1e-5 relative and
+// phase within 1e-5 rad for at least 99.9% of points; gpu_project timed.
+// Measured on lavapipe (llvmpipe, LLVM 15.0.6): 100% of the 4000 points in every case and
+// frame, both ways; the largest errors are 0 in x, y, d', radius, amplitude and phase (the
+// same double arithmetic, bit for bit there; the tolerances leave room for a GPU that fuses
+// multiply-adds).
+TEST(VulkanRays, ProjectionMatchesTheCpuOnTheDemo) {
+    HOLO_SKIP_UNDER_ASAN();
+    for (const char* select : {"importance", "even"})
+        for (const char* phase : {"random", "zero"}) {
+            const RunOptions o =
+                Options({"render.points=4000", fmt::format("render.channel_select=\"{}\"", select),
+                         fmt::format("render.point_phase=\"{}\"", phase), "render.rays=\"cpu\""});
+            const PointPipeline pipeline(o);
+            HOLO_REQUIRE_GPU_RAYS(pipeline.GetScene(), rays);
+            const double slmWidth = o.slm.width * o.slm.pitch;
+            for (int f = 0; f < 2; ++f) {
+                const FramePoints cpu = pipeline.Frame(f);
+                ASSERT_GT(cpu.size(), 1000u);
+                const ProjectConstants constants = ProjectConstantsOf(o, f);
+                // (1) Shaded and projected on the device.
+                FramePoints gpu = cpu;
+                gpu.scene.shaded = false;
+                gpu.hologram = {};
+                gpu.diskRadius.clear();
+                Stats stats;
+                rays->ShadeAndProject(pipeline.GetLighting(), gpu, constants, &stats);
+                EXPECT_TRUE(gpu.scene.shaded);
+                FramePoints sameInputs = gpu;
+                AssignAndProject(sameInputs, o);
+                const ProjectionAgreement shaded = CompareProjections(gpu, sameInputs, slmWidth);
+                // Not a vacuous comparison: the points spread over the SLM and take every channel.
+                double widest = 0.0;
+                for (double x : gpu.hologram.x) widest = std::max(widest, std::abs(x));
+                EXPECT_GT(widest, 0.2 * slmWidth);
+                for (uint8_t c = 0; c < kChannels; ++c)
+                    EXPECT_NE(std::find(gpu.hologram.channel.begin(), gpu.hologram.channel.end(), c),
+                              gpu.hologram.channel.end());
+                // (2) Shaded on the host, projected on the device.
+                FramePoints uploaded = cpu;
+                uploaded.hologram = {};
+                uploaded.diskRadius.clear();
+                Stats uploadStats;
+                rays->ShadeAndProject(pipeline.GetLighting(), uploaded, constants, &uploadStats);
+                const ProjectionAgreement host = CompareProjections(uploaded, cpu, slmWidth);
+                fmt::print(
+                    "channel_select {} point_phase {} frame {}: {} points; shaded on the GPU {:.6f} agree "
+                    "(largest "
+                    "errors: position {:.2g} of the SLM width, amplitude {:.2g}, phase {:.2g}); shaded on "
+                    "the host "
+                    "{:.6f} (position {:.2g}, amplitude {:.2g}, phase {:.2g}); gpu_project {:.2f} ms\n",
+                    select, phase, f, cpu.size(), shaded.share, shaded.position, shaded.amplitude,
+                    shaded.phase, host.share, host.position, host.amplitude, host.phase,
+                    stats.milliseconds["gpu_project"]);
+                EXPECT_GE(shaded.share, 0.999) << select << " " << phase;
+                EXPECT_GE(host.share, 0.999) << select << " " << phase;
+                EXPECT_EQ(stats.milliseconds.count("gpu_shade"), 1u);
+                EXPECT_EQ(stats.milliseconds.count("gpu_project"), 1u);
+                EXPECT_EQ(uploadStats.milliseconds.count("gpu_shade"), 0u);
+                if (std::string(phase) == "zero") {
+                    EXPECT_TRUE(std::all_of(gpu.hologram.phase.begin(), gpu.hologram.phase.end(),
+                                            [](float v) { return v == 0.0f; }));
+                }
+            }
+        }
+}
+
 // A scatterer with its primary rays made and traced on the GPU (render.rays = "gpu":
 // raycast's image positions and lens points, gbuffer's and viewports:K's pixel grids, and
 // viewports:K's dense shading) against the CPU's Embree on the demo scene with the same seed:
@@ -309,6 +415,8 @@ TEST(VulkanRays, PointSourceChoosesTheDevice) {
     EXPECT_EQ(gpuStats.milliseconds.count("gpu_scatter"), 1u);
     EXPECT_EQ(gpuStats.milliseconds.count("gpu_occlusion"), 1u);
     EXPECT_EQ(gpuStats.milliseconds.count("gpu_shade"), 1u);
+    EXPECT_EQ(gpuStats.milliseconds.count("gpu_project"), 1u);
+    EXPECT_EQ(gpuStats.labels["device_project"], occlusion->DeviceName());
     RunOptions cpuOptions = o;
     cpuOptions.render.rays = RayDevice::Cpu;
     Stats cpuStats;
@@ -344,8 +452,9 @@ TEST(VulkanRays, NoRayTracingFallsBackToTheCpuWithAMessage) {
               std::string::npos);
 }
 
-// `holo render --set render.rays=gpu` on the CPU backend: the primary rays, the shading and
-// the occlusion rays on the device, the splat on the host, which timings.json says. (With
+// `holo render --set render.rays=gpu` on the CPU backend: the primary rays, the shading, the
+// projection and the occlusion rays on the device, the splat on the host, which timings.json
+// says. (With
 // --backend vulkan the first frame pays lavapipe's FFT compilation, some 15 s:
 // PointSourceChoosesTheDevice covers "auto" there.)
 TEST(VulkanRays, RenderWithGpuRaysOnTheCpuBackend) {
@@ -361,11 +470,12 @@ TEST(VulkanRays, RenderWithGpuRaysOnTheCpuBackend) {
     if (timings.find("\"rays_device\": \"cpu\"") != std::string::npos)
         GTEST_SKIP() << "the Vulkan device has no ray tracing: " << run.out;
     for (const char* key :
-         {"\"rays_device\"", "\"gpu_scatter\"", "\"gpu_shade\"", "\"gpu_occlusion\"", "\"backend\": \"cpu\"",
-          "\"stage_devices\"", "\"project\": \"cpu\"", "\"splat\": \"cpu\"", "\"encode\": \"cpu\""})
+         {"\"rays_device\"", "\"gpu_scatter\"", "\"gpu_shade\"", "\"gpu_project\"", "\"gpu_occlusion\"",
+          "\"backend\": \"cpu\"", "\"stage_devices\"", "\"splat\": \"cpu\"", "\"encode\": \"cpu\""})
         EXPECT_NE(timings.find(key), std::string::npos) << key << "\n" << timings;
     // The rays' stages name the device, not the CPU.
-    for (const char* key : {"\"scatter\": \"cpu\"", "\"shade\": \"cpu\"", "\"occlusion\": \"cpu\""})
+    for (const char* key :
+         {"\"scatter\": \"cpu\"", "\"shade\": \"cpu\"", "\"project\": \"cpu\"", "\"occlusion\": \"cpu\""})
         EXPECT_EQ(timings.find(key), std::string::npos) << key << "\n" << timings;
 }
 

@@ -47,14 +47,15 @@ void WritePhaseFrame(StagedDirectory& out, int frame, const std::array<std::vect
 Json TimingsJson(const std::vector<Stats>& perFrame, int framesRendered) {
     Json timings = Json::MakeObject();
     Json median = Json::MakeObject();
-    for (const char* stage : {"scatter", "shade", "occlusion", "plan", "splat", "propagate", "encode", "total", "write"}) {
+    for (const char* stage :
+         {"scatter", "shade", "project", "occlusion", "plan", "splat", "propagate", "encode", "total", "write"}) {
         std::vector<double> values;
         for (const Stats& s : perFrame) values.push_back(s.milliseconds.count(stage) ? s.milliseconds.at(stage) : 0.0);
         median[stage] = values.empty() ? 0.0 : Median(values);
     }
     // A GPU backend's device time per stage (docs/gpu.md), beside the host's wall times.
-    for (const char* stage : {"gpu_scatter", "gpu_shade", "gpu_occlusion", "gpu_splat", "gpu_propagate",
-                              "gpu_encode", "gpu_total"}) {
+    for (const char* stage : {"gpu_scatter", "gpu_shade", "gpu_project", "gpu_occlusion", "gpu_splat",
+                              "gpu_propagate", "gpu_encode", "gpu_total"}) {
         std::vector<double> values;
         for (const Stats& s : perFrame)
             if (s.milliseconds.count(stage)) values.push_back(s.milliseconds.at(stage));

@@ -1,5 +1,6 @@
 #include "holo/pipeline/render.h"
 
+#include <fmt/format.h>
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -9,11 +10,10 @@
 #include <complex>
 #include <memory>
 
-#include <fmt/format.h>
-
 #include "holo/encode/double_phase.h"
 #include "holo/encode/phase.h"
 #include "holo/pipeline/sources.h"
+#include "holo/project/assign_math.h"
 #include "holo/propagate/asm.h"
 #include "holo/util/error.h"
 

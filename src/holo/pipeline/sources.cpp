@@ -48,16 +48,17 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         stats.AddTime("shade", pointStats.shadeMs);
         if (pointStats.gpuScatterMs > 0.0) stats.AddTime("gpu_scatter", pointStats.gpuScatterMs);
         if (pointStats.gpuShadeMs > 0.0) stats.AddTime("gpu_shade", pointStats.gpuShadeMs);
+        if (pointStats.gpuProjectMs > 0.0) stats.AddTime("gpu_project", pointStats.gpuProjectMs);
         DeviceRays* gpuRays = pipeline->GpuRays();
         // Where the shading's and the occlusion's rays ran (render.rays): "cpu" or the GPU's name;
         // and each point stage (timings.json "stage_devices"): the surface scatterer casts no
-        // rays, the projection (channels, depth remap) is the host's.
+        // rays; the projection (channels, depth remap) runs where the shading does.
         const std::string rays = gpuRays ? gpuRays->DeviceName() : "cpu";
         stats.labels["rays_device"] = rays;
         const RenderOptions& render = pipeline->Options().render;
         stats.labels["device_scatter"] = render.scatterMethod == ScatterMethod::Surface ? "cpu" : rays;
         stats.labels["device_shade"] = rays;
-        stats.labels["device_project"] = "cpu";
+        stats.labels["device_project"] = rays;
         if (render.occlusion) stats.labels["device_occlusion"] = rays;
         stats.AddTime("project", pointStats.projectMs);
         stats.Count("rays", int64_t(pointStats.rays));

@@ -1,11 +1,10 @@
 // render.channel_select = "even" (the paper's Figure 5 baseline): exact thirds per frame, and
 // the same expected intensity per channel as the importance-sampled choice of Eq. 2-3.
-#include "holo/project/assign.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "holo/project/assign_math.h"
 #include "holo/project/project.h"
 #include "holo/util/config.h"
 #include "holo/util/error.h"

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 
@@ -75,19 +76,28 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats) const 
         local.gpuScatterMs = scatterStats.gpuScatterMs;
         local.gpuShadeMs = scatterStats.gpuShadeMs;  // viewports:K shades its views itself
 
+        // With the GPU's rays the shading and the projection run there back to back, the
+        // projection on the shading's copy of the points (docs/gpu.md); else on the host.
         start = std::chrono::steady_clock::now();
-        if (!out.scene.shaded && gpuRays_) {
+        if (gpuRays_) {
             Stats device;
-            local.shadowRays += gpuRays_->Shade(lighting_, out.scene, &device).shadowRays;
+            const ShadeStats shading =
+                gpuRays_->ShadeAndProject(lighting_, out, ProjectConstantsOf(options_, frame), &device);
+            local.shadowRays += shading.shadowRays;
             local.gpuShadeMs += device.milliseconds["gpu_shade"];
-        } else if (!out.scene.shaded) {
-            local.shadowRays += Shade(*tracer_, lighting_, out.scene).shadowRays;
+            local.gpuProjectMs = device.milliseconds["gpu_project"];
+            // One host interval: the projection's part (its dispatch and read-back) as the call
+            // timed it, the rest the shading's.
+            const double both = MillisecondsSince(start);
+            local.projectMs = std::min(device.milliseconds["project"], both);
+            local.shadeMs = both - local.projectMs;
+        } else {
+            if (!out.scene.shaded) local.shadowRays += Shade(*tracer_, lighting_, out.scene).shadowRays;
+            local.shadeMs = MillisecondsSince(start);
+            start = std::chrono::steady_clock::now();
+            AssignAndProject(out, options_);
+            local.projectMs = MillisecondsSince(start);
         }
-        local.shadeMs = MillisecondsSince(start);
-
-        start = std::chrono::steady_clock::now();
-        AssignAndProject(out, options_);
-        local.projectMs = MillisecondsSince(start);
     });
     local.points = out.size();
 

@@ -29,6 +29,7 @@ struct PointStats {
     uint64_t shadowRays = 0;  // shading rays
     double gpuShadeMs = 0;    // the device's time of the shading (render.rays on the GPU), else 0
     double gpuScatterMs = 0;  // the device's time of the primary rays, likewise
+    double gpuProjectMs = 0;  // the device's time of the projection (after the GPU's shading), likewise
 };
 
 class DeviceRays;

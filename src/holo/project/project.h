@@ -10,23 +10,13 @@
 
 #include "holo/core/options.h"
 #include "holo/core/points.h"
+#include "holo/project/assign_math.h"
 #include "holo/scatter/scene_points.h"
 #include "holo/scene/camera.h"
 
 namespace holo {
 
-// Eq. 4: t = clamp((d - d_near) / (d_far - d_near), 0, 1), d' = d_min + (d_max - d_min) S(t),
-// S(t) = t^2 (3 - 2 t).
-inline double RemapDepth(double depth, double dNear, double dFar, double dMin, double dMax) {
-    double t = (depth - dNear) / (dFar - dNear);
-    t = t < 0.0 ? 0.0 : (t > 1.0 ? 1.0 : t);
-    double s = t * t * (3.0 - 2.0 * t);
-    return dMin * (1.0 - s) + dMax * s;  // = d_min + (d_max - d_min) S, exact at both ends
-}
-
-// DESIGN.md "Units and coordinates": a point with remapped depth d' sits at z = z_w - d' in
-// hologram space (the z of `holo points` PLY files).
-inline double HologramZ(double wrpDistance, double depth) { return wrpDistance - depth; }
+// RemapDepth (Eq. 4), HologramZ and DiskRadius (Eq. 5): assign_math.h.
 
 // The points of one frame, every array indexed alike: scene-space points (with their
 // shading), their hologram-space form, the disk radius, and the camera they were made with
@@ -40,6 +30,20 @@ struct FramePoints {
 
     std::size_t size() const { return hologram.size(); }
 };
+
+// What AssignAndProject takes from the options for frame f, computed once per frame: the
+// frame key of the Channel and Phase streams (RandomFrameKey(seed, f)), the modes, the SLM's
+// half extent in metres, Eq. 4's ranges, r and tan(theta_max) per channel. The CPU's loop and
+// the GPU's projection (DeviceRays::ShadeAndProject) read the same values.
+struct ProjectConstants {
+    uint64_t frame = 0, frameKey = 0;
+    bool randomPhase = true, evenSplit = false;
+    double halfWidth = 0, halfHeight = 0;
+    double dNear = 0, dFar = 1, dMin = 0, dMax = 0;
+    double radiusScale = 1;
+    double tanThetaMax[kChannels] = {};
+};
+ProjectConstants ProjectConstantsOf(const RunOptions& options, int frame);
 
 // Assigns channels (Eq. 2-3, xi = hash(point index, seed, frame)), amplitudes, phases
 // (render.point_phase) and projects (Eq. 4, 5): fills frame.hologram and frame.diskRadius

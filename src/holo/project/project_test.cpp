@@ -6,7 +6,7 @@
 
 #include <cmath>
 
-#include "holo/project/assign.h"
+#include "holo/project/assign_math.h"
 #include "holo/project/bench.h"
 #include "holo/project/pipeline.h"
 #include "holo/util/config.h"

@@ -69,8 +69,8 @@ struct ViewProjection {
 inline ViewProjection Project(const Camera& camera, Vec3 p) {
     Vec3 q = p - camera.position;
     double depth = Dot(q, camera.forward);
-    return {Dot(q, camera.right) / (depth * camera.TanHalfFovX()),
-            Dot(q, camera.up) / (depth * camera.tanHalfFovY), depth};
+    return {NdcAlong(Dot(q, camera.right), depth, camera.TanHalfFovX()),
+            NdcAlong(Dot(q, camera.up), depth, camera.tanHalfFovY), depth};
 }
 
 }  // namespace holo

@@ -41,6 +41,12 @@ HOLO_CAMERA_FN void LensOffsetAlong(double lensRadius, double u, double v, HOLO_
     alongUp = radius * double(HOLO_CAMERA_SINF(angle));
 }
 
+// Pinhole NDC along one image axis (camera.h Project): the offset from the projection centre
+// along the camera's right (or up), over depth times tan of the half field of view.
+HOLO_CAMERA_FN double NdcAlong(double along, double depth, double tanHalfFov) {
+    return along / (depth * tanHalfFov);
+}
+
 #ifdef __cplusplus
 }  // namespace holo
 #endif

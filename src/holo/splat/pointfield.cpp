@@ -6,14 +6,15 @@
 
 #include <algorithm>
 #include <array>
-#include <span>
 #include <cmath>
 #include <complex>
+#include <span>
 #include <tuple>
 #include <utility>
 #include <vector>
 
 #include "holo/core/slm.h"
+#include "holo/project/assign_math.h"
 #include "holo/util/error.h"
 #include "holo/util/huge_pages.h"
 

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "holo/core/slm.h"
+#include "holo/project/assign_math.h"
 #include "holo/splat/psf.h"
 #include "holo/util/error.h"
 

@@ -20,8 +20,8 @@ enum class RandomPurpose : uint32_t {
     ViewportSample,                                 // viewports: the CDF draw
     SurfaceTriangle,                                // surface: triangle by area
     SurfaceBarycentric,                             // surface: position inside the triangle
-    Channel,                                        // Eq. 3: xi_i
-    Phase,                                          // phi_i of a diffuse point
+    Channel = HOLO_PURPOSE_CHANNEL,                 // Eq. 3: xi_i
+    Phase = HOLO_PURPOSE_PHASE,                     // phi_i of a diffuse point
     Occlusion,                                      // occlusion rays of the splatting stage (per segment)
 };
 
@@ -31,7 +31,10 @@ constexpr uint64_t HashRandom(uint64_t seed, uint64_t frame, uint64_t index, Ran
 }
 
 // Uniform in [0, 1) from the top 53 bits.
-constexpr double UnitDouble(uint64_t bits) { return double(bits >> 11) * 0x1.0p-53; }
+// random_math.h UnitDoubleOf, which the GPU's projection runs too.
+constexpr double UnitDouble(uint64_t bits) { return UnitDoubleOf(bits); }
+static_assert(UnitDoubleOf(~uint64_t(0)) == 1.0 - 0x1.0p-53 && UnitDoubleOf(uint64_t(1) << 11) == 0x1.0p-53);
+static_assert(uint32_t(RandomPurpose::Occlusion) == 10, "the purposes' numbers are part of every stream");
 // UnitFloatHigh, UnitFloatLow: random_math.h.
 
 // The random stream of one run and frame: Uniform(index, purpose).

@@ -33,6 +33,9 @@ HOLO_RANDOM_FN uint64_t MixBits(uint64_t x) {
 #define HOLO_PURPOSE_IMAGE_POSITION 1u
 #define HOLO_PURPOSE_IMAGE_REJECTION 2u
 #define HOLO_PURPOSE_LENS 3u
+// and the projection's (project/assign_math.h): Eq. 3's xi_i and a diffuse point's phase.
+#define HOLO_PURPOSE_CHANNEL 8u
+#define HOLO_PURPOSE_PHASE 9u
 
 // The part of the hash that depends on (seed, frame) only: one value per frame, which the
 // host computes once and hands to a shader.
@@ -46,6 +49,11 @@ HOLO_RANDOM_FN uint64_t RandomFrameKey(uint64_t seed, uint64_t frame) {
 HOLO_RANDOM_FN uint64_t RandomIndexBits(uint64_t frameKey, uint64_t index, uint64_t purpose) {
     const uint64_t h = MixBits(frameKey ^ (index + 3 * HOLO_RANDOM_GOLDEN));
     return MixBits(h ^ (purpose * HOLO_RANDOM_GOLDEN));
+}
+
+// Uniform in [0, 1) from the top 53 bits (2^-53 exactly: the float literal is a power of two).
+HOLO_RANDOM_FN double UnitDoubleOf(uint64_t bits) {
+    return double(bits >> 11) * double(1.1102230246251565e-16f);
 }
 
 // Two independent uniforms in [0, 1), 24 bits each, from one 64-bit hash (2^-24 exactly).

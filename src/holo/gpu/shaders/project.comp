@@ -1,0 +1,46 @@
+#version 460
+// AssignAndProject (project/project.cpp) on the GPU, right after the shading: one invocation
+// per point reads the position and weight the shading was given and the radiance it wrote
+// (shade.rgen's buffers, still on the device), and writes the point's channel (Eq. 2-3, the
+// even split), amplitude, phase, NDC position in metres, remapped depth (Eq. 4) and disk
+// radius (Eq. 5) by assign_math.h's functions, which the CPU runs too, in the same double
+// arithmetic.
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+
+#include "holo/project/assign_math.h"
+#include "holo/gpu/gpu_rays.h"
+
+layout(local_size_x = 64) in;
+
+layout(std430, set = 0, binding = 0) readonly buffer Frame { GpuProjectFrame frame; };
+layout(std430, set = 0, binding = 1) readonly buffer Points { GpuShadePoint points[]; };
+layout(std430, set = 0, binding = 2) readonly buffer Radiance { GpuShadeResult radiance[]; };
+layout(std430, set = 0, binding = 3) writeonly buffer Projected { GpuProjectedPoint projected[]; };
+
+dvec3 Vector(double v[3]) { return dvec3(v[0], v[1], v[2]); }
+
+void main() {
+    const uint p = gl_WorkGroupID.y * frame.launchWidth + gl_GlobalInvocationID.x;
+    if (gl_GlobalInvocationID.x >= frame.launchWidth || p >= frame.count) return;
+    const GpuShadePoint point = points[p];
+    const float c0 = radiance[p].radiance[0], c1 = radiance[p].radiance[1], c2 = radiance[p].radiance[2];
+    const bool even = frame.evenSplit != 0u;
+    const uint channel = AssignedChannel(even, c0, c1, c2, uint64_t(p), frame.frame, frame.frameKey);
+    // Paper 3.3: perspective from the projection centre with the original depth (camera.h
+    // Project: the dot products in the same order).
+    const dvec3 q = dvec3(point.position[0], point.position[1], point.position[2]) - Vector(frame.cameraPosition);
+    const dvec3 right = Vector(frame.cameraRight), up = Vector(frame.cameraUp), forward = Vector(frame.cameraForward);
+    const double viewDepth = q.x * forward.x + q.y * forward.y + q.z * forward.z;
+    const double ndcX = NdcAlong(q.x * right.x + q.y * right.y + q.z * right.z, viewDepth, frame.tanHalfFovX);
+    const double ndcY = NdcAlong(q.x * up.x + q.y * up.y + q.z * up.z, viewDepth, frame.tanHalfFovY);
+    const double depth = RemapDepth(viewDepth, frame.dNear, frame.dFar, frame.dMin, frame.dMax);
+    projected[p].x = ndcX * frame.halfWidth;
+    projected[p].y = ndcY * frame.halfHeight;
+    projected[p].depth = depth;
+    projected[p].diskRadius = DiskRadius(frame.radiusScale, depth, frame.tanThetaMax[channel]);
+    projected[p].amplitude = AssignedAmplitude(even, channel, c0, c1, c2, point.weight);
+    projected[p].phase = AssignedPhase(frame.randomPhase != 0u, uint64_t(p), frame.frameKey);
+    projected[p].channel = channel;
+    projected[p].padding = 0u;
+}
