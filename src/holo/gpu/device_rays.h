@@ -64,13 +64,21 @@ class DeviceRays {
     // shade/shade.cpp Shade on the device: points.radiance from position, normal and albedo,
     // points.shaded set. Adds gpu_shade (GPU timestamps) to `stats` when given.
     virtual ShadeStats Shade(const Lighting& lighting, ScenePoints& points, Stats* stats) = 0;
+    // SegmentMasks of `frame`'s points (frame.scene, frame.hologram.channel, frame.camera):
+    // where frame.deviceCopy names this device's last projection, the rays read the points
+    // it wrote on the device (no upload); else, or with HOLO_VULKAN_HOST_POINTS=1, they are
+    // packed and uploaded as SegmentMasks does. Counts the points uploaded in `stats` as
+    // occlusion_points_uploaded when given.
+    virtual OcclusionStats FrameSegmentMasks(const FramePoints& frame, const OcclusionSettings& settings,
+                                             std::vector<uint16_t>& masks, Stats* stats) = 0;
     // Shade (where frame.scene is not shaded yet; else its radiances go up) and then
     // AssignAndProject on the device (gpu/shaders/project.comp: assign_math.h's formulas, the
     // CPU's random streams), reading the positions, weights and radiances the shading left on
     // the device: fills frame.hologram and frame.diskRadius from frame.scene, frame.frame
     // and frame.camera with `constants` (ProjectConstantsOf(options, frame.frame)). Adds
     // gpu_shade and gpu_project (GPU timestamps), and the host's wall time of the projection's
-    // part (dispatch and read-back) as `project`, to `stats` when given.
+    // part (dispatch and read-back) as `project`, to `stats` when given. Also writes the
+    // points as the occlusion rays read them, and sets frame.deviceCopy.
     virtual ShadeStats ShadeAndProject(const Lighting& lighting, FramePoints& frame,
                                        const ProjectConstants& constants, Stats* stats) = 0;
     // Closest hits, as RayTracer::Intersect: hits[i] for rays[i] (t, the barycentrics u, v,

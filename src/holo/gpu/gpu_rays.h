@@ -58,13 +58,16 @@ struct GpuLight {
 };
 
 // One point to shade, and what the shader writes back: radiance and the shadow rays cast.
-// The sample's Monte Carlo weight rides along for the projection (project.comp), which
-// reads these buffers where the shading left them.
+// The sample's Monte Carlo weight and its geometric normal (all zero where it has none) ride
+// along for the projection (project.comp), which reads these buffers where the shading left
+// them and writes the occlusion rays' points from them.
 struct GpuShadePoint {
     float position[3];
     float normal[3];
     float albedo[3];
     float weight;
+    float geometricNormal[3];
+    HOLO_GPU_UINT padding;
 };
 struct GpuShadeResult {
     float radiance[3];
@@ -141,7 +144,7 @@ static_assert(sizeof(GpuPrimarySample) == 48,
 static_assert(sizeof(GpuHit) == 16, "GpuHit must match the std430 layout of intersect.rgen");
 static_assert(sizeof(GpuShadeFrame) == 32, "GpuShadeFrame must match the std430 layout of shade.rgen");
 static_assert(sizeof(GpuLight) == 32, "GpuLight must match the std430 layout of shade.rgen");
-static_assert(sizeof(GpuShadePoint) == 40, "GpuShadePoint must match the std430 layout of shade.rgen");
+static_assert(sizeof(GpuShadePoint) == 56, "GpuShadePoint must match the std430 layout of shade.rgen");
 static_assert(sizeof(GpuShadeResult) == 16, "GpuShadeResult must match the std430 layout of shade.rgen");
 static_assert(sizeof(GpuProjectFrame) == 224, "GpuProjectFrame must match the std430 layout of project.comp");
 static_assert(sizeof(GpuProjectedPoint) == 48,

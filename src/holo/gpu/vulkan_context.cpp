@@ -337,7 +337,7 @@ const ComputeKernel& VulkanContext::OccludeKernel() {
 
 const ComputeKernel& VulkanContext::ProjectKernel() {
     std::lock_guard<std::mutex> guard(rayKernelMutex_);
-    if (!project_.pipeline) project_ = MakeKernel(kProjectSpirv, sizeof(kProjectSpirv), 4, 0);
+    if (!project_.pipeline) project_ = MakeKernel(kProjectSpirv, sizeof(kProjectSpirv), 5, 0);
     return project_;
 }
 

@@ -135,8 +135,8 @@ class VulkanContext {
     const RayKernel& PrimaryKernel();
 
     // AssignAndProject after the device's shading (shaders/project.comp: binding 0 the
-    // GpuProjectFrame, 1 and 2 the shading's points and radiances, 3 the projected points),
-    // made on first use.
+    // GpuProjectFrame, 1 and 2 the shading's points and radiances, 3 the projected points, 4
+    // the occlusion rays' points), made on first use.
     const ComputeKernel& ProjectKernel();
 
     // A command slot with `timestamps` queries; freed by DestroyCommandSlot.

@@ -13,6 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <cstring>
@@ -52,47 +53,18 @@ class VulkanRays final : public DeviceRays {
                                 const OcclusionSettings& settings, std::vector<uint16_t>& masks,
                                 Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
-        const std::size_t n = points.size();
-        masks.assign(n, kAllSegments);
-        if (n == 0) return {};
-        if (n >= (std::size_t(1) << 32) / kDiskSegments)
-            ThrowInput("render.rays = \"gpu\": {} points are more than the GPU's occlusion rays take", n);
-        Grow(n);
-        auto* packed = static_cast<GpuOcclusionPoint*>(points_.mapped);
-        const bool geometric = points.geometricNormal[0].size() == n;
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
-            for (std::size_t p = range.begin(); p != range.end(); ++p) {
-                GpuOcclusionPoint& g = packed[p];
-                for (int k = 0; k < 3; ++k) g.position[k] = points.position[k][p];
-                OcclusionNormal(points, p, geometric, g.normal[0], g.normal[1], g.normal[2]);
-                g.channel = channels ? std::min<uint32_t>(channels[p], kChannels - 1) : 0u;
-                g.padding = 0;
-            }
-        });
-        GpuOcclusionFrame frame{};
-        const Vec3 position = camera.position, right = camera.right, up = camera.up;
-        const std::array<double, 3> cone = OcclusionCones(camera, settings);
-        for (int k = 0; k < 3; ++k) {
-            frame.cameraPosition[k] = position[k];
-            frame.cameraRight[k] = right[k];
-            frame.cameraUp[k] = up[k];
-            frame.coneRadius[k] = cone[k];
-        }
-        frame.frameKey = RandomFrameKey(settings.seed, settings.frame);
-        frame.purpose = uint64_t(RandomPurpose::Occlusion);
-        frame.bias = settings.bias;
-        frame.count = uint32_t(n);
-        frame.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
-        std::memcpy(frame_.mapped, &frame, sizeof(frame));
+        if (!points.empty()) PackOcclusionPoints(points, channels, stats);
+        return CastOcclusion(camera, points.size(), settings, masks, stats);
+    }
 
-        if (queryKernel_)
-            Query(frame.launchWidth, n, stats);
-        else
-            Trace(kernel_, set_, frame.launchWidth, n, "gpu_occlusion", stats);
-
-        const auto* words = static_cast<const uint32_t*>(masks_.mapped);
-        for (std::size_t p = 0; p < n; ++p) masks[p] = uint16_t(words[p]);
-        return CountOcclusion(masks);
+    OcclusionStats FrameSegmentMasks(const FramePoints& frame, const OcclusionSettings& settings,
+                                     std::vector<uint16_t>& masks, Stats* stats) override {
+        std::lock_guard<std::mutex> guard(mutex_);
+        const std::size_t n = frame.scene.size();
+        const bool onDevice = frame.deviceCopy != 0 && frame.deviceCopy == deviceCopy_ &&
+                              n == deviceCopyCount_ && !HostPointsForced();
+        if (!onDevice && n > 0) PackOcclusionPoints(frame.scene, frame.hologram.channel.data(), stats);
+        return CastOcclusion(frame.camera, n, settings, masks, stats);
     }
 
     ShadeStats Shade(const Lighting& lighting, ScenePoints& points, Stats* stats) override {
@@ -105,6 +77,8 @@ class VulkanRays final : public DeviceRays {
         std::lock_guard<std::mutex> guard(mutex_);
         ScenePoints& points = frame.scene;
         const std::size_t n = points.size();
+        frame.deviceCopy = 0;
+        deviceCopy_ = 0;
         ShadeStats shading;
         if (!points.shaded) {
             shading = ShadeLocked(lighting, points, stats);
@@ -121,6 +95,7 @@ class VulkanRays final : public DeviceRays {
         frame.hologram.resize(n);
         frame.diskRadius.resize(n);
         if (n == 0) return shading;
+        Grow(n);  // the occlusion rays' points, which the projection writes too
         GrowProject(n);
         GpuProjectFrame g{};
         const Camera& camera = frame.camera;
@@ -156,6 +131,9 @@ class VulkanRays final : public DeviceRays {
                 frame.diskRadius[p] = r.diskRadius;
             }
         });
+        static std::atomic<uint64_t> copies{0};  // unique across devices, never 0
+        deviceCopy_ = frame.deviceCopy = ++copies;
+        deviceCopyCount_ = n;
         if (stats)
             stats->AddTime(
                 "project",
@@ -259,14 +237,81 @@ class VulkanRays final : public DeviceRays {
     }
 
   private:
+    // HOLO_VULKAN_HOST_POINTS=1: the occlusion rays' points packed on the host and uploaded
+    // even where the projection left them on the device (the hand-off before, for comparison).
+    static bool HostPointsForced() {
+        const char* force = std::getenv("HOLO_VULKAN_HOST_POINTS");
+        return force && *force && std::string(force) != "0";
+    }
+
+    static void CheckOcclusionCount(std::size_t n) {
+        if (n >= (std::size_t(1) << 32) / kDiskSegments)
+            ThrowInput("render.rays = \"gpu\": {} points are more than the GPU's occlusion rays take", n);
+    }
+
+    // The points' positions, culling normals (OcclusionNormal) and channels into the
+    // occlusion rays' buffer.
+    void PackOcclusionPoints(const ScenePoints& points, const uint8_t* channels, Stats* stats) {
+        const std::size_t n = points.size();
+        CheckOcclusionCount(n);
+        Grow(n);
+        deviceCopy_ = 0;  // the buffer holds these points now, not the projection's
+        auto* packed = static_cast<GpuOcclusionPoint*>(points_.mapped);
+        const bool geometric = points.geometricNormal[0].size() == n;
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
+            for (std::size_t p = range.begin(); p != range.end(); ++p) {
+                GpuOcclusionPoint& g = packed[p];
+                for (int k = 0; k < 3; ++k) g.position[k] = points.position[k][p];
+                OcclusionNormal(points, p, geometric, g.normal[0], g.normal[1], g.normal[2]);
+                g.channel = channels ? std::min<uint32_t>(channels[p], kChannels - 1) : 0u;
+                g.padding = 0;
+            }
+        });
+        if (stats) stats->Count("occlusion_points_uploaded", int64_t(n));
+    }
+
+    // The occlusion rays of the `n` points in the occlusion buffer, and their masks read back.
+    OcclusionStats CastOcclusion(const Camera& camera, std::size_t n, const OcclusionSettings& settings,
+                                 std::vector<uint16_t>& masks, Stats* stats) {
+        masks.assign(n, kAllSegments);
+        if (n == 0) return {};
+        CheckOcclusionCount(n);
+        GpuOcclusionFrame frame{};
+        const Vec3 position = camera.position, right = camera.right, up = camera.up;
+        const std::array<double, 3> cone = OcclusionCones(camera, settings);
+        for (int k = 0; k < 3; ++k) {
+            frame.cameraPosition[k] = position[k];
+            frame.cameraRight[k] = right[k];
+            frame.cameraUp[k] = up[k];
+            frame.coneRadius[k] = cone[k];
+        }
+        frame.frameKey = RandomFrameKey(settings.seed, settings.frame);
+        frame.purpose = uint64_t(RandomPurpose::Occlusion);
+        frame.bias = settings.bias;
+        frame.count = uint32_t(n);
+        frame.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
+        std::memcpy(frame_.mapped, &frame, sizeof(frame));
+
+        if (queryKernel_)
+            Query(frame.launchWidth, n, stats);
+        else
+            Trace(kernel_, set_, frame.launchWidth, n, "gpu_occlusion", stats);
+
+        const auto* words = static_cast<const uint32_t*>(masks_.mapped);
+        for (std::size_t p = 0; p < n; ++p) masks[p] = uint16_t(words[p]);
+        return CountOcclusion(masks);
+    }
+
     static void CheckShadeCount(std::size_t n) {
         if (n >= (std::size_t(1) << 32))
             ThrowInput("render.rays = \"gpu\": {} points are too many to shade", n);
     }
 
-    // The points' positions, normals, albedos and weights into the shading's buffer.
+    // The points' positions, normals, albedos, weights and geometric normals (zero where they
+    // have none, as OcclusionNormal reads them) into the shading's buffer.
     void PackShadePoints(const ScenePoints& points) {
         auto* packed = static_cast<GpuShadePoint*>(shadePoints_.mapped);
+        const bool geometric = points.geometricNormal[0].size() == points.size();
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 4096), [&](const auto& range) {
             for (std::size_t p = range.begin(); p != range.end(); ++p) {
                 GpuShadePoint& g = packed[p];
@@ -276,6 +321,9 @@ class VulkanRays final : public DeviceRays {
                     g.albedo[k] = points.albedo[k][p];
                 }
                 g.weight = points.weight[p];
+                for (int k = 0; k < 3; ++k)
+                    g.geometricNormal[k] = geometric ? points.geometricNormal[k][p] : 0.0f;
+                g.padding = 0;
             }
         });
     }
@@ -420,10 +468,11 @@ class VulkanRays final : public DeviceRays {
         BindProjectSet();
     }
 
-    // The projection reads the shading's buffers: rebound whenever either set's buffers change.
+    // The projection reads the shading's buffers and writes the occlusion rays' points: rebound
+    // whenever any of those sets' buffers change.
     void BindProjectSet() {
         if (projectSet_ && projected_.buffer)
-            Write(projectSet_, {&projectFrame_, &shadePoints_, &shadeResults_, &projected_}, false);
+            Write(projectSet_, {&projectFrame_, &shadePoints_, &shadeResults_, &projected_, &points_}, false);
     }
 
     // The closest hits' buffers and set, likewise.
@@ -549,6 +598,7 @@ class VulkanRays final : public DeviceRays {
     void Grow(std::size_t count) {
         if (points_.buffer && capacity_ >= count) return;
         const std::size_t capacity = Doubled(capacity_, count);
+        deviceCopy_ = 0;
         context_.DestroyBuffer(points_);  // no dispatch in flight: SegmentMasks waited for it
         context_.DestroyBuffer(masks_);
         points_ = context_.CreateBuffer(capacity * sizeof(GpuOcclusionPoint), kStorage, MemoryUse::Upload);
@@ -560,6 +610,7 @@ class VulkanRays final : public DeviceRays {
     void BindSet() {
         Write(set_, {&frame_, &points_, &masks_});
         if (querySet_) Write(querySet_, {&frame_, &points_, &masks_});
+        BindProjectSet();
     }
 
     VulkanContext& context_;
@@ -589,6 +640,10 @@ class VulkanRays final : public DeviceRays {
     VulkanBuffer projectFrame_, projected_;
     std::size_t projectCapacity_ = 0;
     VkDescriptorSet projectSet_ = VK_NULL_HANDLE;
+    // The projection whose points the occlusion buffer holds (FramePoints::deviceCopy), 0 for
+    // none, and their count.
+    uint64_t deviceCopy_ = 0;
+    std::size_t deviceCopyCount_ = 0;
 };
 
 }  // namespace

@@ -434,6 +434,89 @@ TEST(VulkanRays, PointSourceChoosesTheDevice) {
     EXPECT_GE(SegmentAgreement(a, b), 0.999);
 }
 
+// The occlusion rays of the points the projection left on the device
+// (DeviceRays::FrameSegmentMasks: project.comp writes their positions, culling normals and
+// channels) against the same rays of the points packed and uploaded by the host
+// (SegmentMasks, the hand-off before) and against Embree, on the demo's 4000 raycast points
+// made, shaded and projected on the device, two frames: the same masks to the bit as the
+// host's (the same floats reach the same shader), no point uploaded on the device path and
+// every point on the host's; >= 99.9% of segments as Embree's. A host SegmentMasks in
+// between, and HOLO_VULKAN_HOST_POINTS=1, send FrameSegmentMasks back to the upload.
+// Measured on lavapipe: identical masks, 0 points uploaded; 100% agreement with Embree.
+TEST(VulkanRays, OcclusionReadsTheProjectedPointsOnTheDevice) {
+    HOLO_SKIP_UNDER_ASAN();
+    const RunOptions o = Options({"render.points=4000", "render.rays=\"gpu\""});
+    const PointPipeline pipeline(o);
+    DeviceRays* rays = pipeline.GpuRays();
+    if (!rays) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
+    FramePoints frame;
+    for (int f = 0; f < 2; ++f) {
+        pipeline.Frame(f, frame);
+        ASSERT_GT(frame.size(), 1000u);
+        EXPECT_NE(frame.deviceCopy, 0u);
+        const OcclusionSettings settings = Settings(o, pipeline, uint64_t(f));
+        std::vector<uint16_t> onDevice, uploaded, again, embree;
+        Stats deviceStats, hostStats, againStats;
+        rays->FrameSegmentMasks(frame, settings, onDevice, &deviceStats);
+        rays->SegmentMasks(frame.camera, frame.scene, frame.hologram.channel.data(), settings, uploaded,
+                           &hostStats);
+        rays->FrameSegmentMasks(frame, settings, again, &againStats);  // its device copy is overwritten now
+        ComputeSegmentMasks(pipeline.Tracer(), frame.camera, frame.scene, frame.hologram.channel.data(),
+                            settings, embree);
+        const double agreement = SegmentAgreement(onDevice, embree);
+        const int64_t culled = int64_t(CountOcclusion(onDevice).segmentsCulled);
+        fmt::print(
+            "frame {}: {} points, masks equal to the host's upload: {}, {} segments culled, {:.6f} of "
+            "segments as Embree's\n",
+            f, frame.size(), onDevice == uploaded, culled, agreement);
+        EXPECT_EQ(onDevice, uploaded);
+        EXPECT_EQ(again, uploaded);
+        EXPECT_EQ(deviceStats.counters.count("occlusion_points_uploaded"), 0u);
+        EXPECT_EQ(hostStats.counters["occlusion_points_uploaded"], int64_t(frame.size()));
+        EXPECT_EQ(againStats.counters["occlusion_points_uploaded"], int64_t(frame.size()));
+        EXPECT_GE(agreement, 0.999);
+        EXPECT_GT(culled, 0);
+    }
+    setenv("HOLO_VULKAN_HOST_POINTS", "1", 1);
+    pipeline.Frame(0, frame);
+    std::vector<uint16_t> forced;
+    Stats forcedStats;
+    rays->FrameSegmentMasks(frame, Settings(o, pipeline, 0), forced, &forcedStats);
+    unsetenv("HOLO_VULKAN_HOST_POINTS");
+    EXPECT_EQ(forcedStats.counters["occlusion_points_uploaded"], int64_t(frame.size()));
+}
+
+// `holo render` with the GPU's rays, the occlusion rays reading the projected points on the
+// device, against the same run with the host hand-off (HOLO_VULKAN_HOST_POINTS=1): the same
+// phase maps to the byte, no occlusion point uploaded (timings.json's counters), every one
+// uploaded with the switch.
+TEST(VulkanRays, RenderWithDevicePointsEqualsTheHostHandOff) {
+    HOLO_SKIP_UNDER_ASAN();
+    if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
+    const testing::ScopedTempDir dir;
+    const std::string args =
+        "render --backend cpu --set render.rays=gpu --set slm.width=64 --set slm.height=36 --points 500 "
+        "--frames 2";
+    const std::filesystem::path device = dir.Path() / "device", host = dir.Path() / "host";
+    const testing::CommandRun a = testing::RunHolo(fmt::format("{} --out {}", args, device.string()));
+    const testing::CommandRun b = testing::RunCommand(
+        fmt::format("HOLO_VULKAN_HOST_POINTS=1 {} {} --out {}", HOLO_BINARY, args, host.string()));
+    ASSERT_EQ(a.status, 0) << a.out;
+    ASSERT_EQ(b.status, 0) << b.out;
+    const std::string timings = testing::ReadText((device / "timings.json").string());
+    if (timings.find("\"rays_device\": \"cpu\"") != std::string::npos)
+        GTEST_SKIP() << "the Vulkan device has no ray tracing: " << a.out;
+    EXPECT_EQ(timings.find("occlusion_points_uploaded"), std::string::npos) << timings;
+    EXPECT_NE(testing::ReadText((host / "timings.json").string()).find("occlusion_points_uploaded"),
+              std::string::npos);
+    for (const char* channel : {"r", "g", "b"})
+        for (const char* f : {"000", "001"}) {
+            const std::string name = fmt::format("phase_{}_{}.png", channel, f);
+            EXPECT_EQ(testing::ReadText((device / name).string()), testing::ReadText((host / name).string()))
+                << name;
+        }
+}
+
 // Where the device has no ray tracing (forced here by HOLO_VULKAN_NO_RAY_TRACING), render.rays
 // = "gpu" falls back to Embree with a message naming the key, and the run succeeds.
 TEST(VulkanRays, NoRayTracingFallsBackToTheCpuWithAMessage) {

@@ -72,8 +72,7 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         settings.bias = pipeline->GetLighting().shadowBias;
         settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
         const OcclusionStats occlusion =
-            gpuRays ? gpuRays->SegmentMasks(frame->camera, frame->scene, frame->hologram.channel.data(),
-                                            settings, *masks, &stats)
+            gpuRays ? gpuRays->FrameSegmentMasks(*frame, settings, *masks, &stats)
                     : ComputeSegmentMasks(pipeline->Tracer(), frame->camera, frame->scene,
                                           frame->hologram.channel.data(), settings, *masks);
         stats.Count("occlusion_rays", int64_t(occlusion.rays));

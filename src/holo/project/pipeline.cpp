@@ -64,6 +64,7 @@ FramePoints PointPipeline::Frame(int frame, PointStats* stats) const {
 void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats) const {
     out.frame = frame;
     out.camera = camera_;
+    out.deviceCopy = 0;
     PointStats local;
     arena_->execute([&] {
         auto start = std::chrono::steady_clock::now();

@@ -27,6 +27,10 @@ struct FramePoints {
     ScenePoints scene;
     HologramPoints hologram;         // x, y (metres), depth d', amplitude, phase, channel
     std::vector<double> diskRadius;  // Eq. 5, metres on the WRP: r d' tan(theta_max(channel))
+    // Which projection on the device (DeviceRays::ShadeAndProject) left these points in the
+    // device's buffers, 0 for none: the occlusion rays then read them there
+    // (DeviceRays::FrameSegmentMasks). Whoever changes the points after it sets it to 0.
+    uint64_t deviceCopy = 0;
 
     std::size_t size() const { return hologram.size(); }
 };

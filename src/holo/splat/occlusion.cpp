@@ -19,10 +19,13 @@ std::array<double, 3> OcclusionConeRadii(const SlmSpec& slm, double radiusScale)
 }
 
 void OcclusionNormal(const ScenePoints& points, std::size_t p, bool geometric, float& nx, float& ny, float& nz) {
-    nx = points.normal[0][p], ny = points.normal[1][p], nz = points.normal[2][p];
-    if (!geometric) return;
-    const float gx = points.geometricNormal[0][p], gy = points.geometricNormal[1][p], gz = points.geometricNormal[2][p];
-    if (gx != 0.0f || gy != 0.0f || gz != 0.0f) nx = gx, ny = gy, nz = gz;
+    const float sx = points.normal[0][p], sy = points.normal[1][p], sz = points.normal[2][p];
+    if (!geometric) {
+        nx = sx, ny = sy, nz = sz;
+        return;
+    }
+    CullingNormal(sx, sy, sz, points.geometricNormal[0][p], points.geometricNormal[1][p],
+                  points.geometricNormal[2][p], nx, ny, nz);
 }
 
 std::array<double, 3> OcclusionCones(const Camera& camera, const OcclusionSettings& settings) {

@@ -46,6 +46,17 @@ HOLO_OCCLUSION_FN double SegmentApertureAngle(int segment, double v) {
     return (double(segment) + v) * HOLO_OCCLUSION_SEGMENT_ANGLE;
 }
 
+// The normal that culls a point's segments: its geometric normal (gx, gy, gz) where it has
+// one (not all zero), else its shading normal (sx, sy, sz).
+HOLO_OCCLUSION_FN void CullingNormal(float sx, float sy, float sz, float gx, float gy, float gz,
+                                     HOLO_OCCLUSION_OUT(float) nx, HOLO_OCCLUSION_OUT(float) ny,
+                                     HOLO_OCCLUSION_OUT(float) nz) {
+    const bool geometric = gx != 0.0f || gy != 0.0f || gz != 0.0f;
+    nx = geometric ? gx : sx;
+    ny = geometric ? gy : sy;
+    nz = geometric ? gz : sz;
+}
+
 // The flat surface hides what lies behind its face: true when the aperture location, at
 // (dx, dy, dz) from the point, lies in front of the face of normal (nx, ny, nz).
 HOLO_OCCLUSION_FN bool FacesAperture(float dx, float dy, float dz, float nx, float ny, float nz) {

@@ -4,11 +4,13 @@
 // (shade.rgen's buffers, still on the device), and writes the point's channel (Eq. 2-3, the
 // even split), amplitude, phase, NDC position in metres, remapped depth (Eq. 4) and disk
 // radius (Eq. 5) by assign_math.h's functions, which the CPU runs too, in the same double
-// arithmetic.
+// arithmetic. It also writes the point as the occlusion rays read it (position, culling
+// normal, channel: GpuOcclusionPoint), so that they need no upload (docs/gpu.md).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 
 #include "holo/project/assign_math.h"
+#include "holo/splat/occlusion_math.h"
 #include "holo/gpu/gpu_rays.h"
 
 layout(local_size_x = 64) in;
@@ -17,6 +19,7 @@ layout(std430, set = 0, binding = 0) readonly buffer Frame { GpuProjectFrame fra
 layout(std430, set = 0, binding = 1) readonly buffer Points { GpuShadePoint points[]; };
 layout(std430, set = 0, binding = 2) readonly buffer Radiance { GpuShadeResult radiance[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer Projected { GpuProjectedPoint projected[]; };
+layout(std430, set = 0, binding = 4) writeonly buffer Occlusion { GpuOcclusionPoint occlusion[]; };
 
 dvec3 Vector(double v[3]) { return dvec3(v[0], v[1], v[2]); }
 
@@ -43,4 +46,14 @@ void main() {
     projected[p].phase = AssignedPhase(frame.randomPhase != 0u, uint64_t(p), frame.frameKey);
     projected[p].channel = channel;
     projected[p].padding = 0u;
+    // The occlusion rays' point (vulkan_rays.cpp packs the same on the host: OcclusionNormal).
+    float nx, ny, nz;
+    CullingNormal(point.normal[0], point.normal[1], point.normal[2], point.geometricNormal[0],
+                  point.geometricNormal[1], point.geometricNormal[2], nx, ny, nz);
+    for (int k = 0; k < 3; ++k) occlusion[p].position[k] = point.position[k];
+    occlusion[p].normal[0] = nx;
+    occlusion[p].normal[1] = ny;
+    occlusion[p].normal[2] = nz;
+    occlusion[p].channel = min(channel, 2u);
+    occlusion[p].padding = 0u;
 }
