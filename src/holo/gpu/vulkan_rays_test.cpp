@@ -486,16 +486,18 @@ TEST(VulkanRays, OcclusionReadsTheProjectedPointsOnTheDevice) {
     EXPECT_EQ(forcedStats.counters["occlusion_points_uploaded"], int64_t(frame.size()));
 }
 
-// `holo render` with the GPU's rays, the occlusion rays reading the projected points on the
-// device, against the same run with the host hand-off (HOLO_VULKAN_HOST_POINTS=1): the same
-// phase maps to the byte, no occlusion point uploaded (timings.json's counters), every one
-// uploaded with the switch.
+// `holo render --backend vulkan --set render.rays=gpu`, the occlusion rays reading the
+// projected points on the device, against the same run with the host hand-off
+// (HOLO_VULKAN_HOST_POINTS=1): the same phase maps to the byte (the same floats reach the
+// same shaders), no occlusion point uploaded (timings.json's counters), every one uploaded
+// with the switch, and stage_devices naming the GPU for every stage. Lavapipe: 2.5-4 s a run
+// (4 s with Mesa's shader cache off).
 TEST(VulkanRays, RenderWithDevicePointsEqualsTheHostHandOff) {
     HOLO_SKIP_UNDER_ASAN();
     if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
     const testing::ScopedTempDir dir;
     const std::string args =
-        "render --backend cpu --set render.rays=gpu --set slm.width=64 --set slm.height=36 --points 500 "
+        "render --backend vulkan --set render.rays=gpu --set slm.width=64 --set slm.height=36 --points 300 "
         "--frames 2";
     const std::filesystem::path device = dir.Path() / "device", host = dir.Path() / "host";
     const testing::CommandRun a = testing::RunHolo(fmt::format("{} --out {}", args, device.string()));
@@ -507,6 +509,12 @@ TEST(VulkanRays, RenderWithDevicePointsEqualsTheHostHandOff) {
     if (timings.find("\"rays_device\": \"cpu\"") != std::string::npos)
         GTEST_SKIP() << "the Vulkan device has no ray tracing: " << a.out;
     EXPECT_EQ(timings.find("occlusion_points_uploaded"), std::string::npos) << timings;
+    for (const char* stage : {"scatter", "shade", "project", "occlusion", "splat", "propagate", "encode"}) {
+        EXPECT_NE(timings.find(fmt::format("\"{}\": \"", stage)), std::string::npos) << stage << "\n"
+                                                                                     << timings;
+        EXPECT_EQ(timings.find(fmt::format("\"{}\": \"cpu\"", stage)), std::string::npos) << stage << "\n"
+                                                                                          << timings;
+    }
     EXPECT_NE(testing::ReadText((host / "timings.json").string()).find("occlusion_points_uploaded"),
               std::string::npos);
     for (const char* channel : {"r", "g", "b"})
