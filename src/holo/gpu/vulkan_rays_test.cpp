@@ -195,6 +195,112 @@ TEST(VulkanRays, ShadingMatchesTheCpuOnTheHiddenGap) {
     ExpectShadingMatchesTheCpu(PointPipeline(testing::HiddenGapScene(), o));
 }
 
+// Agreement of two projections of the same points: the share of points with the same
+// channel and x, y, d' and disk radius within 1e-5 of the SLM's width in metres, amplitude
+// within 1e-5 relative and phase within 1e-5 rad, and the largest such errors.
+struct ProjectionAgreement {
+    double share = 0, position = 0, amplitude = 0, phase = 0;  // position: of the SLM's width
+};
+ProjectionAgreement CompareProjections(const FramePoints& gpu, const FramePoints& cpu, double slmWidth) {
+    EXPECT_EQ(gpu.size(), cpu.size());
+    EXPECT_EQ(gpu.diskRadius.size(), cpu.diskRadius.size());
+    ProjectionAgreement a;
+    std::size_t close = 0;
+    const HologramPoints &g = gpu.hologram, &c = cpu.hologram;
+    for (std::size_t i = 0; i < std::min(gpu.size(), cpu.size()); ++i) {
+        const double position =
+            std::max({std::abs(g.x[i] - c.x[i]), std::abs(g.y[i] - c.y[i]), std::abs(g.depth[i] - c.depth[i]),
+                      std::abs(gpu.diskRadius[i] - cpu.diskRadius[i])}) /
+            slmWidth;
+        const double amplitude = std::abs(double(g.amplitude[i]) - double(c.amplitude[i])) /
+                                 std::max(double(c.amplitude[i]), 1e-30);
+        const double phase = std::abs(double(g.phase[i]) - double(c.phase[i]));
+        const bool same = g.channel[i] == c.channel[i] && position <= 1e-5 &&
+                          (c.amplitude[i] == 0.0f ? g.amplitude[i] == 0.0f : amplitude <= 1e-5) &&
+                          phase <= 1e-5;
+        close += same;
+        if (!same) continue;
+        a.position = std::max(a.position, position);
+        if (c.amplitude[i] > 0.0f) a.amplitude = std::max(a.amplitude, amplitude);
+        a.phase = std::max(a.phase, phase);
+    }
+    a.share = cpu.size() ? double(close) / double(cpu.size()) : 0.0;
+    return a;
+}
+
+// The projection on the GPU (DeviceRays::ShadeAndProject: project.comp on the shading's
+// buffers) against AssignAndProject on the CPU, on the demo's 4000 raycast points, for each
+// render.channel_select and render.point_phase. (1) The GPU shades and projects; the CPU
+// projects the radiances the GPU's shading read back, so both project the same inputs.
+// (2) The points come shaded by the CPU (the path of viewports:K), their radiances go up,
+// and the GPU's projection is compared with the CPU's frame. Both: the same channel, x, y,
+// d' and disk radius within 1e-5 of the SLM's width, amplitude within 1e-5 relative and
+// phase within 1e-5 rad for at least 99.9% of points; gpu_project timed.
+// Measured on lavapipe (llvmpipe, LLVM 15.0.6): 100% of the 4000 points in every case and
+// frame, both ways; the largest errors are 0 in x, y, d', radius, amplitude and phase (the
+// same double arithmetic, bit for bit there; the tolerances leave room for a GPU that fuses
+// multiply-adds).
+TEST(VulkanRays, ProjectionMatchesTheCpuOnTheDemo) {
+    HOLO_SKIP_UNDER_ASAN();
+    for (const char* select : {"importance", "even"})
+        for (const char* phase : {"random", "zero"}) {
+            const RunOptions o =
+                Options({"render.points=4000", fmt::format("render.channel_select=\"{}\"", select),
+                         fmt::format("render.point_phase=\"{}\"", phase), "render.rays=\"cpu\""});
+            const PointPipeline pipeline(o);
+            HOLO_REQUIRE_GPU_RAYS(pipeline.GetScene(), rays);
+            const double slmWidth = o.slm.width * o.slm.pitch;
+            for (int f = 0; f < 2; ++f) {
+                const FramePoints cpu = pipeline.Frame(f);
+                ASSERT_GT(cpu.size(), 1000u);
+                const ProjectConstants constants = ProjectConstantsOf(o, f);
+                // (1) Shaded and projected on the device.
+                FramePoints gpu = cpu;
+                gpu.scene.shaded = false;
+                gpu.hologram = {};
+                gpu.diskRadius.clear();
+                Stats stats;
+                rays->ShadeAndProject(pipeline.GetLighting(), gpu, constants, &stats);
+                EXPECT_TRUE(gpu.scene.shaded);
+                FramePoints sameInputs = gpu;
+                AssignAndProject(sameInputs, o);
+                const ProjectionAgreement shaded = CompareProjections(gpu, sameInputs, slmWidth);
+                // Not a vacuous comparison: the points spread over the SLM and take every channel.
+                double widest = 0.0;
+                for (double x : gpu.hologram.x) widest = std::max(widest, std::abs(x));
+                EXPECT_GT(widest, 0.2 * slmWidth);
+                for (uint8_t c = 0; c < kChannels; ++c)
+                    EXPECT_NE(std::find(gpu.hologram.channel.begin(), gpu.hologram.channel.end(), c),
+                              gpu.hologram.channel.end());
+                // (2) Shaded on the host, projected on the device.
+                FramePoints uploaded = cpu;
+                uploaded.hologram = {};
+                uploaded.diskRadius.clear();
+                Stats uploadStats;
+                rays->ShadeAndProject(pipeline.GetLighting(), uploaded, constants, &uploadStats);
+                const ProjectionAgreement host = CompareProjections(uploaded, cpu, slmWidth);
+                fmt::print(
+                    "channel_select {} point_phase {} frame {}: {} points; shaded on the GPU {:.6f} agree "
+                    "(largest "
+                    "errors: position {:.2g} of the SLM width, amplitude {:.2g}, phase {:.2g}); shaded on "
+                    "the host "
+                    "{:.6f} (position {:.2g}, amplitude {:.2g}, phase {:.2g}); gpu_project {:.2f} ms\n",
+                    select, phase, f, cpu.size(), shaded.share, shaded.position, shaded.amplitude,
+                    shaded.phase, host.share, host.position, host.amplitude, host.phase,
+                    stats.milliseconds["gpu_project"]);
+                EXPECT_GE(shaded.share, 0.999) << select << " " << phase;
+                EXPECT_GE(host.share, 0.999) << select << " " << phase;
+                EXPECT_EQ(stats.milliseconds.count("gpu_shade"), 1u);
+                EXPECT_EQ(stats.milliseconds.count("gpu_project"), 1u);
+                EXPECT_EQ(uploadStats.milliseconds.count("gpu_shade"), 0u);
+                if (std::string(phase) == "zero") {
+                    EXPECT_TRUE(std::all_of(gpu.hologram.phase.begin(), gpu.hologram.phase.end(),
+                                            [](float v) { return v == 0.0f; }));
+                }
+            }
+        }
+}
+
 // A scatterer with its primary rays made and traced on the GPU (render.rays = "gpu":
 // raycast's image positions and lens points, gbuffer's and viewports:K's pixel grids, and
 // viewports:K's dense shading) against the CPU's Embree on the demo scene with the same seed:
@@ -297,7 +403,11 @@ TEST(VulkanRays, EdgeHidesItsSideOfTheApertureAndRefits) {
 // The point source of the frame renderer: render.rays = "auto" with render.backend =
 // "vulkan" makes the primary rays, shades and casts the occlusion rays on the GPU and says so
 // in the frame's stats (timings.json's rays_device); "cpu" keeps them on Embree. The same
-// points and masks.
+// points and masks. A point's amplitude carries its visibility weight (the share of its 16
+// segments left visible) and its shadow rays' verdicts, so one segment or shadow ray that the
+// two devices decide differently (the >= 99.9% of segments allowed below: up to 8 of these
+// 8000) changes one amplitude: the amplitudes must agree for >= 99% of the 500 points
+// (measured on lavapipe: 500 of 500 in about 100 runs, 498 once on a loaded machine).
 TEST(VulkanRays, PointSourceChoosesTheDevice) {
     HOLO_SKIP_UNDER_ASAN();
     const RunOptions o = Options({"render.points=500", "render.backend=\"vulkan\""});
@@ -309,6 +419,8 @@ TEST(VulkanRays, PointSourceChoosesTheDevice) {
     EXPECT_EQ(gpuStats.milliseconds.count("gpu_scatter"), 1u);
     EXPECT_EQ(gpuStats.milliseconds.count("gpu_occlusion"), 1u);
     EXPECT_EQ(gpuStats.milliseconds.count("gpu_shade"), 1u);
+    EXPECT_EQ(gpuStats.milliseconds.count("gpu_project"), 1u);
+    EXPECT_EQ(gpuStats.labels["device_project"], occlusion->DeviceName());
     RunOptions cpuOptions = o;
     cpuOptions.render.rays = RayDevice::Cpu;
     Stats cpuStats;
@@ -319,11 +431,102 @@ TEST(VulkanRays, PointSourceChoosesTheDevice) {
     for (std::size_t i = 0; i < gpu.points->size(); ++i)
         sameAmplitude += std::abs(gpu.points->amplitude[i] - cpu.points->amplitude[i]) <=
                          1e-5f * std::max(std::abs(cpu.points->amplitude[i]), 1e-6f);
-    EXPECT_GE(double(sameAmplitude), 0.999 * double(gpu.points->size()));
+    EXPECT_GE(double(sameAmplitude), 0.99 * double(gpu.points->size()));
     EXPECT_EQ(gpu.points->channel, cpu.points->channel);
     std::vector<uint16_t> a(gpu.segmentMasks, gpu.segmentMasks + gpu.points->size()),
         b(cpu.segmentMasks, cpu.segmentMasks + cpu.points->size());
     EXPECT_GE(SegmentAgreement(a, b), 0.999);
+}
+
+// The occlusion rays of the points the projection left on the device
+// (DeviceRays::FrameSegmentMasks: project.comp writes their positions, culling normals and
+// channels) against the same rays of the points packed and uploaded by the host
+// (SegmentMasks, the hand-off before) and against Embree, on the demo's 4000 raycast points
+// made, shaded and projected on the device, two frames: the same masks to the bit as the
+// host's (the same floats reach the same shader), no point uploaded on the device path and
+// every point on the host's; >= 99.9% of segments as Embree's. A host SegmentMasks in
+// between, and HOLO_VULKAN_HOST_POINTS=1, send FrameSegmentMasks back to the upload.
+// Measured on lavapipe: identical masks, 0 points uploaded; 100% agreement with Embree.
+TEST(VulkanRays, OcclusionReadsTheProjectedPointsOnTheDevice) {
+    HOLO_SKIP_UNDER_ASAN();
+    const RunOptions o = Options({"render.points=4000", "render.rays=\"gpu\""});
+    const PointPipeline pipeline(o);
+    DeviceRays* rays = pipeline.GpuRays();
+    if (!rays) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
+    FramePoints frame;
+    for (int f = 0; f < 2; ++f) {
+        pipeline.Frame(f, frame);
+        ASSERT_GT(frame.size(), 1000u);
+        EXPECT_NE(frame.deviceCopy, 0u);
+        const OcclusionSettings settings = Settings(o, pipeline, uint64_t(f));
+        std::vector<uint16_t> onDevice, uploaded, again, embree;
+        Stats deviceStats, hostStats, againStats;
+        rays->FrameSegmentMasks(frame, settings, onDevice, &deviceStats);
+        rays->SegmentMasks(frame.camera, frame.scene, frame.hologram.channel.data(), settings, uploaded,
+                           &hostStats);
+        rays->FrameSegmentMasks(frame, settings, again, &againStats);  // its device copy is overwritten now
+        ComputeSegmentMasks(pipeline.Tracer(), frame.camera, frame.scene, frame.hologram.channel.data(),
+                            settings, embree);
+        const double agreement = SegmentAgreement(onDevice, embree);
+        const int64_t culled = int64_t(CountOcclusion(onDevice).segmentsCulled);
+        fmt::print(
+            "frame {}: {} points, masks equal to the host's upload: {}, {} segments culled, {:.6f} of "
+            "segments as Embree's\n",
+            f, frame.size(), onDevice == uploaded, culled, agreement);
+        EXPECT_EQ(onDevice, uploaded);
+        EXPECT_EQ(again, uploaded);
+        EXPECT_EQ(deviceStats.counters.count("occlusion_points_uploaded"), 0u);
+        EXPECT_EQ(hostStats.counters["occlusion_points_uploaded"], int64_t(frame.size()));
+        EXPECT_EQ(againStats.counters["occlusion_points_uploaded"], int64_t(frame.size()));
+        EXPECT_GE(agreement, 0.999);
+        EXPECT_GT(culled, 0);
+    }
+    setenv("HOLO_VULKAN_HOST_POINTS", "1", 1);
+    pipeline.Frame(0, frame);
+    std::vector<uint16_t> forced;
+    Stats forcedStats;
+    rays->FrameSegmentMasks(frame, Settings(o, pipeline, 0), forced, &forcedStats);
+    unsetenv("HOLO_VULKAN_HOST_POINTS");
+    EXPECT_EQ(forcedStats.counters["occlusion_points_uploaded"], int64_t(frame.size()));
+}
+
+// `holo render --backend vulkan --set render.rays=gpu`, the occlusion rays reading the
+// projected points on the device, against the same run with the host hand-off
+// (HOLO_VULKAN_HOST_POINTS=1): the same phase maps to the byte (the same floats reach the
+// same shaders), no occlusion point uploaded (timings.json's counters), every one uploaded
+// with the switch, and stage_devices naming the GPU for every stage. Lavapipe: 2.5-4 s a run
+// (4 s with Mesa's shader cache off).
+TEST(VulkanRays, RenderWithDevicePointsEqualsTheHostHandOff) {
+    HOLO_SKIP_UNDER_ASAN();
+    if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
+    const testing::ScopedTempDir dir;
+    const std::string args =
+        "render --backend vulkan --set render.rays=gpu --set slm.width=64 --set slm.height=36 --points 300 "
+        "--frames 2";
+    const std::filesystem::path device = dir.Path() / "device", host = dir.Path() / "host";
+    const testing::CommandRun a = testing::RunHolo(fmt::format("{} --out {}", args, device.string()));
+    const testing::CommandRun b = testing::RunCommand(
+        fmt::format("HOLO_VULKAN_HOST_POINTS=1 {} {} --out {}", HOLO_BINARY, args, host.string()));
+    ASSERT_EQ(a.status, 0) << a.out;
+    ASSERT_EQ(b.status, 0) << b.out;
+    const std::string timings = testing::ReadText((device / "timings.json").string());
+    if (timings.find("\"rays_device\": \"cpu\"") != std::string::npos)
+        GTEST_SKIP() << "the Vulkan device has no ray tracing: " << a.out;
+    EXPECT_EQ(timings.find("occlusion_points_uploaded"), std::string::npos) << timings;
+    for (const char* stage : {"scatter", "shade", "project", "occlusion", "splat", "propagate", "encode"}) {
+        EXPECT_NE(timings.find(fmt::format("\"{}\": \"", stage)), std::string::npos) << stage << "\n"
+                                                                                     << timings;
+        EXPECT_EQ(timings.find(fmt::format("\"{}\": \"cpu\"", stage)), std::string::npos) << stage << "\n"
+                                                                                          << timings;
+    }
+    EXPECT_NE(testing::ReadText((host / "timings.json").string()).find("occlusion_points_uploaded"),
+              std::string::npos);
+    for (const char* channel : {"r", "g", "b"})
+        for (const char* f : {"000", "001"}) {
+            const std::string name = fmt::format("phase_{}_{}.png", channel, f);
+            EXPECT_EQ(testing::ReadText((device / name).string()), testing::ReadText((host / name).string()))
+                << name;
+        }
 }
 
 // Where the device has no ray tracing (forced here by HOLO_VULKAN_NO_RAY_TRACING), render.rays
@@ -344,8 +547,9 @@ TEST(VulkanRays, NoRayTracingFallsBackToTheCpuWithAMessage) {
               std::string::npos);
 }
 
-// `holo render --set render.rays=gpu` on the CPU backend: the primary rays, the shading and
-// the occlusion rays on the device, the splat on the host, which timings.json says. (With
+// `holo render --set render.rays=gpu` on the CPU backend: the primary rays, the shading, the
+// projection and the occlusion rays on the device, the splat on the host, which timings.json
+// says. (With
 // --backend vulkan the first frame pays lavapipe's FFT compilation, some 15 s:
 // PointSourceChoosesTheDevice covers "auto" there.)
 TEST(VulkanRays, RenderWithGpuRaysOnTheCpuBackend) {
@@ -361,11 +565,12 @@ TEST(VulkanRays, RenderWithGpuRaysOnTheCpuBackend) {
     if (timings.find("\"rays_device\": \"cpu\"") != std::string::npos)
         GTEST_SKIP() << "the Vulkan device has no ray tracing: " << run.out;
     for (const char* key :
-         {"\"rays_device\"", "\"gpu_scatter\"", "\"gpu_shade\"", "\"gpu_occlusion\"", "\"backend\": \"cpu\"",
-          "\"stage_devices\"", "\"project\": \"cpu\"", "\"splat\": \"cpu\"", "\"encode\": \"cpu\""})
+         {"\"rays_device\"", "\"gpu_scatter\"", "\"gpu_shade\"", "\"gpu_project\"", "\"gpu_occlusion\"",
+          "\"backend\": \"cpu\"", "\"stage_devices\"", "\"splat\": \"cpu\"", "\"encode\": \"cpu\""})
         EXPECT_NE(timings.find(key), std::string::npos) << key << "\n" << timings;
     // The rays' stages name the device, not the CPU.
-    for (const char* key : {"\"scatter\": \"cpu\"", "\"shade\": \"cpu\"", "\"occlusion\": \"cpu\""})
+    for (const char* key :
+         {"\"scatter\": \"cpu\"", "\"shade\": \"cpu\"", "\"project\": \"cpu\"", "\"occlusion\": \"cpu\""})
         EXPECT_EQ(timings.find(key), std::string::npos) << key << "\n" << timings;
 }
 
