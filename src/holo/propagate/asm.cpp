@@ -223,12 +223,11 @@ struct AsmPropagator::Transfer {
     const Complex* values = nullptr;  // into `built` or `mapped`
     std::size_t count = 0;
     std::unique_ptr<Complex[], Free> built;  // not zeroed first: every value is written
-    // 64-byte aligned, as AlignedVector (the multiply and FFTW's SIMD see the same alignment).
-    void Allocate() {
-        std::size_t bytes = (count * sizeof(Complex) + 63) / 64 * 64;
-        built.reset(static_cast<Complex*>(std::aligned_alloc(64, bytes == 0 ? 64 : bytes)));
-        if (!built) throw std::bad_alloc();
-    }
+    // Where AlignedVector puts it (util/aligned.h): 64-byte aligned, so the multiply and FFTW's
+    // SIMD see the same alignment; on 2 MiB pages from kHugeAllocation bytes on, so that a
+    // fresh transfer function (25 MB for the guard band's 2240 x 1400) faults in a dozen huge
+    // pages while it is filled instead of 6000 small ones.
+    void Allocate() { built.reset(AlignedAllocator<Complex>().allocate(count == 0 ? 1 : count)); }
     std::unique_ptr<MappedTransfer> mapped;  // read from the disk cache
     std::size_t Bytes() const { return count * sizeof(Complex); }
 };
