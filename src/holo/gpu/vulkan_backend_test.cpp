@@ -8,7 +8,10 @@
 
 #include <cmath>
 #include <complex>
+#include <cstdio>
 #include <filesystem>
+#include <string>
+#include <vector>
 
 #include "holo/encode/lut.h"
 #include "holo/holo.h"
@@ -426,6 +429,106 @@ TEST(VulkanCli, UnknownSplatIsAnInputError) {
     const testing::CommandRun run = testing::RunHolo("render --set render.splat=triangles --out /nonexistent/x");
     EXPECT_EQ(run.status, 2) << run.out;
     EXPECT_NE(run.out.find("render.splat"), std::string::npos) << run.out;
+}
+
+// ---- The disk caches (docs/gpu.md "Caches on disk"): `holo render --backend vulkan` at
+// 64 x 36, 300 points, in processes of their own so that each makes its own context.
+
+// The counter `name` of a run's timings.json, -1 when absent.
+int64_t TimingsCounter(const std::filesystem::path& out, const std::string& name) {
+    const std::string timings = testing::ReadText((out / "timings.json").string());
+    const std::size_t at = timings.find("\"" + name + "\": ");
+    if (at == std::string::npos) return -1;
+    return std::stoll(timings.substr(at + name.size() + 4));
+}
+
+// Renders into `out` with `cacheDir` as HOLO_CACHE_DIR (and the Vulkan disk caches off when
+// `cacheOff`); the phase PNGs and saved fields, byte for byte, in one string.
+std::string RenderWithCache(const std::filesystem::path& cacheDir, const std::filesystem::path& out, bool cacheOff) {
+    const testing::CommandRun run = testing::RunCommand(fmt::format(
+        "HOLO_CACHE_DIR={} {} {} render --backend vulkan --set slm.width=64 --set slm.height=36 --points 300 "
+        "--save-field --out {}",
+        cacheDir.string(), cacheOff ? "HOLO_VULKAN_NO_DISK_CACHE=1" : "", HOLO_BINARY, out.string()));
+    EXPECT_EQ(run.status, 0) << run.out;
+    std::string bytes;
+    for (const char* channel : {"r", "g", "b"})
+        for (const char* kind : {"phase_{}_000.png", "field_{}_000.npy"}) {
+            const std::string text = testing::ReadText((out / fmt::format(fmt::runtime(kind), channel)).string());
+            EXPECT_FALSE(text.empty()) << kind << " " << channel;
+            bytes += text;
+        }
+    return bytes;
+}
+
+// The cache files of `stem` ("pipelines", "vkfft") under <cacheDir>/vulkan.
+std::vector<std::filesystem::path> CacheFiles(const std::filesystem::path& cacheDir, const std::string& stem) {
+    std::vector<std::filesystem::path> files;
+    std::error_code ec;
+    for (const auto& entry : std::filesystem::directory_iterator(cacheDir / "vulkan", ec))
+        if (entry.path().filename().string().rfind(stem + "-", 0) == 0 && entry.path().extension() == ".hvc")
+            files.push_back(entry.path());
+    return files;
+}
+
+// Two runs on an empty cache folder and one with the caches off: the same phase maps and
+// fields to the byte; the first run compiles its VkFFT plans and writes the pipeline cache and
+// the plans' kernels, the second loads both, the run with the caches off writes nothing.
+TEST(VulkanCache, SecondRunLoadsFromTheDiskCache) {
+    HOLO_REQUIRE_VULKAN();
+    const testing::ScopedTempDir dir;
+    const std::filesystem::path cache = dir.Path() / "cache", offCache = dir.Path() / "off-cache";
+    const std::string off = RenderWithCache(offCache, dir.Path() / "off", true);
+    const std::string first = RenderWithCache(cache, dir.Path() / "first", false);
+    const std::string second = RenderWithCache(cache, dir.Path() / "second", false);
+    EXPECT_TRUE(first == off) << "first run with the cache differs from the run without";
+    EXPECT_TRUE(second == off) << "run from the cache differs from the run without";
+    EXPECT_TRUE(CacheFiles(offCache, "pipelines").empty());
+    EXPECT_TRUE(CacheFiles(offCache, "vkfft").empty());
+    EXPECT_EQ(CacheFiles(cache, "pipelines").size(), 1u);
+    EXPECT_GE(CacheFiles(cache, "vkfft").size(), 1u);
+    EXPECT_EQ(TimingsCounter(dir.Path() / "off", "vkfft_plans_loaded"), 0);
+    EXPECT_EQ(TimingsCounter(dir.Path() / "off", "vulkan_pipeline_cache_loaded_bytes"), 0);
+    EXPECT_EQ(TimingsCounter(dir.Path() / "first", "vkfft_plans_loaded"), 0);
+    EXPECT_GE(TimingsCounter(dir.Path() / "first", "vkfft_plans_compiled"), 1);
+    EXPECT_EQ(TimingsCounter(dir.Path() / "first", "vulkan_pipeline_cache_loaded_bytes"), 0);
+    EXPECT_GE(TimingsCounter(dir.Path() / "second", "vkfft_plans_loaded"), 1);
+    EXPECT_EQ(TimingsCounter(dir.Path() / "second", "vkfft_plans_compiled"), 0);
+    EXPECT_GT(TimingsCounter(dir.Path() / "second", "vulkan_pipeline_cache_loaded_bytes"), 0);
+}
+
+// Damaged cache files (a byte flipped in a VkFFT plan's kernels, the pipeline cache cut short,
+// a plan's file emptied) are ignored: the run plans anew, makes the same bytes as a run with
+// the caches off, and rewrites the files, which the run after it loads.
+TEST(VulkanCache, DamagedFilesAreIgnoredAndRewritten) {
+    HOLO_REQUIRE_VULKAN();
+    const testing::ScopedTempDir dir;
+    const std::filesystem::path cache = dir.Path() / "cache";
+    const std::string off = RenderWithCache(dir.Path() / "off-cache", dir.Path() / "off", true);
+    RenderWithCache(cache, dir.Path() / "first", false);
+    const std::vector<std::filesystem::path> plans = CacheFiles(cache, "vkfft"), pipelines = CacheFiles(cache, "pipelines");
+    ASSERT_GE(plans.size(), 1u);
+    ASSERT_EQ(pipelines.size(), 1u);
+    for (std::size_t p = 0; p < plans.size(); ++p) {
+        std::string bytes = testing::ReadText(plans[p].string());
+        ASSERT_GT(bytes.size(), 100u);
+        if (p % 2 == 0)
+            bytes[bytes.size() / 2] ^= 0x10;
+        else
+            bytes.clear();
+        std::FILE* f = std::fopen(plans[p].string().c_str(), "wb");
+        ASSERT_NE(f, nullptr);
+        std::fwrite(bytes.data(), 1, bytes.size(), f);
+        std::fclose(f);
+    }
+    std::filesystem::resize_file(pipelines[0], std::filesystem::file_size(pipelines[0]) / 2);
+    const std::string damaged = RenderWithCache(cache, dir.Path() / "damaged", false);
+    EXPECT_TRUE(damaged == off) << "run on damaged cache files differs from the run without the caches";
+    EXPECT_EQ(TimingsCounter(dir.Path() / "damaged", "vkfft_plans_loaded"), 0);
+    EXPECT_EQ(TimingsCounter(dir.Path() / "damaged", "vulkan_pipeline_cache_loaded_bytes"), 0);
+    const std::string again = RenderWithCache(cache, dir.Path() / "again", false);
+    EXPECT_TRUE(again == off) << "run on the rewritten cache files differs from the run without the caches";
+    EXPECT_EQ(TimingsCounter(dir.Path() / "again", "vkfft_plans_loaded"), int64_t(plans.size()));
+    EXPECT_GT(TimingsCounter(dir.Path() / "again", "vulkan_pipeline_cache_loaded_bytes"), 0);
 }
 
 }  // namespace

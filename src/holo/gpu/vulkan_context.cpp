@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "holo/gpu/gpu_disk.h"
+#include "holo/gpu/vulkan_disk_cache.h"
 #include "holo/gpu/shaders/accumulate.spv.h"
 #include "holo/gpu/shaders/embed.spv.h"
 #include "holo/gpu/shaders/encode.spv.h"
@@ -123,6 +124,10 @@ VulkanContext::VulkanContext() {
                     physical_ = candidate;
                     queueFamily_ = f;
                     deviceName_ = properties.deviceName;
+                    deviceTag_ = DeviceCacheTag(properties);
+                    std::memcpy(pipelineCacheUuid_, properties.pipelineCacheUUID, VK_UUID_SIZE);
+                    vendorId_ = properties.vendorID;
+                    deviceId_ = properties.deviceID;
                     timestampPeriod_ = properties.limits.timestampPeriod;
                     timestampBits_ = properties.limits.timestampComputeAndGraphics
                                          ? familyProperties[f].timestampValidBits
@@ -229,6 +234,7 @@ VulkanContext::VulkanContext() {
         poolInfo.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
         poolInfo.queueFamilyIndex = queueFamily_;
         CheckVulkan(vkCreateCommandPool(device_, &poolInfo, nullptr, &commandPool_), "vkCreateCommandPool");
+        CreatePipelineCache();
 
         // ---- The compute kernels; push-constant sizes match the shaders' blocks.
         splat_ = MakeKernel(kSplatSpirv, sizeof(kSplatSpirv), 5, 48);
@@ -439,7 +445,7 @@ RayKernel VulkanContext::MakeRayKernel(const uint32_t* raygen, std::size_t rayge
             pipelineInfo.pGroups = groups;
             pipelineInfo.maxPipelineRayRecursionDepth = 1;
             pipelineInfo.layout = kernel.layout;
-            result = rt_.createRayTracingPipelines(device_, VK_NULL_HANDLE, VK_NULL_HANDLE, 1, &pipelineInfo, nullptr,
+            result = rt_.createRayTracingPipelines(device_, VK_NULL_HANDLE, pipelineCache_, 1, &pipelineInfo, nullptr,
                                                    &kernel.pipeline);
         }
         for (VkShaderModule module : modules)
@@ -502,6 +508,11 @@ void VulkanContext::Release() {
         DestroyRayKernel(shade_);
         DestroyRayKernel(intersect_);
         DestroyRayKernel(primary_);
+        if (pipelineCache_ != VK_NULL_HANDLE) {
+            SavePipelineCache();
+            vkDestroyPipelineCache(device_, pipelineCache_, nullptr);
+            pipelineCache_ = VK_NULL_HANDLE;
+        }
         if (commandPool_ != VK_NULL_HANDLE) vkDestroyCommandPool(device_, commandPool_, nullptr);
         vkDestroyDevice(device_, nullptr);
         device_ = VK_NULL_HANDLE;
@@ -547,10 +558,54 @@ ComputeKernel VulkanContext::MakeKernel(const uint32_t* code, std::size_t bytes,
     pipelineInfo.stage.module = module;
     pipelineInfo.stage.pName = "main";
     pipelineInfo.layout = kernel.layout;
-    const VkResult result = vkCreateComputePipelines(device_, VK_NULL_HANDLE, 1, &pipelineInfo, nullptr, &kernel.pipeline);
+    const VkResult result = vkCreateComputePipelines(device_, pipelineCache_, 1, &pipelineInfo, nullptr, &kernel.pipeline);
     vkDestroyShaderModule(device_, module, nullptr);
     CheckVulkan(result, "vkCreateComputePipelines");
     return kernel;
+}
+
+// The file's blob is handed to the driver only when holo's own header checks pass and the
+// driver's header (VkPipelineCacheHeaderVersionOne) names this device; else the cache starts
+// empty. The driver checks the blob again and may ignore it; neither ever fails the run.
+void VulkanContext::CreatePipelineCache() {
+    cacheFolder_ = VulkanCacheFolder();
+    pipelineCachePath_ = VulkanCachePath(cacheFolder_, "pipelines", "pipelines " + deviceTag_);
+    std::vector<uint8_t> blob;
+    if (ReadVulkanCacheFile(pipelineCachePath_, "pipelines " + deviceTag_, blob)) {
+        VkPipelineCacheHeaderVersionOne header{};
+        if (blob.size() >= sizeof(header)) std::memcpy(&header, blob.data(), sizeof(header));
+        const bool matches = blob.size() >= sizeof(header) && header.headerSize >= sizeof(header) &&
+                             header.headerSize <= blob.size() &&
+                             header.headerVersion == VK_PIPELINE_CACHE_HEADER_VERSION_ONE &&
+                             header.vendorID == vendorId_ && header.deviceID == deviceId_ &&
+                             std::memcmp(header.pipelineCacheUUID, pipelineCacheUuid_, VK_UUID_SIZE) == 0;
+        if (!matches) blob.clear();
+    }
+    VkPipelineCacheCreateInfo info{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
+    info.initialDataSize = blob.size();
+    info.pInitialData = blob.empty() ? nullptr : blob.data();
+    if (vkCreatePipelineCache(device_, &info, nullptr, &pipelineCache_) != VK_SUCCESS) {
+        info.initialDataSize = 0;  // the driver refused the data: start empty
+        info.pInitialData = nullptr;
+        blob.clear();
+        CheckVulkan(vkCreatePipelineCache(device_, &info, nullptr, &pipelineCache_), "vkCreatePipelineCache");
+    }
+    pipelineCacheLoadedBytes_ = blob.size();
+    pipelineCacheSavedBytes_ = blob.size();
+}
+
+void VulkanContext::SavePipelineCache() {
+    std::lock_guard<std::mutex> guard(pipelineCacheMutex_);
+    if (pipelineCache_ == VK_NULL_HANDLE || pipelineCachePath_.empty()) return;
+    std::size_t bytes = 0;
+    if (vkGetPipelineCacheData(device_, pipelineCache_, &bytes, nullptr) != VK_SUCCESS || bytes == 0) return;
+    if (bytes == pipelineCacheSavedBytes_) return;  // nothing new since the load or the last save
+    std::vector<uint8_t> blob(bytes);
+    const VkResult result = vkGetPipelineCacheData(device_, pipelineCache_, &bytes, blob.data());
+    if (result != VK_SUCCESS) return;  // VK_INCOMPLETE: it grew meanwhile; a later save writes it
+    blob.resize(bytes);
+    if (WriteVulkanCacheFile(pipelineCachePath_, "pipelines " + deviceTag_, blob.data(), blob.size()))
+        pipelineCacheSavedBytes_ = bytes;
 }
 
 void VulkanContext::DestroyKernel(ComputeKernel& kernel) {

@@ -96,6 +96,20 @@ class VulkanContext {
     const std::string& DeviceName() const { return deviceName_; }
     float TimestampPeriodNs() const { return timestampPeriod_; }
     bool HasTimestamps() const { return timestampBits_ > 0; }
+    // Disk caches (docs/gpu.md "Caches on disk"): the pipeline cache every pipeline is made
+    // with, loaded from <holo cache>/vulkan at start and saved by SavePipelineCache (after a
+    // frame backend's first frame, and when the context goes); the folder for VkFFT's kernels
+    // ("" when the caches are off: HOLO_VULKAN_NO_DISK_CACHE=1, or no cache folder); the
+    // device's identity for cache keys (DeviceCacheTag).
+    VkPipelineCache PipelineCache() const { return pipelineCache_; }
+    const std::string& DiskCacheFolder() const { return cacheFolder_; }
+    const std::string& DeviceTag() const { return deviceTag_; }
+    // The bytes handed to the pipeline cache from disk at start (0: it started empty).
+    std::size_t PipelineCacheLoadedBytes() const { return pipelineCacheLoadedBytes_; }
+    // Writes the pipeline cache's data to its file when it grew since the load or the last
+    // save; a failed write leaves the earlier file. Thread-safe.
+    void SavePipelineCache();
+
     // Guards the queue and the command pool: several frame backends may exist at once.
     std::mutex& QueueMutex() { return queueMutex_; }
 
@@ -170,6 +184,7 @@ class VulkanContext {
   private:
     VulkanContext();
     void Release();
+    void CreatePipelineCache();
     // Binding 0 an acceleration structure when `sceneBinding`, the rest storage buffers; no
     // push constants when pushBytes is 0.
     ComputeKernel MakeKernel(const uint32_t* code, std::size_t bytes, int bindings, uint32_t pushBytes,
@@ -194,6 +209,13 @@ class VulkanContext {
     VkCommandPool commandPool_ = VK_NULL_HANDLE;
     VkPhysicalDeviceMemoryProperties memory_{};
     std::string deviceName_;
+    std::string deviceTag_;
+    uint32_t vendorId_ = 0, deviceId_ = 0;
+    uint8_t pipelineCacheUuid_[VK_UUID_SIZE] = {};
+    VkPipelineCache pipelineCache_ = VK_NULL_HANDLE;
+    std::mutex pipelineCacheMutex_;
+    std::string cacheFolder_, pipelineCachePath_;
+    std::size_t pipelineCacheLoadedBytes_ = 0, pipelineCacheSavedBytes_ = 0;
     float timestampPeriod_ = 1.0f;
     uint32_t timestampBits_ = 0;
     std::mutex queueMutex_;

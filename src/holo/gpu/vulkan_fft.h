@@ -14,11 +14,16 @@ class VulkanContext;
 
 class VulkanFft {
   public:
-    // Plans (VkFFT generates and compiles its shaders here: slow on lavapipe, once).
+    // Plans (VkFFT generates and compiles its shaders here: slow on lavapipe, once; or loads
+    // them from the disk cache).
     VulkanFft(VulkanContext& context, int nx, int ny, int batches, VkBuffer* buffer, VkDeviceSize bytes);
     ~VulkanFft();
     VulkanFft(const VulkanFft&) = delete;
     VulkanFft& operator=(const VulkanFft&) = delete;
+
+    // Whether the plan was made from the kernels an earlier process compiled (docs/gpu.md
+    // "Caches on disk") rather than compiled here.
+    bool LoadedFromDisk() const;
 
     // Appends the forward (inverse = false) or inverse transform to `commands`, on the planned
     // buffer or on `buffer`, another of the same size.

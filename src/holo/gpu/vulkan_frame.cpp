@@ -375,9 +375,24 @@ class VulkanFrameBackend final : public FrameBackend {
             stats.AddTime("gpu_total", span(kStart, kEncodeDone));
         }
         stats.labels["device"] = context_.DeviceName();
+        if (!diskCacheReported_) ReportDiskCaches(stats);
     }
 
   private:
+    // After the first frame (docs/gpu.md "Caches on disk"): which of the frame's VkFFT plans
+    // came from disk, how much of the pipeline cache did, and the pipeline cache saved with
+    // what this first frame added to it.
+    void ReportDiskCaches(Stats& stats) {
+        diskCacheReported_ = true;
+        int64_t loaded = 0, compiled = 0;
+        for (const VulkanFft* fft : {forward_.get(), inverse_.get()})
+            if (fft) ++(fft->LoadedFromDisk() ? loaded : compiled);
+        stats.Count("vkfft_plans_loaded", loaded);
+        stats.Count("vkfft_plans_compiled", compiled);
+        stats.Count("vulkan_pipeline_cache_loaded_bytes", int64_t(context_.PipelineCacheLoadedBytes()));
+        context_.SavePipelineCache();
+    }
+
     static constexpr VkBufferUsageFlags kStorage =
         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
 
@@ -667,6 +682,7 @@ class VulkanFrameBackend final : public FrameBackend {
                     encodePaddedSet_ = VK_NULL_HANDLE;
     CommandSlot slot_;
     std::unique_ptr<VulkanFft> forward_, inverse_;
+    bool diskCacheReported_ = false;
     std::unique_ptr<MeshSplat> mesh_;  // render.splat = "mesh"
     bool recording_ = false, propagated_ = false, splatMarked_ = false, submitted_ = false, readFields_ = false;
     KernelStats* pendingKernel_ = nullptr;

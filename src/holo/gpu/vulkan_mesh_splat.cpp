@@ -166,7 +166,7 @@ MeshSplat::MeshSplat(VulkanContext& context, int width, int height, std::size_t 
         pipelineInfo.pMultisampleState = &multisample;
         pipelineInfo.pColorBlendState = &blendState;
         pipelineInfo.layout = layout_;
-        const VkResult result = vkCreateGraphicsPipelines(device, VK_NULL_HANDLE, 1, &pipelineInfo, nullptr, &pipeline_);
+        const VkResult result = vkCreateGraphicsPipelines(device, context.PipelineCache(), 1, &pipelineInfo, nullptr, &pipeline_);
         vkDestroyShaderModule(device, mesh, nullptr);
         vkDestroyShaderModule(device, fragment, nullptr);
         CheckVulkan(result, "vkCreateGraphicsPipelines");

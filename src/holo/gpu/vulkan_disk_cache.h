@@ -1,0 +1,38 @@
+// What the Vulkan backend keeps on disk between processes (docs/gpu.md "Caches on disk"): the
+// driver's pipeline cache and VkFFT's compiled kernels, in <holo cache>/vulkan/ (the folder of
+// ResolveCacheDirectory: $HOLO_CACHE_DIR, else $HOME/.cache/holo). HOLO_VULKAN_NO_DISK_CACHE=1
+// switches both off. One file per blob:
+//   "HOLO-VC1", the key's length, the payload's length, a checksum of the payload (zero-padded
+//   to 8 bytes), the key's text, zeros to 8 bytes, the payload, zeros to 8 bytes.
+// The key is the text of everything the payload depends on, the device's identity included
+// (DeviceCacheTag); a file whose key, size or checksum does not match reads as absent (and is
+// replaced on the next save). Writes go to a temporary file renamed over the destination.
+#pragma once
+
+#include <vulkan/vulkan.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace holo {
+
+// <holo cache>/vulkan, or "" when there is no cache folder or HOLO_VULKAN_NO_DISK_CACHE=1.
+std::string VulkanCacheFolder();
+
+// The device and driver a compiled blob belongs to: vendor, device, driver version and the
+// pipeline-cache UUID, as text usable in a file name.
+std::string DeviceCacheTag(const VkPhysicalDeviceProperties& properties);
+
+// The file for `key` in `folder`: <folder>/<stem>-<hash of key>.hvc ("" when folder is "").
+std::string VulkanCachePath(const std::string& folder, const std::string& stem, const std::string& key);
+
+// The payload stored for `key` at `path`; false (and `payload` empty) when the file is
+// missing, damaged or for another key.
+bool ReadVulkanCacheFile(const std::string& path, const std::string& key, std::vector<uint8_t>& payload);
+
+// Writes the file; false (and nothing left behind) when it cannot.
+bool WriteVulkanCacheFile(const std::string& path, const std::string& key, const void* payload, std::size_t bytes);
+
+}  // namespace holo
