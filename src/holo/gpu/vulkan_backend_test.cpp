@@ -8,7 +8,6 @@
 
 #include <cmath>
 #include <complex>
-#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -498,7 +497,8 @@ TEST(VulkanCache, SecondRunLoadsFromTheDiskCache) {
 
 // Damaged cache files (a byte flipped in a VkFFT plan's kernels, the pipeline cache cut short,
 // a plan's file emptied) are ignored: the run plans anew, makes the same bytes as a run with
-// the caches off, and rewrites the files, which the run after it loads.
+// the caches off, and rewrites the files, which the run after it loads. Then a plan's file and
+// the pipeline cache's swapped (whole, valid files for another key): ignored as well.
 TEST(VulkanCache, DamagedFilesAreIgnoredAndRewritten) {
     HOLO_REQUIRE_VULKAN();
     const testing::ScopedTempDir dir;
@@ -515,10 +515,7 @@ TEST(VulkanCache, DamagedFilesAreIgnoredAndRewritten) {
             bytes[bytes.size() / 2] ^= 0x10;
         else
             bytes.clear();
-        std::FILE* f = std::fopen(plans[p].string().c_str(), "wb");
-        ASSERT_NE(f, nullptr);
-        std::fwrite(bytes.data(), 1, bytes.size(), f);
-        std::fclose(f);
+        testing::WriteText(plans[p].string(), bytes);
     }
     std::filesystem::resize_file(pipelines[0], std::filesystem::file_size(pipelines[0]) / 2);
     const std::string damaged = RenderWithCache(cache, dir.Path() / "damaged", false);
@@ -529,6 +526,14 @@ TEST(VulkanCache, DamagedFilesAreIgnoredAndRewritten) {
     EXPECT_TRUE(again == off) << "run on the rewritten cache files differs from the run without the caches";
     EXPECT_EQ(TimingsCounter(dir.Path() / "again", "vkfft_plans_loaded"), int64_t(plans.size()));
     EXPECT_GT(TimingsCounter(dir.Path() / "again", "vulkan_pipeline_cache_loaded_bytes"), 0);
+    // Whole files under each other's names (valid checksums, foreign keys) are ignored too.
+    const std::string plan = testing::ReadText(plans[0].string()), pipeline = testing::ReadText(pipelines[0].string());
+    testing::WriteText(plans[0].string(), pipeline);
+    testing::WriteText(pipelines[0].string(), plan);
+    const std::string swapped = RenderWithCache(cache, dir.Path() / "swapped", false);
+    EXPECT_TRUE(swapped == off) << "run on swapped cache files differs from the run without the caches";
+    EXPECT_EQ(TimingsCounter(dir.Path() / "swapped", "vkfft_plans_loaded"), 0);
+    EXPECT_EQ(TimingsCounter(dir.Path() / "swapped", "vulkan_pipeline_cache_loaded_bytes"), 0);
 }
 
 }  // namespace
