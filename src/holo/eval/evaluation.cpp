@@ -159,7 +159,7 @@ struct Context {
     PinholeReference reference;
     double focusDepth = 0.0;             // d' the tables focus on
     double focusZ = 0.0;                 // the same as a distance from the SLM
-    std::optional<RgbPlanes> converged;  // scaled to the pinhole reference
+    std::optional<RgbPlanes> converged{};  // scaled to the pinhole reference
     std::map<std::string, RgbPlanes> defocusReferences{};  // by view: see Defocus()
     Json figures = Json::MakeArray();
     Json series = Json::MakeArray();  // every series: its setup and timings

@@ -168,15 +168,6 @@ TEST(RecordingPlaneChoice, MeasuredCostsAreKeptBesideTheWisdomAndADamagedFileIsI
     std::filesystem::remove_all(dir);
 }
 
-double RelativeL2(const ComplexPlane& a, const ComplexPlane& b) {
-    double num = 0, den = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-        num += std::norm(std::complex<double>(a.data[i]) - std::complex<double>(b.data[i]));
-        den += std::norm(std::complex<double>(b.data[i]));
-    }
-    return std::sqrt(num / den);
-}
-
 FrameResult RenderWith(const HologramPoints& points, std::vector<std::string> sets) {
     sets.insert(sets.end(), {"slm.width=160", "slm.height=96", "hologram.wrp_distance=0.002", "hologram.d_max=0.0018"});
     FrameRenderer renderer(Options(sets), FixedPoints(points));

@@ -113,7 +113,9 @@ TEST(SplatEnergy, PixelLessDiskGivesItsEnergyToTheNearestPixel) {
         s.amplitude = AmplitudeRule::Paper;
         ComplexPlane paper(grid.width, grid.height);
         AddPointField(points, -1, s, grid, paper);
-        if (depth < 3e-6) EXPECT_EQ(Energy(paper), 0.0) << depth;
+        if (depth < 3e-6) {
+            EXPECT_EQ(Energy(paper), 0.0) << depth;
+        }
     }
 }
 

@@ -1,8 +1,10 @@
 // Cache-line aligned storage for the planes that SIMD kernels and FFTW read and write.
 #pragma once
 
+#include <atomic>
 #include <complex>
 #include <cstddef>
+#include <cstdint>
 #include <cstdlib>
 #include <new>
 #include <vector>
@@ -24,36 +26,58 @@ inline void AdviseHugePages(void* p, std::size_t bytes) {
 #endif
 }
 
-template <typename T, std::size_t Alignment = 64, std::size_t HugeFrom = kHugeAllocation>
+// Where a staggered huge allocation starts inside its first 2 MiB page: 64-byte steps through
+// the first 4 KiB, seven lines further for each allocation (7 and 64 share no factor, so 64
+// allocations in a row all start on different cache sets).
+inline std::size_t NextHugeStagger() {
+    static std::atomic<unsigned> count{0};
+    return std::size_t(count.fetch_add(1, std::memory_order_relaxed) * 7u % 64u) * 64u;
+}
+
+// Staggered: arrays read and written side by side at the same index (a structure of arrays)
+// must not all start at 2 MiB boundaries, where element i of every array falls in the same
+// set of the L1 and L2 caches (one cache line in each of 21 arrays at once is more than the
+// caches' ways; the raycast scatter ran 12% slower so, `BM_Scatter/raycast/1000000` 56.5 ->
+// 63.8 ms). Each huge allocation then starts NextHugeStagger() bytes into its page.
+template <typename T, std::size_t Alignment = 64, std::size_t HugeFrom = kHugeAllocation, bool Staggered = false>
 struct AlignedAllocator {
     using value_type = T;
     template <typename U>
     struct rebind {
-        using other = AlignedAllocator<U, Alignment, HugeFrom>;
+        using other = AlignedAllocator<U, Alignment, HugeFrom, Staggered>;
     };
     AlignedAllocator() = default;
     template <typename U>
-    AlignedAllocator(const AlignedAllocator<U, Alignment, HugeFrom>&) {}
+    AlignedAllocator(const AlignedAllocator<U, Alignment, HugeFrom, Staggered>&) {}
     T* allocate(std::size_t n) {
+        // No object exceeds half the address space (and the rounding below cannot overflow).
+        if (n > (std::size_t(1) << 62) / sizeof(T)) throw std::bad_alloc();
         const std::size_t need = n * sizeof(T);
         if (need >= HugeFrom) {
             // Planes of megabytes (WRPs, FFT grids, transfer functions): 2 MiB pages where the
             // kernel offers them on request, 512 times fewer page faults on first touch and TLB
             // misses in the FFTs' strided passes. Advice only: without it they are 4 KiB pages.
-            const std::size_t bytes = (need + kHugePage - 1) / kHugePage * kHugePage;
+            static_assert(!Staggered || Alignment <= 64, "staggered starts are 64-byte aligned");
+            const std::size_t offset = Staggered ? NextHugeStagger() : 0;
+            const std::size_t bytes = (need + offset + kHugePage - 1) / kHugePage * kHugePage;
             void* p = std::aligned_alloc(kHugePage, bytes);
             if (!p) throw std::bad_alloc();
             AdviseHugePages(p, bytes);
-            return static_cast<T*>(p);
+            return reinterpret_cast<T*>(static_cast<char*>(p) + offset);
         }
         std::size_t bytes = (need + Alignment - 1) / Alignment * Alignment;
         void* p = std::aligned_alloc(Alignment, bytes == 0 ? Alignment : bytes);
         if (!p) throw std::bad_alloc();
         return static_cast<T*>(p);
     }
-    void deallocate(T* p, std::size_t) { std::free(p); }
+    void deallocate(T* p, std::size_t n) {
+        // A staggered start lies less than a page past its allocation's 2 MiB boundary.
+        if (Staggered && n * sizeof(T) >= HugeFrom)
+            p = reinterpret_cast<T*>(reinterpret_cast<std::uintptr_t>(p) & ~std::uintptr_t(kHugePage - 1));
+        std::free(p);
+    }
     template <typename U>
-    bool operator==(const AlignedAllocator<U, Alignment, HugeFrom>&) const { return true; }
+    bool operator==(const AlignedAllocator<U, Alignment, HugeFrom, Staggered>&) const { return true; }
 };
 
 template <typename T>
@@ -63,9 +87,10 @@ using AlignedVector = std::vector<T, AlignedAllocator<T>>;
 // (65536 floats), so that a first frame's fresh arrays fault in a few huge pages instead of
 // thousands of 4 KiB ones (at 1e5 points, 29 arrays: about 3000 faults, some 25 ms on the
 // 2-core VM); up to 1.75 MiB of an array's last page is unused, kept while the array lives.
+// Staggered, as the arrays of a structure of arrays are walked side by side.
 inline constexpr std::size_t kPointHugeFrom = std::size_t(256) << 10;
 template <typename T>
-using PointArray = std::vector<T, AlignedAllocator<T, 64, kPointHugeFrom>>;
+using PointArray = std::vector<T, AlignedAllocator<T, 64, kPointHugeFrom, true>>;
 
 using Complex = std::complex<float>;
 
