@@ -43,33 +43,10 @@ static_assert(sizeof(EncodePush) == 32);
 // Timestamps: before the splat, after it, after propagation, after encoding.
 enum Timestamp : uint32_t { kStart, kSplatDone, kPropagateDone, kEncodeDone, kTimestamps };
 
-// Grid pixel range [first, last] covered by [centre - radius, centre + radius], clipped to
-// [0, size); false when empty. As splat/pointfield.cpp's, so the bins are the CPU's.
-bool PixelRange(double centre, double radius, int size, int& first, int& last) {
-    const double lo = std::ceil(centre - radius), hi = std::floor(centre + radius);
-    if (!(hi >= 0.0) || !(lo <= size - 1.0) || lo > hi) return false;
-    first = int(std::max(lo, 0.0));
-    last = int(std::min(hi, size - 1.0));
-    return true;
-}
-
-// Calls visit(tile) for each tile with a pixel of the disk's bounding box whose nearest pixel
-// is within the disk (splat/pointfield.cpp ForEachTile).
+// ForEachDiskTile (psf.h) on the splat's 16 x 16 tiles, as the CPU's tile kernel bins.
 template <class Visit>
 void ForEachTile(const PreparedDisk& disk, int gridWidth, int gridHeight, int tilesX, Visit&& visit) {
-    if (disk.segmentMask == 0) return;
-    int i0, i1, j0, j1;
-    if (!PixelRange(disk.column, disk.radius, gridWidth, i0, i1)) return;
-    if (!PixelRange(disk.row, disk.radius, gridHeight, j0, j1)) return;
-    for (int ty = j0 / kTile; ty <= j1 / kTile; ++ty) {
-        const int rowLo = ty * kTile, rowHi = std::min(gridHeight, rowLo + kTile) - 1;
-        const double dy = disk.row - std::clamp(disk.row, double(rowLo), double(rowHi));
-        for (int tx = i0 / kTile; tx <= i1 / kTile; ++tx) {
-            const int colLo = tx * kTile, colHi = std::min(gridWidth, colLo + kTile) - 1;
-            const double dx = disk.column - std::clamp(disk.column, double(colLo), double(colHi));
-            if (dx * dx + dy * dy <= disk.radiusSquared) visit(ty * tilesX + tx);
-        }
-    }
+    ForEachDiskTile(disk, gridWidth, gridHeight, kTile, kTile, tilesX, std::forward<Visit>(visit));
 }
 
 GpuDisk ToGpu(const PreparedDisk& d) {

@@ -62,38 +62,16 @@ std::vector<uint32_t> SelectPoints(const HologramPoints& points, int channel) {
     return selected;
 }
 
-// Grid pixel range [first, last] covered by [centre - radius, centre + radius], clipped to
-// [0, size); false when empty.
-bool PixelRange(double centre, double radius, int size, int& first, int& last) {
-    const double lo = std::ceil(centre - radius), hi = std::floor(centre + radius);
-    if (!(hi >= 0.0) || !(lo <= size - 1.0) || lo > hi) return false;
-    first = int(std::max(lo, 0.0));
-    last = int(std::min(hi, size - 1.0));
-    return true;
-}
-
 struct TileGrid {
     int width, height;  // pixels of one tile
     int columns, rows;  // tiles
 };
 
-// Calls visit(tileIndex) for each tile holding at least one grid pixel within the disk's
-// bounding box whose nearest pixel is within the disk.
+// ForEachDiskTile (psf.h) on this grid's tiles.
 template <class Visit>
 void ForEachTile(const PreparedDisk& disk, const PlaneGeometry& grid, const TileGrid& tiles, Visit&& visit) {
-    if (disk.segmentMask == 0) return;
-    int i0, i1, j0, j1;
-    if (!PixelRange(disk.column, disk.radius, grid.width, i0, i1)) return;
-    if (!PixelRange(disk.row, disk.radius, grid.height, j0, j1)) return;
-    for (int ty = j0 / tiles.height; ty <= j1 / tiles.height; ++ty) {
-        const int rowLo = ty * tiles.height, rowHi = std::min(grid.height, rowLo + tiles.height) - 1;
-        const double dy = disk.row - std::clamp(disk.row, double(rowLo), double(rowHi));
-        for (int tx = i0 / tiles.width; tx <= i1 / tiles.width; ++tx) {
-            const int colLo = tx * tiles.width, colHi = std::min(grid.width, colLo + tiles.width) - 1;
-            const double dx = disk.column - std::clamp(disk.column, double(colLo), double(colHi));
-            if (dx * dx + dy * dy <= disk.radiusSquared) visit(ty * tiles.columns + tx);
-        }
-    }
+    ForEachDiskTile(disk, grid.width, grid.height, tiles.width, tiles.height, tiles.columns,
+                    std::forward<Visit>(visit));
 }
 
 }  // namespace
