@@ -125,7 +125,8 @@ if(HOLO_VULKAN)
               ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/shade/shade_math.h
               ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/scatter/image_sampling_math.h
               ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/scene/camera_math.h
-              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/project/assign_math.h ${HOLO_SHADER_INCLUDES}
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/project/assign_math.h
+              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/splat/disk_math.h ${HOLO_SHADER_INCLUDES}
       COMMENT "glslangValidator ${shader_file}"
       VERBATIM)
     list(APPEND HOLO_SHADER_HEADERS ${header})

@@ -278,7 +278,7 @@ void RunBench(const BenchArgs& args) {
         // scatter, project and occlusion times.
         std::vector<std::string> gpuStages{"total",         "scatter",     "gpu_scatter", "shade",
                                            "project",       "gpu_project", "occlusion",   "gpu_occlusion",
-                                           "splat",         "propagate",   "encode",      "gpu_splat",
+                                           "splat",         "propagate",   "encode",      "gpu_prepare", "gpu_splat",
                                            "gpu_propagate", "gpu_encode",  "gpu_total"};
         std::vector<TableColumn> gpuColumns{{"n_p", "n_p", -1}};
         for (const std::string& s : gpuStages) gpuColumns.push_back({s, s + " ms", -1});

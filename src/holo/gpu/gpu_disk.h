@@ -1,12 +1,16 @@
 // The layout of the buffers the Vulkan splat shader reads, shared by C++ (vulkan_frame.cpp)
 // and GLSL (shaders/splat.comp) so that the two cannot disagree on a field's offset.
-// GpuDisk is PreparedDisk (splat/psf.h) as the host prepared it, with the row- and
-// fragment-level constants the shader needs and nothing else; std430 layout, 120 bytes.
+// GpuDisk is PreparedDisk (splat/disk_math.h) as the host or the preparation shader
+// (shaders/prepare.comp) prepared it, with the row- and fragment-level constants the splat
+// needs, its radius and recording-plane slot for the binning; std430 layout, 128 bytes.
+// GpuPrepareFrame is what the preparation shader needs of the frame.
 #ifndef HOLO_GPU_GPU_DISK_H
 #define HOLO_GPU_GPU_DISK_H
 
 #ifdef __cplusplus
 #include <cstdint>
+
+#include "holo/splat/disk_math.h"
 namespace holo {
 #define HOLO_GPU_UINT uint32_t
 #else
@@ -31,11 +35,62 @@ struct GpuDisk {
     float pitchTurns;       // p / lambda, exact form
     int phaseTerms;         // 0..4, or -1 for the exact form
     HOLO_GPU_UINT flags;    // segment mask | HOLO_DISK_INVERSE_R
-    HOLO_GPU_UINT padding;  // std430 rounds the struct to 8 bytes
+    HOLO_GPU_UINT slot;     // recording-plane slot 3 k + c
+    double radius;          // rho_max / p (PreparedDisk::radius: the tile range)
 };
 
+// Recording planes at most (core/options.h kMaxRecordingPlanes).
+#define HOLO_PREPARE_MAX_PLANES 16
+// Points one preparation workgroup takes.
+#define HOLO_PREPARE_GROUP 64
+// DiskOptics (disk_math.h) of one channel, the booleans as words.
+struct GpuDiskOptics {
+    double wavelength, pitch, radiusScale, tanThetaMax;
+    HOLO_GPU_UINT inverseR, allowSeries, energyAmplitude, padding;
+};
+// The frame's constants of the preparation (prepare.comp).
+struct GpuPrepareFrame {
+    GpuDiskOptics optics[3];
+    double planeDepths[HOLO_PREPARE_MAX_PLANES];  // d' of each recording plane, increasing
+    double pitch;                                 // the grid's (PlaneGeometry::pitch)
+    int gridWidth, gridHeight, tilesX, tileCount;
+    HOLO_GPU_UINT count;       // points
+    HOLO_GPU_UINT planeCount;  // recording planes (1 for the SLM plane itself)
+    HOLO_GPU_UINT hasMasks;    // 0: every segment visible
+    HOLO_GPU_UINT launchWidth; // points per row of workgroups (count may exceed 65535 groups)
+};
+
+// The GpuDisk of a prepared disk, where disk_math.h is included (C++: vulkan_frame.cpp; GLSL:
+// prepare.comp): the floats rounded as psf.h RowConstantsAt rounds them.
+#if defined(HOLO_SPLAT_DISK_MATH_H)
 #ifdef __cplusplus
-static_assert(sizeof(GpuDisk) == 120, "GpuDisk must match the std430 layout of splat.comp");
+inline
+#endif
+GpuDisk GpuDiskOf(HOLO_DISK_IN(PreparedDisk) d, HOLO_GPU_UINT slot) {
+    GpuDisk g;
+    g.column = d.column;
+    g.row = d.row;
+    g.radiusSquared = d.radiusSquared;
+    g.baseTurns = d.baseTurns;
+    for (int n = 0; n < kMaxPhaseTerms; ++n) g.phase[n] = d.phase[n];
+    for (int n = 0; n < kAmplitudeTerms; ++n) g.amplitude[n] = d.amplitude[n];
+    g.depthPixels = float(d.depthPixels);
+    g.depthSquared = float(d.depthPixels * d.depthPixels);
+    g.pitchTurns = float(d.pitchTurns);
+    g.phaseTerms = d.phaseTerms;
+    g.flags = HOLO_GPU_UINT(d.segmentMask) | (d.inverseR ? HOLO_DISK_INVERSE_R : 0u);
+    g.slot = slot;
+    g.radius = d.radius;
+    return g;
+}
+#endif
+
+#ifdef __cplusplus
+static_assert(sizeof(GpuDisk) == 128, "GpuDisk must match the std430 layout of splat.comp");
+#endif
+#ifdef __cplusplus
+static_assert(sizeof(GpuDiskOptics) == 48, "GpuDiskOptics must match the std430 layout of prepare.comp");
+static_assert(sizeof(GpuPrepareFrame) == 312, "GpuPrepareFrame must match the std430 layout of prepare.comp");
 }  // namespace holo
 #endif
 #undef HOLO_GPU_UINT

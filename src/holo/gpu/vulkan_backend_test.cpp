@@ -401,6 +401,156 @@ INSTANTIATE_TEST_SUITE_P(Vulkan, VulkanMeshAgainstCompute,
                                            Variant{"two_planes", {}, "28"}),
                          [](const auto& info) { return std::string(info.param.name); });
 
+// The splat's preparation on the device (docs/gpu.md "Preparation on the device":
+// prepare.comp, scan.comp, sort.comp) against the host's (the CPU's PrepareDisk and counting
+// sort), both in the Vulkan backend, read when a backend is made: HOLO_VULKAN_PREPARE.
+#define HOLO_REQUIRE_DEVICE_PREPARE()                                                                \
+    do {                                                                                             \
+        HOLO_REQUIRE_VULKAN();                                                                       \
+        const std::string problem = VulkanDevicePrepareProblem();                                    \
+        if (!problem.empty()) GTEST_SKIP() << "no preparation on this device: " << problem;        \
+    } while (0)
+
+struct PrepareChoice {
+    explicit PrepareChoice(const char* value) { setenv("HOLO_VULKAN_PREPARE", value, 1); }
+    ~PrepareChoice() { unsetenv("HOLO_VULKAN_PREPARE"); }
+    PrepareChoice(const PrepareChoice&) = delete;
+    PrepareChoice& operator=(const PrepareChoice&) = delete;
+};
+
+std::unique_ptr<FrameBackend> VulkanBackendPreparedOn(const char* where, RunOptions options, const WrpLayout& layout,
+                                                      const std::array<Lut, kChannels>& luts) {
+    const PrepareChoice choice(where);
+    options.render.backend = RenderBackend::Vulkan;
+    return MakeFrameBackend(options, layout, luts);
+}
+
+// Both preparations on the same points and masks, without propagation and with: the same
+// binned points, disk-tile pairs and fragments (the same double arithmetic decides the pixel
+// spans, planes and tiles); the fields within 1e-4 relative L2 and the levels within one step
+// for 99% (a GPU may contract a double multiply-add into an FMA). On a device that runs on
+// the host's cores (lavapipe) the arithmetic is the same IEEE operations and each bin is back
+// in point order, so the fields are the same bits: there the test asks for relative L2 0,
+// which a bin left in the atomics' order fails.
+void ComparePreparations(FrameBackend& host, FrameBackend& device, const TestPoints& t, const std::string& name) {
+    for (bool propagate : {false, true}) {
+        const Frame expected = RunBackend(host, t, propagate);
+        const Frame test = RunBackend(device, t, propagate);
+        EXPECT_EQ(test.kernel.points, expected.kernel.points);
+        EXPECT_EQ(test.kernel.diskTiles, expected.kernel.diskTiles);
+        EXPECT_EQ(test.kernel.fragments, expected.kernel.fragments);
+        EXPECT_GT(expected.kernel.fragments, 0u);
+        EXPECT_EQ(test.stats.labels.at("device_splat_prepare"), test.stats.labels.at("device"));
+        EXPECT_EQ(expected.stats.labels.at("device_splat_prepare"), "cpu");
+        EXPECT_EQ(test.stats.milliseconds.count("gpu_prepare"), test.stats.milliseconds.count("gpu_splat"));
+        for (int c = 0; c < kChannels; ++c) {
+            const double error = RelativeL2(test.fields[c], expected.fields[c]);
+            ::testing::Test::RecordProperty(fmt::format("{}_{}_channel{}", name, propagate ? "slm" : "wrp", c),
+                                          fmt::format("{:.3g}", error));
+            fmt::print("prepare {} {} channel {}: relative L2 {:.3g}\n", name, propagate ? "SLM" : "WRP", c, error);
+            EXPECT_LT(error, 1e-4);
+            if (VulkanDeviceIsCpu()) {
+                EXPECT_EQ(error, 0.0) << name << " channel " << c;
+            }
+            if (propagate) {
+                EXPECT_GE(WithinOneLevel(test.levels[c], expected.levels[c]), 0.99) << "channel " << c;
+            }
+        }
+    }
+}
+
+class VulkanPrepareOnDevice : public ::testing::TestWithParam<Variant> {};
+
+// 600 points with every mask kind, on every layout of recording planes the backend has
+// (converging waves for points in front of a plane, the energy rule's widened disks for the
+// points on a plane and their exact form, 1/R's series, the paper's amplitude). Measured on
+// lavapipe (llvmpipe, Mesa 25.0.7): relative L2 0 in every variant, channel and stage.
+TEST_P(VulkanPrepareOnDevice, SameDisksBinsAndFields) {
+    HOLO_REQUIRE_DEVICE_PREPARE();
+    const Comparison setup(GetParam(), 13);
+    std::unique_ptr<FrameBackend> host = VulkanBackendPreparedOn("host", setup.options, setup.layout, setup.luts);
+    std::unique_ptr<FrameBackend> device = VulkanBackendPreparedOn("gpu", setup.options, setup.layout, setup.luts);
+    const RecordingPlanes planes = PlanesFor(setup.options, GetParam().planes);
+    host->UsePlanes(planes);
+    device->UsePlanes(planes);
+    ComparePreparations(*host, *device, setup.points, GetParam().name);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vulkan, VulkanPrepareOnDevice,
+                         ::testing::Values(Variant{"accurate", {}}, Variant{"fast", {"hologram.trig=\"fast\""}},
+                                           Variant{"inverse_r", {"hologram.inverse_r=true"}},
+                                           Variant{"paper_amplitude", {"hologram.amplitude=\"paper\""}},
+                                           Variant{"paper_amplitude_inverse_r",
+                                                   {"hologram.amplitude=\"paper\"", "hologram.inverse_r=true"}},
+                                           Variant{"on_slm", {}, "slm"}, Variant{"two_planes", {}, "28"},
+                                           Variant{"three_planes_linear", {"propagate.padding=\"linear\""}, "159"}),
+                         [](const auto& info) { return std::string(info.param.name); });
+
+// Bins longer than the sort's shared memory (4096 indices: sort.comp sorts those in place in
+// the buffer): 5000 points of one channel within 5 pixels of the grid's centre, at a quarter of
+// d_max (disk radii 25 to 35 pixels), so that the bin of the tile holding the centre, and of
+// the tiles around it, holds all 5000; then the same points over the three channels, in the
+// buffers of the first frames.
+TEST(VulkanPrepareOnDevice, LongBinsSortInTheBuffer) {
+    HOLO_REQUIRE_DEVICE_PREPARE();
+    const RunOptions options = Options(96, 64);
+    const WrpLayout layout = ChooseWrpLayout(options);
+    const std::array<Lut, kChannels> luts{Lut::Linear(), Lut::Linear(), Lut::Linear()};
+    TestPoints t;
+    testing::Lcg random(17);
+    const double p = options.slm.pitch;
+    for (int n = 0; n < 5000; ++n) {
+        const double x = (random.Uniform() - 0.5) * 10 * p, y = (random.Uniform() - 0.5) * 10 * p;
+        t.points.push_back(x, y, options.hologram.dMax * 0.25, float(0.5 + random.Uniform()),
+                           float(6.283185307179586 * random.Uniform()), 0);
+        t.masks.push_back(kAllSegments);
+    }
+    std::unique_ptr<FrameBackend> host = VulkanBackendPreparedOn("host", options, layout, luts);
+    std::unique_ptr<FrameBackend> device = VulkanBackendPreparedOn("gpu", options, layout, luts);
+    host->UsePlanes(PaperPlanes());
+    device->UsePlanes(PaperPlanes());
+    // Every disk reaches at least the 3 x 3 tiles around the centre's (48 x 48 pixels, all within
+    // 24 + 7 pixels of any centre).
+    EXPECT_GE(RunBackend(*device, t, false).kernel.diskTiles, 9u * 5000u);
+    ComparePreparations(*host, *device, t, "long_bins");
+    for (std::size_t i = 0; i < t.points.size(); ++i) t.points.channel[i] = uint8_t(i % kChannels);
+    ComparePreparations(*host, *device, t, "long_bins_rgb");
+}
+
+// `holo render --backend vulkan` with HOLO_VULKAN_PREPARE=gpu and =host: the same phase maps
+// (byte for byte on lavapipe; within one step for 99% of pixels anywhere), timings.json names
+// where the preparation ran and has its device time; an unknown value is an input error.
+TEST(VulkanCli, RenderPreparedOnTheDeviceAndTheHost) {
+    HOLO_REQUIRE_DEVICE_PREPARE();
+    const std::filesystem::path root = testing::TestTempRoot() / "vulkan_prepare";
+    std::filesystem::remove_all(root);
+    const std::string args = "render --backend vulkan --set slm.width=96 --set slm.height=64 --set hologram.wrp=2 "
+                             "--set render.rays=cpu --points 3000 --frames 2";
+    for (const char* where : {"gpu", "host"}) {
+        const testing::CommandRun run = testing::RunCommand(
+            fmt::format("HOLO_VULKAN_PREPARE={} {} {} --out {}", where, HOLO_BINARY, args, (root / where).string()));
+        ASSERT_EQ(run.status, 0) << run.out;
+    }
+    const std::string timings = testing::ReadText((root / "gpu" / "timings.json").string());
+    EXPECT_NE(timings.find("\"gpu_prepare\""), std::string::npos) << timings;
+    EXPECT_NE(timings.find("\"splat_prepare\""), std::string::npos) << timings;
+    EXPECT_NE(testing::ReadText((root / "host" / "timings.json").string()).find("\"splat_prepare\": \"cpu\""),
+              std::string::npos);
+    for (const char* frame : {"000", "001"})
+        for (const char* channel : {"r", "g", "b"}) {
+            const std::string png = fmt::format("phase_{}_{}.png", channel, frame);
+            const Image a = ReadPng((root / "gpu" / png).string()), b = ReadPng((root / "host" / png).string());
+            EXPECT_GE(WithinOneLevel(a.data8, b.data8), 0.99) << png;
+            if (VulkanDeviceIsCpu()) {
+                EXPECT_EQ(a.data8, b.data8) << png;
+            }
+        }
+    const testing::CommandRun bad = testing::RunCommand(
+        fmt::format("HOLO_VULKAN_PREPARE=cuda {} {} --out {}", HOLO_BINARY, args, (root / "bad").string()));
+    EXPECT_EQ(bad.status, 2) << bad.out;
+    EXPECT_NE(bad.out.find("HOLO_VULKAN_PREPARE"), std::string::npos) << bad.out;
+}
+
 // `holo render --set render.splat=mesh`: where the device has mesh shaders, the run succeeds
 // and timings.json has the device's splat time; where it has not, exit status 2 and one line
 // naming render.splat (so this test passes on both kinds of device and says which it saw).

@@ -22,9 +22,12 @@
 #include "holo/gpu/shaders/occlude.spv.h"
 #include "holo/gpu/shaders/occlusion_rgen.spv.h"
 #include "holo/gpu/shaders/occlusion_rmiss.spv.h"
+#include "holo/gpu/shaders/prepare.spv.h"
 #include "holo/gpu/shaders/primary_rgen.spv.h"
 #include "holo/gpu/shaders/project.spv.h"
+#include "holo/gpu/shaders/scan.spv.h"
 #include "holo/gpu/shaders/shade_rgen.spv.h"
+#include "holo/gpu/shaders/sort.spv.h"
 #include "holo/gpu/shaders/splat.spv.h"
 #include "holo/gpu/shaders/sum.spv.h"
 #include "holo/util/error.h"
@@ -124,6 +127,7 @@ VulkanContext::VulkanContext() {
                     physical_ = candidate;
                     queueFamily_ = f;
                     deviceName_ = properties.deviceName;
+                    cpuDevice_ = properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
                     deviceTag_ = DeviceCacheTag(properties);
                     std::memcpy(pipelineCacheUuid_, properties.pipelineCacheUUID, VK_UUID_SIZE);
                     vendorId_ = properties.vendorID;
@@ -149,6 +153,12 @@ VulkanContext::VulkanContext() {
         queueInfo.pQueuePriorities = &priority;
         VkPhysicalDeviceFeatures features{};
         features.shaderFloat64 = VK_TRUE;
+        {  // 64-bit integers where the device has them: the splat's preparation (prepare.comp)
+            VkPhysicalDeviceFeatures offered;
+            vkGetPhysicalDeviceFeatures(physical_, &offered);
+            hasInt64_ = offered.shaderInt64 == VK_TRUE;
+            features.shaderInt64 = offered.shaderInt64;
+        }
         VkDeviceCreateInfo deviceInfo{VK_STRUCTURE_TYPE_DEVICE_CREATE_INFO};
         deviceInfo.queueCreateInfoCount = 1;
         deviceInfo.pQueueCreateInfos = &queueInfo;
@@ -243,6 +253,9 @@ VulkanContext::VulkanContext() {
         spectrumSum_ = MakeKernel(kSumSpirv, sizeof(kSumSpirv), 3, 20);
         embed_ = MakeKernel(kEmbedSpirv, sizeof(kEmbedSpirv), 2, 32);
         accumulate_ = MakeKernel(kAccumulateSpirv, sizeof(kAccumulateSpirv), 2, 8);
+        if (hasInt64_) prepare_ = MakeKernel(kPrepareSpirv, sizeof(kPrepareSpirv), 7, 4);
+        scan_ = MakeKernel(kScanSpirv, sizeof(kScanSpirv), 4, 8);
+        sort_ = MakeKernel(kSortSpirv, sizeof(kSortSpirv), 2, 4);
     } catch (...) {
         Release();  // a constructor that throws runs no destructor
         throw;
@@ -502,6 +515,9 @@ void VulkanContext::Release() {
         DestroyKernel(spectrumSum_);
         DestroyKernel(embed_);
         DestroyKernel(accumulate_);
+        DestroyKernel(prepare_);
+        DestroyKernel(scan_);
+        DestroyKernel(sort_);
         DestroyKernel(occlude_);
         DestroyKernel(project_);
         DestroyRayKernel(occlusion_);

@@ -176,6 +176,17 @@ class VulkanContext {
     const ComputeKernel& SpectrumSumKernel() const { return spectrumSum_; }
     const ComputeKernel& EmbedKernel() const { return embed_; }
     const ComputeKernel& AccumulateKernel() const { return accumulate_; }
+    // The splat's preparation on the device (docs/gpu.md "Preparation on the device"):
+    // prepare.comp (binding 0 the GpuPrepareFrame, 1 the points, 2 the masks, 3 the disks, 4
+    // the bin counts, 5 the cursors, 6 the bins' point indices; push: the pass), made where the
+    // device has 64-bit integers (HasInt64); scan.comp (counts, offsets, cursors, block sums;
+    // push: count, pass) and sort.comp (offsets, the bins' indices; push: tiles per plane).
+    bool HasInt64() const { return hasInt64_; }
+    // A device that runs on the host's own cores (lavapipe).
+    bool IsCpuDevice() const { return cpuDevice_; }
+    const ComputeKernel& PrepareKernel() const { return prepare_; }
+    const ComputeKernel& ScanKernel() const { return scan_; }
+    const ComputeKernel& SortKernel() const { return sort_; }
 
     // Records and submits `record` on a one-off command buffer and waits (set-up copies).
     template <class Record>
@@ -221,7 +232,8 @@ class VulkanContext {
     std::mutex queueMutex_;
     std::string meshProblem_;
     PFN_vkCmdDrawMeshTasksEXT drawMeshTasks_ = nullptr;
-    ComputeKernel splat_, multiply_, encode_, spectrumSum_, embed_, accumulate_;
+    ComputeKernel splat_, multiply_, encode_, spectrumSum_, embed_, accumulate_, prepare_, scan_, sort_;
+    bool hasInt64_ = false, cpuDevice_ = false;
     std::string rayTracingProblem_ = "not asked";
     RayTracingFunctions rt_;
     VkPhysicalDeviceRayTracingPipelinePropertiesKHR rayProperties_{};

@@ -5,12 +5,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "holo/encode/double_phase.h"
 #include "holo/encode/phase.h"
 #include "holo/gpu/gpu_disk.h"
+#include "holo/gpu/gpu_rays.h"
 #include "holo/gpu/vulkan_context.h"
 #include "holo/gpu/vulkan_fft.h"
 #include "holo/gpu/vulkan_mesh_splat.h"
@@ -49,21 +52,13 @@ void ForEachTile(const PreparedDisk& disk, int gridWidth, int gridHeight, int ti
     ForEachDiskTile(disk, gridWidth, gridHeight, kTile, kTile, tilesX, std::forward<Visit>(visit));
 }
 
-GpuDisk ToGpu(const PreparedDisk& d) {
-    GpuDisk g{};
-    g.column = d.column;
-    g.row = d.row;
-    g.radiusSquared = d.radiusSquared;
-    g.baseTurns = d.baseTurns;
-    for (int n = 0; n < kMaxPhaseTerms; ++n) g.phase[n] = d.phase[n];
-    for (int n = 0; n < kAmplitudeTerms; ++n) g.amplitude[n] = d.amplitude[n];
-    // As psf.h RowConstantsAt rounds them.
-    g.depthPixels = float(d.depthPixels);
-    g.depthSquared = float(d.depthPixels * d.depthPixels);
-    g.pitchTurns = float(d.pitchTurns);
-    g.phaseTerms = d.phaseTerms;
-    g.flags = uint32_t(d.segmentMask) | (d.inverseR ? HOLO_DISK_INVERSE_R : 0u);
-    return g;
+// The device's writes made visible to the host's reads after the fence.
+void BarrierToHost(VkCommandBuffer commands) {
+    VkMemoryBarrier toHost{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    toHost.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+    toHost.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
+    vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
+                         VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &toHost, 0, nullptr, 0, nullptr);
 }
 
 void Barrier(VkCommandBuffer commands) {
@@ -87,6 +82,21 @@ struct AccumulatePush {
     uint32_t count, first;
 };
 
+// Where the splat's disks are prepared and binned (docs/gpu.md "Preparation on the device"):
+// on the device (prepare.comp) where it has 64-bit integers and is a GPU; on the host where it
+// runs on the host's own cores (lavapipe: the CPU's vectorised PrepareDisk is faster there) and
+// for the mesh splat. HOLO_VULKAN_PREPARE = "gpu" or "host" overrides the choice.
+bool PrepareOnDevice(const VulkanContext& context, SplatPath splat) {
+    if (splat == SplatPath::Mesh || !context.HasInt64()) return false;
+    const char* value = std::getenv("HOLO_VULKAN_PREPARE");
+    const std::string choice = value ? value : "";
+    if (choice == "gpu") return true;
+    if (choice == "host") return false;
+    if (!choice.empty())
+        ThrowInput("HOLO_VULKAN_PREPARE = \"{}\": expected \"gpu\" or \"host\" (or unset: the device on a GPU)", choice);
+    return !context.IsCpuDevice();
+}
+
 uint32_t Groups(std::size_t count, uint32_t cap) {
     return std::max<uint32_t>(1, std::min<uint32_t>(uint32_t((count + 255) / 256), cap));
 }
@@ -98,6 +108,7 @@ class VulkanFrameBackend final : public FrameBackend {
         for (int c = 0; c < kChannels; ++c) optics_[c] = MakeDiskOptics(FieldSettings(options, c));
         Configure(PaperPlanes());  // until the frame renderer chooses
         if (options.render.splat == SplatPath::Mesh) RequireMeshSplat(context_);
+        devicePrepare_ = PrepareOnDevice(context_, options.render.splat);
     }
 
     ~VulkanFrameBackend() override { Destroy(); }
@@ -111,9 +122,18 @@ class VulkanFrameBackend final : public FrameBackend {
     void Splat(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) override {
         HOLO_CHECK(!submitted_);  // the frame in flight is collected (Encode) first
         EnsureCreated();
-        const std::size_t n = points.size();
-        // The checks of splat/pointfield.cpp SelectPoints, with its messages.
-        for (std::size_t i = 0; i < n; ++i) {
+        CheckPoints(points);
+        if (devicePrepare_)
+            PrepareDevice(points, masks, kernel);
+        else
+            PrepareHost(points, masks, kernel);
+        pendingKernel_ = &kernel;  // its fragments arrive with the frame, in Encode()
+        RecordSplat();
+    }
+
+    // The checks of splat/pointfield.cpp SelectPoints, with its messages.
+    static void CheckPoints(const HologramPoints& points) {
+        for (std::size_t i = 0; i < points.size(); ++i) {
             if (!std::isfinite(points.x[i]) || !std::isfinite(points.y[i]))
                 ThrowInput("point {}: position ({}, {}) must be finite", i, points.x[i], points.y[i]);
             if (!(points.depth[i] >= 0.0) || !std::isfinite(points.depth[i]))
@@ -123,6 +143,85 @@ class VulkanFrameBackend final : public FrameBackend {
                            points.phase[i]);
             HOLO_CHECK(points.channel[i] < kChannels);
         }
+    }
+
+    // The preparation on the device (docs/gpu.md "Preparation on the device"): the points and
+    // masks go up as they are, prepare.comp prepares every disk (disk_math.h, the CPU's
+    // arithmetic) and counts its bins, scan.comp turns the counts into offsets; one wait for
+    // the number of disk-tile pairs (the bins' buffer is grown to it), then the binning and
+    // the sort back into point order are recorded into the frame's command buffer before the
+    // splat (RecordSplat).
+    void PrepareDevice(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) {
+        const std::size_t n = points.size();
+        EnsureDisks(n);
+        EnsurePoints(n);
+        auto* packed = static_cast<GpuProjectedPoint*>(points_.mapped);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
+            for (std::size_t i = range.begin(); i != range.end(); ++i)
+                packed[i] = GpuProjectedPoint{points.x[i],         points.y[i],     points.depth[i], 0.0,
+                                              points.amplitude[i], points.phase[i], points.channel[i], 0u};
+        });
+        if (masks && n) std::memcpy(masks_.mapped, masks, n * sizeof(uint16_t));
+        GpuPrepareFrame frame{};
+        for (int c = 0; c < kChannels; ++c) {
+            const DiskOptics& o = optics_[std::size_t(c)];
+            frame.optics[c] = GpuDiskOptics{o.wavelength,       o.pitch,           o.radiusScale,
+                                            o.tanThetaMax,      uint32_t(o.inverseR), uint32_t(o.allowSeries),
+                                            uint32_t(o.energyAmplitude), 0u};
+        }
+        const std::size_t planeCount = planes_.depths.size();
+        HOLO_CHECK(planeCount >= 1 && planeCount <= HOLO_PREPARE_MAX_PLANES);
+        for (std::size_t k = 0; k < planeCount; ++k) frame.planeDepths[k] = planes_.depths[k];
+        frame.pitch = layout_.grid.pitch;
+        frame.gridWidth = width_;
+        frame.gridHeight = height_;
+        frame.tilesX = tilesX_;
+        frame.tileCount = tileCount_;
+        frame.count = uint32_t(n);
+        frame.planeCount = uint32_t(planeCount);
+        frame.hasMasks = masks ? 1u : 0u;
+        frame.launchWidth = uint32_t(std::min<std::size_t>(std::max<std::size_t>(n, 1), 65535u * HOLO_PREPARE_GROUP));
+        std::memcpy(prepareFrame_.mapped, &frame, sizeof(frame));
+        prepareGroups_[0] = (frame.launchWidth + HOLO_PREPARE_GROUP - 1) / HOLO_PREPARE_GROUP;
+        prepareGroups_[1] = uint32_t((n + frame.launchWidth - 1) / frame.launchWidth);
+
+        // Prepare, count and scan, then wait for the total.
+        const std::size_t bins = planeSlots_ * std::size_t(tileCount_);
+        const uint32_t blocks = uint32_t((bins + kScanBlock - 1) / kScanBlock);
+        context_.BeginCommands(prepareSlot_);
+        VkCommandBuffer commands = prepareSlot_.commands;
+        if (prepareSlot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, prepareSlot_.queries, 0);
+        vkCmdFillBuffer(commands, binCounts_.buffer, 0, VK_WHOLE_SIZE, 0u);
+        Barrier(commands);
+        if (n) {
+            const uint32_t pass = 0;
+            Dispatch(commands, context_.PrepareKernel(), prepareSet_, &pass, sizeof(pass), prepareGroups_[0],
+                     prepareGroups_[1]);
+        }
+        for (uint32_t pass = 0; pass < 3; ++pass) {
+            const uint32_t push[2] = {uint32_t(bins), pass};
+            Dispatch(commands, context_.ScanKernel(), scanSet_, push, sizeof(push), pass == 1 ? 1u : blocks, 1);
+        }
+        const VkBufferCopy totals[2] = {{bins * sizeof(uint32_t), 0, sizeof(uint32_t)},
+                                        {bins * sizeof(uint32_t), sizeof(uint32_t), sizeof(uint32_t)}};
+        vkCmdCopyBuffer(commands, offsets_.buffer, prepareTotals_.buffer, 1, &totals[0]);
+        vkCmdCopyBuffer(commands, binCounts_.buffer, prepareTotals_.buffer, 1, &totals[1]);
+        if (prepareSlot_.queries)
+            vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, prepareSlot_.queries, 1);
+        BarrierToHost(commands);
+        context_.SubmitCommands(prepareSlot_);
+        const auto* totalsRead = static_cast<const uint32_t*>(prepareTotals_.mapped);
+        const uint32_t diskTiles = totalsRead[0], binnedPoints = totalsRead[1];
+        prepareMs_ = prepareSlot_.queries ? context_.TimestampMs(prepareSlot_, 0, 1) : 0.0;
+        EnsureTileDisks(diskTiles);
+        kernel.points += binnedPoints;
+        kernel.diskTiles += diskTiles;
+        binOnDevice_ = n != 0;
+    }
+
+    // The preparation on the host: the CPU's own PrepareDisk and a counting sort into the bins.
+    void PrepareHost(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) {
+        const std::size_t n = points.size();
         // Prepare on the host, the CPU's own PrepareDisk on the point's own plane (signed depth,
         // pipeline/hologram.cpp SplatPlanes): whatever it computes reaches the shader unchanged.
         prepared_.resize(n);
@@ -139,7 +238,7 @@ class VulkanFrameBackend final : public FrameBackend {
                 prepared_[i] = PrepareDisk(optics_[c], layout_.grid, points.x[i], points.y[i],
                                            points.depth[i] - planes_.depths[std::size_t(k)], points.amplitude[i],
                                            points.phase[i], masks ? masks[i] : kAllSegments);
-                gpuDisks[i] = ToGpu(prepared_[i]);
+                gpuDisks[i] = GpuDiskOf(prepared_[i], planeOf_[i]);
             }
         });
         // Bin: a counting sort by (plane, tile), disks in point order within a bin.
@@ -168,9 +267,12 @@ class VulkanFrameBackend final : public FrameBackend {
         }
         kernel.points += binnedPoints;
         kernel.diskTiles += offsets[bins];
-        pendingKernel_ = &kernel;  // its fragments arrive with the frame, in Encode()
+        binOnDevice_ = false;
+    }
 
-        // Record: every tile of every plane is written (so no clear), binned or not.
+    // Records the frame's splat: every tile of every plane is written (so no clear), binned
+    // or not; with the preparation on the device, the binning and the sort first.
+    void RecordSplat() {
         CheckVulkan(vkResetCommandBuffer(slot_.commands, 0), "vkResetCommandBuffer");
         VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
         begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
@@ -188,6 +290,13 @@ class VulkanFrameBackend final : public FrameBackend {
                              kCotEighthPi,
                              kCotQuarterPi,
                              kCotThreeEighthsPi};
+        if (binOnDevice_) {
+            const uint32_t pass = 1;
+            Dispatch(context_.PrepareKernel(), prepareSet_, &pass, sizeof(pass), prepareGroups_[0], prepareGroups_[1]);
+            const uint32_t tiles = uint32_t(tileCount_);
+            Dispatch(context_.SortKernel(), sortSet_, &tiles, sizeof(tiles), uint32_t(tileCount_),
+                     uint32_t(planeSlots_));
+        }
         if (mesh_)  // render.splat = "mesh": the same disks, drawn (vulkan_mesh_splat.h)
             mesh_->Record(slot_.commands, disks_, meshSlot_, push.fastTrig != 0, fragments_, wrp_);
         else
@@ -281,11 +390,7 @@ class VulkanFrameBackend final : public FrameBackend {
                             view.regions.data());
         }
         if (slot_.queries) vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, slot_.queries, kEncodeDone);
-        VkMemoryBarrier toHost{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-        toHost.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
-        toHost.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-        vkCmdPipelineBarrier(slot_.commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
-                             VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &toHost, 0, nullptr, 0, nullptr);
+        BarrierToHost(slot_.commands);
         CheckVulkan(vkEndCommandBuffer(slot_.commands), "vkEndCommandBuffer");
         {
             std::lock_guard<std::mutex> guard(context_.QueueMutex());
@@ -349,8 +454,10 @@ class VulkanFrameBackend final : public FrameBackend {
             stats.AddTime("gpu_splat", span(kStart, kSplatDone));
             stats.AddTime("gpu_propagate", span(kSplatDone, kPropagateDone));
             stats.AddTime("gpu_encode", span(kPropagateDone, kEncodeDone));
-            stats.AddTime("gpu_total", span(kStart, kEncodeDone));
+            if (devicePrepare_) stats.AddTime("gpu_prepare", prepareMs_);
+            stats.AddTime("gpu_total", span(kStart, kEncodeDone) + (devicePrepare_ ? prepareMs_ : 0.0));
         }
+        stats.labels["device_splat_prepare"] = devicePrepare_ ? context_.DeviceName() : std::string("cpu");
         stats.labels["device"] = context_.DeviceName();
         if (!diskCacheReported_) ReportDiskCaches(stats);
     }
@@ -485,11 +592,21 @@ class VulkanFrameBackend final : public FrameBackend {
                         Lut::kTableSize);
         levels_ = context_.CreateBuffer(VkDeviceSize(kChannels) * words_ * 4, kStorage, MemoryUse::Readback);
         const std::size_t bins = planeSlots_ * std::size_t(tileCount_);
-        offsets_ = context_.CreateBuffer(VkDeviceSize(bins + 1) * sizeof(uint32_t), kStorage, MemoryUse::Upload);
+        offsets_ = context_.CreateBuffer(VkDeviceSize(bins + 1) * sizeof(uint32_t), kStorage, DiskMemory());
+        if (devicePrepare_) {
+            HOLO_CHECK(bins <= std::size_t(kScanBlock) * kScanBlock);  // scan.comp's reach: 48 x 65535 bins fit
+            binCounts_ = context_.CreateBuffer(VkDeviceSize(bins + 1) * sizeof(uint32_t), kStorage, MemoryUse::Device);
+            binCursor_ = context_.CreateBuffer(VkDeviceSize(bins) * sizeof(uint32_t), kStorage, MemoryUse::Device);
+            scanBlocks_ = context_.CreateBuffer(VkDeviceSize(kScanBlock + 1) * sizeof(uint32_t), kStorage,
+                                                MemoryUse::Device);
+            prepareFrame_ = context_.CreateBuffer(sizeof(GpuPrepareFrame), kStorage, MemoryUse::Upload);
+            prepareTotals_ = context_.CreateBuffer(2 * sizeof(uint32_t), kStorage, MemoryUse::Readback);
+            prepareSlot_ = context_.CreateCommandSlot(2);
+        }
         fragments_ = context_.CreateBuffer(VkDeviceSize(bins) * sizeof(uint32_t), kStorage, MemoryUse::Readback);
 
-        constexpr uint32_t kSets = 7;
-        VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 24};
+        constexpr uint32_t kSets = 10;
+        VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 40};
         VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
         poolInfo.maxSets = kSets;
         poolInfo.poolSizeCount = 1;
@@ -499,10 +616,11 @@ class VulkanFrameBackend final : public FrameBackend {
             context_.SplatKernel().setLayout,       context_.MultiplyKernel().setLayout,
             context_.EncodeKernel().setLayout,      context_.SpectrumSumKernel().setLayout,
             context_.EmbedKernel().setLayout,       context_.AccumulateKernel().setLayout,
-            context_.EncodeKernel().setLayout};
+            context_.EncodeKernel().setLayout,      context_.PrepareKernel().setLayout,
+            context_.ScanKernel().setLayout,        context_.SortKernel().setLayout};
         VkDescriptorSetAllocateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
         setInfo.descriptorPool = descriptorPool_;
-        setInfo.descriptorSetCount = kSets;
+        setInfo.descriptorSetCount = devicePrepare_ ? kSets : kSets - 3;
         setInfo.pSetLayouts = layouts;
         VkDescriptorSet sets[kSets];
         CheckVulkan(vkAllocateDescriptorSets(device, &setInfo, sets), "vkAllocateDescriptorSets");
@@ -513,6 +631,13 @@ class VulkanFrameBackend final : public FrameBackend {
         embedSet_ = sets[4];
         accumulateSet_ = sets[5];
         encodePaddedSet_ = sets[6];
+        if (devicePrepare_) {
+            prepareSet_ = sets[7];
+            scanSet_ = sets[8];
+            sortSet_ = sets[9];
+            Bind(scanSet_, {&binCounts_, &offsets_, &binCursor_, &scanBlocks_});
+            EnsurePoints(1024);
+        }
         EnsureDisks(1024);
         EnsureTileDisks(4096);
         if (!planes_.onSlm) {
@@ -554,9 +679,11 @@ class VulkanFrameBackend final : public FrameBackend {
         inverse_.reset();
         mesh_.reset();
         context_.DestroyCommandSlot(slot_);
+        context_.DestroyCommandSlot(prepareSlot_);
         if (descriptorPool_) vkDestroyDescriptorPool(device, descriptorPool_, nullptr);
         for (VulkanBuffer* b : {&wrp_, &work_, &sum_, &total_, &transfer_, &lut_, &levels_, &offsets_, &fragments_,
-                                &disks_, &tileDisks_, &fieldReadback_})
+                                &disks_, &tileDisks_, &fieldReadback_, &points_, &masks_, &binCounts_, &binCursor_,
+                                &scanBlocks_, &prepareFrame_, &prepareTotals_})
             context_.DestroyBuffer(*b);
         descriptorPool_ = VK_NULL_HANDLE;
         created_ = recording_ = false;
@@ -581,11 +708,15 @@ class VulkanFrameBackend final : public FrameBackend {
     // Records one compute dispatch and, unless told otherwise, the barrier after it.
     void Dispatch(const ComputeKernel& kernel, VkDescriptorSet set, const void* push, uint32_t pushBytes, uint32_t x,
                   uint32_t y, bool barrier = true) {
-        vkCmdBindPipeline(slot_.commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.pipeline);
-        vkCmdBindDescriptorSets(slot_.commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.layout, 0, 1, &set, 0, nullptr);
-        vkCmdPushConstants(slot_.commands, kernel.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes, push);
-        vkCmdDispatch(slot_.commands, x, y, 1);
-        if (barrier) Barrier(slot_.commands);
+        Dispatch(slot_.commands, kernel, set, push, pushBytes, x, y, barrier);
+    }
+    static void Dispatch(VkCommandBuffer commands, const ComputeKernel& kernel, VkDescriptorSet set, const void* push,
+                         uint32_t pushBytes, uint32_t x, uint32_t y, bool barrier = true) {
+        vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.pipeline);
+        vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.layout, 0, 1, &set, 0, nullptr);
+        vkCmdPushConstants(commands, kernel.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes, push);
+        vkCmdDispatch(commands, x, y, 1);
+        if (barrier) Barrier(commands);
     }
 
     // The splat's timestamp, once the splat (and any accumulation) is recorded.
@@ -600,16 +731,29 @@ class VulkanFrameBackend final : public FrameBackend {
 
     // Grows a per-frame upload buffer to hold `count` items (doubling, so that frames of a
     // steady size allocate nothing); the splat's descriptor set follows.
-    void Grow(VulkanBuffer& buffer, std::size_t count, std::size_t itemBytes) {
+    // With the preparation on the device the disks and bins live in device memory, the points
+    // and masks go up; on the host the disks and bins go up.
+    void Grow(VulkanBuffer& buffer, std::size_t count, std::size_t itemBytes, MemoryUse use) {
         if (buffer.buffer && buffer.size >= count * itemBytes) return;
         std::size_t capacity = buffer.buffer ? buffer.size / itemBytes : 1024;
         while (capacity < count) capacity *= 2;
         context_.DestroyBuffer(buffer);  // no frame in flight: Encode() waited for it
-        buffer = context_.CreateBuffer(VkDeviceSize(capacity * itemBytes), kStorage, MemoryUse::Upload);
+        buffer = context_.CreateBuffer(VkDeviceSize(capacity * itemBytes), kStorage, use);
         if (disks_.buffer && tileDisks_.buffer) Bind(splatSet_, {&disks_, &offsets_, &tileDisks_, &wrp_, &fragments_});
+        if (devicePrepare_ && disks_.buffer && tileDisks_.buffer && points_.buffer && masks_.buffer) {
+            Bind(prepareSet_, {&prepareFrame_, &points_, &masks_, &disks_, &binCounts_, &binCursor_, &tileDisks_});
+            Bind(sortSet_, {&offsets_, &tileDisks_});
+        }
     }
-    void EnsureDisks(std::size_t count) { Grow(disks_, std::max<std::size_t>(count, 1), sizeof(GpuDisk)); }
-    void EnsureTileDisks(std::size_t count) { Grow(tileDisks_, std::max<std::size_t>(count, 1), sizeof(uint32_t)); }
+    MemoryUse DiskMemory() const { return devicePrepare_ ? MemoryUse::Device : MemoryUse::Upload; }
+    void EnsureDisks(std::size_t count) { Grow(disks_, std::max<std::size_t>(count, 1), sizeof(GpuDisk), DiskMemory()); }
+    void EnsureTileDisks(std::size_t count) {
+        Grow(tileDisks_, std::max<std::size_t>(count, 1), sizeof(uint32_t), DiskMemory());
+    }
+    void EnsurePoints(std::size_t count) {
+        Grow(points_, std::max<std::size_t>(count, 1), sizeof(GpuProjectedPoint), MemoryUse::Upload);
+        Grow(masks_, std::max<std::size_t>((count + 1) / 2, 1), sizeof(uint32_t), MemoryUse::Upload);
+    }
 
     void EnsureFieldReadback() {
         if (fieldReadback_.buffer) return;
@@ -654,6 +798,15 @@ class VulkanFrameBackend final : public FrameBackend {
         fieldReadback_;
     std::array<OutputView, 2> views_;
     VkDescriptorPool descriptorPool_ = VK_NULL_HANDLE;
+    // The preparation on the device (PrepareDevice): the points and masks uploaded, the bin
+    // counts, cursors and the scan's block sums, the frame's constants, the two totals read back.
+    bool devicePrepare_ = false, binOnDevice_ = false;
+    VulkanBuffer points_, masks_, binCounts_, binCursor_, scanBlocks_, prepareFrame_, prepareTotals_;
+    VkDescriptorSet prepareSet_ = VK_NULL_HANDLE, scanSet_ = VK_NULL_HANDLE, sortSet_ = VK_NULL_HANDLE;
+    CommandSlot prepareSlot_;
+    uint32_t prepareGroups_[2] = {1, 1};
+    double prepareMs_ = 0.0;
+    static constexpr uint32_t kScanBlock = 2048;  // scan.comp's values per workgroup and blocks at most
     VkDescriptorSet splatSet_ = VK_NULL_HANDLE, multiplySet_ = VK_NULL_HANDLE, encodeSet_ = VK_NULL_HANDLE,
                     sumSet_ = VK_NULL_HANDLE, embedSet_ = VK_NULL_HANDLE, accumulateSet_ = VK_NULL_HANDLE,
                     encodePaddedSet_ = VK_NULL_HANDLE;
@@ -686,6 +839,15 @@ std::string VulkanMeshProblem() {
     const std::string problem = VulkanProblem();
     return problem.empty() ? VulkanContext::Shared().MeshShaderProblem() : problem;
 }
+
+std::string VulkanDevicePrepareProblem() {
+    const std::string problem = VulkanProblem();
+    if (!problem.empty()) return problem;
+    const VulkanContext& context = VulkanContext::Shared();
+    return context.HasInt64() ? std::string() : context.DeviceName() + " lacks shaderInt64";
+}
+
+bool VulkanDeviceIsCpu() { return VulkanProblem().empty() && VulkanContext::Shared().IsCpuDevice(); }
 
 std::unique_ptr<FrameBackend> MakeVulkanFrameBackend(const RunOptions& options, const WrpLayout& layout,
                                                      const std::array<Lut, kChannels>& luts) {

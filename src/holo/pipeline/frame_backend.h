@@ -72,6 +72,11 @@ std::string VulkanProblem();
 // Why render.splat = "mesh" cannot run here ("" when it can): VulkanProblem(), or a device
 // without VK_EXT_mesh_shader or a feature that path needs (docs/gpu.md "The mesh path").
 std::string VulkanMeshProblem();
+// Why the Vulkan splat cannot prepare its disks on the device ("" when it can: docs/gpu.md
+// "Preparation on the device"): VulkanProblem(), or a device without 64-bit integers.
+std::string VulkanDevicePrepareProblem();
+// Whether the Vulkan device runs on the host's own cores (lavapipe); false without one.
+bool VulkanDeviceIsCpu();
 
 #if HOLO_HAVE_VULKAN
 // gpu/vulkan_frame.cpp.

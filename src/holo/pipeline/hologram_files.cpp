@@ -54,7 +54,7 @@ Json TimingsJson(const std::vector<Stats>& perFrame, int framesRendered) {
         median[stage] = values.empty() ? 0.0 : Median(values);
     }
     // A GPU backend's device time per stage (docs/gpu.md), beside the host's wall times.
-    for (const char* stage : {"gpu_scatter", "gpu_shade", "gpu_project", "gpu_occlusion", "gpu_splat",
+    for (const char* stage : {"gpu_scatter", "gpu_shade", "gpu_project", "gpu_occlusion", "gpu_prepare", "gpu_splat",
                               "gpu_propagate", "gpu_encode", "gpu_total"}) {
         std::vector<double> values;
         for (const Stats& s : perFrame)
@@ -83,10 +83,11 @@ Json TimingsJson(const std::vector<Stats>& perFrame, int framesRendered) {
     // Where the shading's and the occlusion's rays ran (render.rays): "cpu" or the GPU's name.
     if (all.labels.count("rays_device")) timings["rays_device"] = all.labels.at("rays_device");
     // Where each stage ran: "cpu" or the Vulkan device's name (the splat, propagation and
-    // encoding with render.backend = "vulkan"; the point stages' rays with render.rays).
+    // encoding with render.backend = "vulkan"; the point stages' rays with render.rays; the
+    // Vulkan splat's preparation and binning, splat_prepare: docs/gpu.md).
     Json devices = Json::MakeObject();
     const std::string backend = all.labels.count("device") ? all.labels.at("device") : "cpu";
-    for (const char* stage : {"scatter", "shade", "project", "occlusion"})
+    for (const char* stage : {"scatter", "shade", "project", "occlusion", "splat_prepare"})
         if (auto it = all.labels.find(std::string("device_") + stage); it != all.labels.end()) devices[stage] = it->second;
     for (const char* stage : {"splat", "propagate", "encode"})
         if (all.milliseconds.count(stage)) devices[stage] = backend;

@@ -248,6 +248,8 @@ std::unique_ptr<FrameBackend> MakeCpuFrameBackend(const RunOptions& options, con
 #if !HOLO_HAVE_VULKAN
 std::string VulkanProblem() { return "this holo was built without the Vulkan backend (HOLO_VULKAN=OFF)"; }
 std::string VulkanMeshProblem() { return VulkanProblem(); }
+std::string VulkanDevicePrepareProblem() { return VulkanProblem(); }
+bool VulkanDeviceIsCpu() { return false; }
 #endif
 
 std::unique_ptr<FrameBackend> MakeFrameBackend(const RunOptions& options, const WrpLayout& layout,

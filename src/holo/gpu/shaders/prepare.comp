@@ -1,0 +1,90 @@
+#version 460
+// The splat's preparation on the device (docs/gpu.md "Preparation on the device"), one
+// invocation per point, in two passes of the same shader (push constant `pass`):
+//  0  prepare: the point's recording plane (RecordingPlanes::PlaneOf), its disk on that plane
+//     by disk_math.h PrepareDiskAt (the CPU's own double arithmetic: centre, radius, base phase,
+//     series, energy), written as a GpuDisk; then the 16 x 16 tiles it reaches (ForEachDiskTile:
+//     PixelRange, DiskReachesTile) counted per bin (plane slot, tile), and the points that reach
+//     any tile counted at counts[bins];
+//  1  bin: after the exclusive scan of the counts (scan.comp), the point's index written into
+//     each of its bins at the bin's cursor (atomic, so in no particular order: sort.comp puts
+//     each bin back in point order, the order the CPU adds disks in).
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
+
+#include "holo/splat/disk_math.h"
+#include "holo/gpu/gpu_disk.h"
+#include "holo/gpu/gpu_rays.h"
+
+layout(local_size_x = HOLO_PREPARE_GROUP) in;
+
+layout(std430, set = 0, binding = 0) readonly buffer Frame { GpuPrepareFrame frame; };
+layout(std430, set = 0, binding = 1) readonly buffer Points { GpuProjectedPoint points[]; };
+// Two 16-bit masks a word, point 2 w in the low half (the host's uint16 array as it lies).
+layout(std430, set = 0, binding = 2) readonly buffer Masks { uint masks[]; };
+layout(std430, set = 0, binding = 3) buffer Disks { GpuDisk disks[]; };
+layout(std430, set = 0, binding = 4) buffer Counts { uint counts[]; };  // bins + 1
+layout(std430, set = 0, binding = 5) buffer Cursor { uint cursor[]; };  // bins
+layout(std430, set = 0, binding = 6) writeonly buffer TileDisks { uint tileDisks[]; };
+
+layout(push_constant) uniform Push { uint pass; } pc;
+
+DiskOptics OpticsOf(uint c) {
+    DiskOptics o;
+    o.wavelength = frame.optics[c].wavelength;
+    o.pitch = frame.optics[c].pitch;
+    o.radiusScale = frame.optics[c].radiusScale;
+    o.tanThetaMax = frame.optics[c].tanThetaMax;
+    o.inverseR = frame.optics[c].inverseR != 0u;
+    o.allowSeries = frame.optics[c].allowSeries != 0u;
+    o.energyAmplitude = frame.optics[c].energyAmplitude != 0u;
+    return o;
+}
+
+// ForEachDiskTile (psf.h): counts the disk's tiles (pass 0) or writes the point into them
+// (pass 1); returns how many tiles it reaches.
+uint VisitTiles(uint p, GpuDisk disk, uint pass) {
+    if ((disk.flags & 0xFFFFu) == 0u) return 0u;
+    int i0 = 0, i1 = 0, j0 = 0, j1 = 0;
+    if (!PixelRange(disk.column, disk.radius, frame.gridWidth, i0, i1)) return 0u;
+    if (!PixelRange(disk.row, disk.radius, frame.gridHeight, j0, j1)) return 0u;
+    const uint base = disk.slot * uint(frame.tileCount);
+    uint tiles = 0u;
+    for (int ty = j0 / HOLO_SPLAT_TILE; ty <= j1 / HOLO_SPLAT_TILE; ++ty) {
+        const int rowLo = ty * HOLO_SPLAT_TILE, rowHi = min(frame.gridHeight, rowLo + HOLO_SPLAT_TILE) - 1;
+        for (int tx = i0 / HOLO_SPLAT_TILE; tx <= i1 / HOLO_SPLAT_TILE; ++tx) {
+            const int colLo = tx * HOLO_SPLAT_TILE, colHi = min(frame.gridWidth, colLo + HOLO_SPLAT_TILE) - 1;
+            if (!DiskReachesTile(disk.column, disk.row, disk.radiusSquared, colLo, colHi, rowLo, rowHi)) continue;
+            const uint bin = base + uint(ty * frame.tilesX + tx);
+            if (pass == 0u)
+                atomicAdd(counts[bin], 1u);
+            else
+                tileDisks[atomicAdd(cursor[bin], 1u)] = p;
+            ++tiles;
+        }
+    }
+    return tiles;
+}
+
+void main() {
+    const uint p = gl_WorkGroupID.y * frame.launchWidth + gl_GlobalInvocationID.x;
+    if (gl_GlobalInvocationID.x >= frame.launchWidth || p >= frame.count) return;
+    if (pc.pass == 1u) {
+        VisitTiles(p, disks[p], 1u);
+        return;
+    }
+    const GpuProjectedPoint point = points[p];
+    const uint c = min(point.channel, 2u);
+    // RecordingPlanes::PlaneOf: the first plane whose midpoint with the next lies beyond the point.
+    int k = 0;
+    while (k + 1 < int(frame.planeCount) && point.depth > 0.5 * (frame.planeDepths[k] + frame.planeDepths[k + 1])) ++k;
+    const uint mask = frame.hasMasks != 0u ? (masks[p >> 1u] >> (16u * (p & 1u))) & 0xFFFFu : kAllSegments;
+    // PlaneGeometry ColumnOf, RowOf.
+    const double column = point.x / frame.pitch + 0.5 * double(frame.gridWidth - 1);
+    const double row = 0.5 * double(frame.gridHeight - 1) - point.y / frame.pitch;
+    const PreparedDisk prepared = PrepareDiskAt(OpticsOf(c), column, row, point.depth - frame.planeDepths[k],
+                                                point.amplitude, point.phase, mask);
+    const GpuDisk disk = GpuDiskOf(prepared, uint(k) * 3u + c);
+    disks[p] = disk;
+    if (VisitTiles(p, disk, 0u) != 0u) atomicAdd(counts[frame.planeCount * 3u * uint(frame.tileCount)], 1u);
+}

@@ -1,0 +1,84 @@
+#version 460
+// The exclusive prefix sum of the splat's per-bin disk counts (prepare.comp pass 0), in three
+// passes of 2048-value blocks (256 invocations, 8 values each), for up to 2048 blocks (4 Mi
+// bins; the backend checks): bin b's disks are tileDisks[offsets[b] .. offsets[b + 1]).
+//  0  each block's values scanned within the block into offsets, its sum into blocks[g];
+//  1  one workgroup scans the block sums in place, their total into blocks[blockCount];
+//  2  each block's offsets moved by its block's start, copied to the binning's cursors, and
+//     the total written after the last bin (offsets[count]).
+layout(local_size_x = 256) in;
+
+layout(std430, set = 0, binding = 0) readonly buffer Counts { uint counts[]; };
+layout(std430, set = 0, binding = 1) buffer Offsets { uint offsets[]; };
+layout(std430, set = 0, binding = 2) writeonly buffer Cursor { uint cursor[]; };
+layout(std430, set = 0, binding = 3) buffer Blocks { uint blocks[]; };
+
+layout(push_constant) uniform Push {
+    uint count;  // bins
+    uint pass;
+} pc;
+
+const uint kPerThread = 8u, kBlock = 256u * kPerThread;
+shared uint sums[256];
+
+// Exclusive scan of the 256 threads' totals (Hillis-Steele on shared memory); returns this
+// thread's start and leaves the block's total in `total`.
+uint ScanThreads(uint value, out uint total) {
+    const uint t = gl_LocalInvocationID.x;
+    sums[t] = value;
+    barrier();
+    for (uint step = 1u; step < 256u; step <<= 1u) {
+        const uint add = t >= step ? sums[t - step] : 0u;
+        barrier();
+        sums[t] += add;
+        barrier();
+    }
+    total = sums[255];
+    return sums[t] - value;
+}
+
+void main() {
+    const uint t = gl_LocalInvocationID.x, g = gl_WorkGroupID.x;
+    const uint blockCount = (pc.count + kBlock - 1u) / kBlock;
+    if (pc.pass == 2u) {
+        const uint start = blocks[g];
+        for (uint k = 0u; k < kPerThread; ++k) {
+            const uint e = g * kBlock + t * kPerThread + k;
+            if (e < pc.count) {
+                const uint offset = offsets[e] + start;
+                offsets[e] = offset;
+                cursor[e] = offset;
+            }
+        }
+        if (g == 0u && t == 0u) offsets[pc.count] = blocks[blockCount];
+        return;
+    }
+    // Pass 0 scans this block of counts into offsets; pass 1 the block sums in place.
+    const uint n = pc.pass == 0u ? pc.count : blockCount;
+    const uint first = (pc.pass == 0u ? g * kBlock : 0u) + t * kPerThread;
+    uint values[kPerThread];
+    uint sum = 0u;
+    for (uint k = 0u; k < kPerThread; ++k) {
+        const uint e = first + k;
+        values[k] = e < n ? (pc.pass == 0u ? counts[e] : blocks[e]) : 0u;
+        sum += values[k];
+    }
+    uint total;
+    uint running = ScanThreads(sum, total);
+    for (uint k = 0u; k < kPerThread; ++k) {
+        const uint e = first + k;
+        if (e < n) {
+            if (pc.pass == 0u)
+                offsets[e] = running;
+            else
+                blocks[e] = running;
+        }
+        running += values[k];
+    }
+    if (t == 0u) {
+        if (pc.pass == 0u)
+            blocks[g] = total;
+        else
+            blocks[blockCount] = total;
+    }
+}
