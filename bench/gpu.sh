@@ -87,7 +87,19 @@ run)
             fi
             cp "/tmp/render-$name/timings.json" "$out/timings-$name.json"
             echo "render n_p $n, hologram.wrp 2, render.splat $splat:"
-            grep -E '"(device|fragments|gpu_splat|gpu_total|splat|total)"' "/tmp/render-$name/timings.json" | head -8
+            grep -E '"(device|fragments|gpu_prepare|gpu_splat|gpu_total|splat|total)"' "/tmp/render-$name/timings.json" | head -9
+        done
+    done
+    # The splat's preparation and binning on the device (the default on a GPU) against the
+    # host's (HOLO_VULKAN_PREPARE, docs/gpu.md "Preparation on the device"), same frames.
+    for n in 100000 4000000; do
+        for where in gpu host; do
+            name="$n-prepare-$where"
+            HOLO_VULKAN_PREPARE=$where timeout 45 "$holo" render --backend vulkan --points "$n" --frames 4 \
+                --set hologram.wrp=2 --out "/tmp/render-$name" >/dev/null || continue
+            cp "/tmp/render-$name/timings.json" "$out/timings-$name.json"
+            echo "render n_p $n, hologram.wrp 2, HOLO_VULKAN_PREPARE=$where:"
+            grep -E '"(splat_prepare|gpu_prepare|gpu_splat|gpu_total|splat|total)"' "/tmp/render-$name/timings.json" | head -8
         done
     done
     # The raycast, shading and occlusion rays (16 per point) on the GPU's ray-tracing pipeline

@@ -1,9 +1,11 @@
 // The Vulkan frame backend (render.backend = "vulkan", docs/gpu.md): the frame renderer's
 // splat, propagate and encode stages on a Vulkan device.
-//  - splat: the host prepares every point with the CPU's PrepareDisk (splat/psf.h: centre,
-//    radius, signed depth to its recording plane, base phase, phase series or exact form,
-//    amplitude terms, segment mask) and bins the disks into 16 x 16 tiles per plane in point
-//    order; shaders/splat.comp runs one workgroup per tile and plane (K planes x 3 channels)
+//  - splat: every point is prepared by PrepareDiskAt (splat/disk_math.h: centre, radius,
+//    signed depth to its recording plane, base phase, phase series or exact form, amplitude
+//    terms, segment mask) and binned into 16 x 16 tiles per plane in point order: on a GPU
+//    by shaders/prepare.comp, scan.comp and sort.comp from the uploaded points and masks,
+//    on lavapipe and for the mesh splat by the host (docs/gpu.md "Preparation on the
+//    device", HOLO_VULKAN_PREPARE); shaders/splat.comp runs one workgroup per tile and plane (K planes x 3 channels)
 //    and evaluates psf.h's per-row and per-fragment formulas (no atomics), counting fragments;
 //    with render.splat = "mesh" the same disks are drawn instead, 16 segment triangles each
 //    from a mesh shader with additive blending (vulkan_mesh_splat.h);
@@ -15,8 +17,8 @@
 //  - encode: shaders/encode.comp (FastArg, PhaseBin, the LUT tables) on the SLM window;
 //    double-phase coding reads the fields back and runs on the host.
 // One command buffer per frame, submitted by Submit() (or Encode()), which waits; GPU
-// timestamps per stage go into the frame's stats (gpu_splat, gpu_propagate, gpu_encode,
-// gpu_total) with the device's name. Buffers are made at the first frame for the chosen
+// timestamps per stage go into the frame's stats (gpu_prepare, gpu_splat, gpu_propagate,
+// gpu_encode, gpu_total) with the device's name. Buffers are made at the first frame for the chosen
 // recording planes and grow only when a frame has more points than any before.
 #pragma once
 
