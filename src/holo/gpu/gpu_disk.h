@@ -56,7 +56,7 @@ struct GpuPrepareFrame {
     int gridWidth, gridHeight, tilesX, tileCount;
     HOLO_GPU_UINT count;       // points
     HOLO_GPU_UINT planeCount;  // recording planes (1 for the SLM plane itself)
-    HOLO_GPU_UINT hasMasks;    // 0: every segment visible
+    HOLO_GPU_UINT hasMasks;    // 0: every segment visible; 1: 16 bits a mask; 2: 32 bits a mask
     HOLO_GPU_UINT launchWidth; // points per row of workgroups (count may exceed 65535 groups)
 };
 

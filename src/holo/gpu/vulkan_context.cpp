@@ -34,6 +34,11 @@
 
 namespace holo {
 
+bool VulkanHostPointsForced() {
+    const char* force = std::getenv("HOLO_VULKAN_HOST_POINTS");
+    return force && *force && std::string(force) != "0";
+}
+
 void CheckVulkan(VkResult result, const char* what) {
     if (result != VK_SUCCESS) throw std::runtime_error(fmt::format("Vulkan: {} failed (VkResult {})", what, int(result)));
 }

@@ -65,6 +65,21 @@ struct CommandSlot {
     uint32_t timestamps = 0;
 };
 
+// The hologram points the device's last projection left in its buffers
+// (DeviceRays::ShadeAndProject, FramePoints::deviceCopy), published by the rays so that the
+// splat's preparation reads them where they are (docs/gpu.md "Preparation on the device").
+struct DeviceFramePoints {
+    uint64_t copy = 0;  // FramePoints::deviceCopy; 0: none
+    std::size_t count = 0;
+    VkBuffer points = VK_NULL_HANDLE;  // GpuProjectedPoint per point
+    VkBuffer masks = VK_NULL_HANDLE;   // the occlusion rays' masks of these points, a uint32 each, once cast
+};
+
+// HOLO_VULKAN_HOST_POINTS=1: the points the projection left on the device are not read there
+// (the occlusion rays and the splat's preparation take the host's, packed and uploaded), the
+// hand-off before, for comparisons.
+bool VulkanHostPointsForced();
+
 // The ray-tracing entry points (extension functions, from vkGetDeviceProcAddr).
 struct RayTracingFunctions {
     PFN_vkCreateAccelerationStructureKHR createAccelerationStructure = nullptr;
@@ -182,6 +197,18 @@ class VulkanContext {
     // device has 64-bit integers (HasInt64); scan.comp (counts, offsets, cursors, block sums;
     // push: count, pass) and sort.comp (offsets, the bins' indices; push: tiles per plane).
     bool HasInt64() const { return hasInt64_; }
+    // The device's frame points: replaced by their owner (the rays; an empty value before it
+    // frees or overwrites the buffers), read by the splat's preparation, which holds them in
+    // use for the duration of `use(points)`.
+    void PublishFramePoints(const DeviceFramePoints& points) {
+        std::lock_guard<std::mutex> guard(framePointsMutex_);
+        framePoints_ = points;
+    }
+    template <class Use>
+    void WithFramePoints(Use&& use) {
+        std::lock_guard<std::mutex> guard(framePointsMutex_);
+        use(static_cast<const DeviceFramePoints&>(framePoints_));
+    }
     // A device that runs on the host's own cores (lavapipe).
     bool IsCpuDevice() const { return cpuDevice_; }
     const ComputeKernel& PrepareKernel() const { return prepare_; }
@@ -234,6 +261,8 @@ class VulkanContext {
     PFN_vkCmdDrawMeshTasksEXT drawMeshTasks_ = nullptr;
     ComputeKernel splat_, multiply_, encode_, spectrumSum_, embed_, accumulate_, prepare_, scan_, sort_;
     bool hasInt64_ = false, cpuDevice_ = false;
+    std::mutex framePointsMutex_;
+    DeviceFramePoints framePoints_;
     std::string rayTracingProblem_ = "not asked";
     RayTracingFunctions rt_;
     VkPhysicalDeviceRayTracingPipelinePropertiesKHR rayProperties_{};

@@ -8,6 +8,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "holo/encode/double_phase.h"
@@ -119,6 +120,8 @@ class VulkanFrameBackend final : public FrameBackend {
         Configure(planes);
     }
 
+    void UseDevicePoints(uint64_t copy) override { deviceCopy_ = copy; }
+
     void Splat(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) override {
         HOLO_CHECK(!submitted_);  // the frame in flight is collected (Encode) first
         EnsureCreated();
@@ -153,8 +156,30 @@ class VulkanFrameBackend final : public FrameBackend {
     // splat (RecordSplat).
     void PrepareDevice(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) {
         const std::size_t n = points.size();
+        const uint64_t copy = std::exchange(deviceCopy_, 0);
         EnsureDisks(n);
         EnsurePoints(n);
+        // Where the device's projection (and occlusion rays) left these very points, the
+        // preparation reads them there, holding them in use until it is done.
+        context_.WithFramePoints([&](const DeviceFramePoints& onDevice) {
+            const bool read = copy != 0 && onDevice.copy == copy && onDevice.count == n && n > 0 &&
+                              (!masks || onDevice.masks) && !VulkanHostPointsForced();
+            if (read) {
+                BindBuffers(prepareDeviceSet_,
+                            {prepareFrame_.buffer, onDevice.points, masks ? onDevice.masks : masks_.buffer,
+                             disks_.buffer, binCounts_.buffer, binCursor_.buffer, tileDisks_.buffer});
+                uploadedPoints_ = 0;
+            } else {
+                UploadPoints(points, masks);
+            }
+            RunPreparation(points, masks ? (read ? kMasksWords : kMasksHalves) : kNoMasks,
+                           read ? prepareDeviceSet_ : prepareSet_, kernel);
+        });
+    }
+
+    // The points and masks packed for prepare.comp (GpuProjectedPoint, the masks as they lie).
+    void UploadPoints(const HologramPoints& points, const uint16_t* masks) {
+        const std::size_t n = points.size();
         auto* packed = static_cast<GpuProjectedPoint*>(points_.mapped);
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
             for (std::size_t i = range.begin(); i != range.end(); ++i)
@@ -162,6 +187,12 @@ class VulkanFrameBackend final : public FrameBackend {
                                               points.amplitude[i], points.phase[i], points.channel[i], 0u};
         });
         if (masks && n) std::memcpy(masks_.mapped, masks, n * sizeof(uint16_t));
+        uploadedPoints_ = n;
+    }
+
+    // prepare.comp pass 0 and the scan on `set`'s points, then the wait for the totals.
+    void RunPreparation(const HologramPoints& points, uint32_t maskLayout, VkDescriptorSet set, KernelStats& kernel) {
+        const std::size_t n = points.size();
         GpuPrepareFrame frame{};
         for (int c = 0; c < kChannels; ++c) {
             const DiskOptics& o = optics_[std::size_t(c)];
@@ -179,7 +210,7 @@ class VulkanFrameBackend final : public FrameBackend {
         frame.tileCount = tileCount_;
         frame.count = uint32_t(n);
         frame.planeCount = uint32_t(planeCount);
-        frame.hasMasks = masks ? 1u : 0u;
+        frame.hasMasks = maskLayout;
         frame.launchWidth = uint32_t(std::min<std::size_t>(std::max<std::size_t>(n, 1), 65535u * HOLO_PREPARE_GROUP));
         std::memcpy(prepareFrame_.mapped, &frame, sizeof(frame));
         prepareGroups_[0] = (frame.launchWidth + HOLO_PREPARE_GROUP - 1) / HOLO_PREPARE_GROUP;
@@ -195,7 +226,7 @@ class VulkanFrameBackend final : public FrameBackend {
         Barrier(commands);
         if (n) {
             const uint32_t pass = 0;
-            Dispatch(commands, context_.PrepareKernel(), prepareSet_, &pass, sizeof(pass), prepareGroups_[0],
+            Dispatch(commands, context_.PrepareKernel(), set, &pass, sizeof(pass), prepareGroups_[0],
                      prepareGroups_[1]);
         }
         for (uint32_t pass = 0; pass < 3; ++pass) {
@@ -457,6 +488,7 @@ class VulkanFrameBackend final : public FrameBackend {
             if (devicePrepare_) stats.AddTime("gpu_prepare", prepareMs_);
             stats.AddTime("gpu_total", span(kStart, kEncodeDone) + (devicePrepare_ ? prepareMs_ : 0.0));
         }
+        if (devicePrepare_ && uploadedPoints_) stats.Count("splat_points_uploaded", int64_t(uploadedPoints_));
         stats.labels["device_splat_prepare"] = devicePrepare_ ? context_.DeviceName() : std::string("cpu");
         stats.labels["device"] = context_.DeviceName();
         if (!diskCacheReported_) ReportDiskCaches(stats);
@@ -605,8 +637,8 @@ class VulkanFrameBackend final : public FrameBackend {
         }
         fragments_ = context_.CreateBuffer(VkDeviceSize(bins) * sizeof(uint32_t), kStorage, MemoryUse::Readback);
 
-        constexpr uint32_t kSets = 10;
-        VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 40};
+        constexpr uint32_t kSets = 11;
+        VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 48};
         VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
         poolInfo.maxSets = kSets;
         poolInfo.poolSizeCount = 1;
@@ -617,10 +649,11 @@ class VulkanFrameBackend final : public FrameBackend {
             context_.EncodeKernel().setLayout,      context_.SpectrumSumKernel().setLayout,
             context_.EmbedKernel().setLayout,       context_.AccumulateKernel().setLayout,
             context_.EncodeKernel().setLayout,      context_.PrepareKernel().setLayout,
-            context_.ScanKernel().setLayout,        context_.SortKernel().setLayout};
+            context_.ScanKernel().setLayout,        context_.SortKernel().setLayout,
+            context_.PrepareKernel().setLayout};
         VkDescriptorSetAllocateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
         setInfo.descriptorPool = descriptorPool_;
-        setInfo.descriptorSetCount = devicePrepare_ ? kSets : kSets - 3;
+        setInfo.descriptorSetCount = devicePrepare_ ? kSets : kSets - 4;
         setInfo.pSetLayouts = layouts;
         VkDescriptorSet sets[kSets];
         CheckVulkan(vkAllocateDescriptorSets(device, &setInfo, sets), "vkAllocateDescriptorSets");
@@ -635,6 +668,7 @@ class VulkanFrameBackend final : public FrameBackend {
             prepareSet_ = sets[7];
             scanSet_ = sets[8];
             sortSet_ = sets[9];
+            prepareDeviceSet_ = sets[10];
             Bind(scanSet_, {&binCounts_, &offsets_, &binCursor_, &scanBlocks_});
             EnsurePoints(1024);
         }
@@ -691,8 +725,13 @@ class VulkanFrameBackend final : public FrameBackend {
     }
 
     void Bind(VkDescriptorSet set, std::initializer_list<const VulkanBuffer*> buffers) {
+        std::vector<VkBuffer> handles;
+        for (const VulkanBuffer* b : buffers) handles.push_back(b->buffer);
+        BindBuffers(set, handles);
+    }
+    void BindBuffers(VkDescriptorSet set, const std::vector<VkBuffer>& buffers) {
         std::vector<VkDescriptorBufferInfo> infos;
-        for (const VulkanBuffer* b : buffers) infos.push_back({b->buffer, 0, VK_WHOLE_SIZE});
+        for (VkBuffer b : buffers) infos.push_back({b, 0, VK_WHOLE_SIZE});
         std::vector<VkWriteDescriptorSet> writes(infos.size());
         for (std::size_t k = 0; k < infos.size(); ++k) {
             writes[k] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
@@ -802,7 +841,13 @@ class VulkanFrameBackend final : public FrameBackend {
     // counts, cursors and the scan's block sums, the frame's constants, the two totals read back.
     bool devicePrepare_ = false, binOnDevice_ = false;
     VulkanBuffer points_, masks_, binCounts_, binCursor_, scanBlocks_, prepareFrame_, prepareTotals_;
-    VkDescriptorSet prepareSet_ = VK_NULL_HANDLE, scanSet_ = VK_NULL_HANDLE, sortSet_ = VK_NULL_HANDLE;
+    // prepareDeviceSet_: pass 0 on the points the device's projection left (UseDevicePoints).
+    VkDescriptorSet prepareSet_ = VK_NULL_HANDLE, scanSet_ = VK_NULL_HANDLE, sortSet_ = VK_NULL_HANDLE,
+                    prepareDeviceSet_ = VK_NULL_HANDLE;
+    uint64_t deviceCopy_ = 0;       // UseDevicePoints, for the next Splat
+    std::size_t uploadedPoints_ = 0;  // by the last Splat (timings.json splat_points_uploaded)
+    // GpuPrepareFrame::hasMasks.
+    static constexpr uint32_t kNoMasks = 0, kMasksHalves = 1, kMasksWords = 2;
     CommandSlot prepareSlot_;
     uint32_t prepareGroups_[2] = {1, 1};
     double prepareMs_ = 0.0;

@@ -62,9 +62,12 @@ class VulkanRays final : public DeviceRays {
         std::lock_guard<std::mutex> guard(mutex_);
         const std::size_t n = frame.scene.size();
         const bool onDevice = frame.deviceCopy != 0 && frame.deviceCopy == deviceCopy_ &&
-                              n == deviceCopyCount_ && !HostPointsForced();
+                              n == deviceCopyCount_ && !VulkanHostPointsForced();
         if (!onDevice && n > 0) PackOcclusionPoints(frame.scene, frame.hologram.channel.data(), stats);
-        return CastOcclusion(frame.camera, n, settings, masks, stats);
+        if (onDevice) Publish(false);  // the masks' buffer is about to be overwritten
+        const OcclusionStats occlusion = CastOcclusion(frame.camera, n, settings, masks, stats);
+        if (onDevice) Publish(true);
+        return occlusion;
     }
 
     ShadeStats Shade(const Lighting& lighting, ScenePoints& points, Stats* stats) override {
@@ -78,7 +81,7 @@ class VulkanRays final : public DeviceRays {
         ScenePoints& points = frame.scene;
         const std::size_t n = points.size();
         frame.deviceCopy = 0;
-        deviceCopy_ = 0;
+        Unpublish();
         ShadeStats shading;
         if (!points.shaded) {
             shading = ShadeLocked(lighting, points, stats);
@@ -134,6 +137,7 @@ class VulkanRays final : public DeviceRays {
         static std::atomic<uint64_t> copies{0};  // unique across devices, never 0
         deviceCopy_ = frame.deviceCopy = ++copies;
         deviceCopyCount_ = n;
+        Publish(false);
         if (stats)
             stats->AddTime(
                 "project",
@@ -237,11 +241,16 @@ class VulkanRays final : public DeviceRays {
     }
 
   private:
-    // HOLO_VULKAN_HOST_POINTS=1: the occlusion rays' points packed on the host and uploaded
-    // even where the projection left them on the device (the hand-off before, for comparison).
-    static bool HostPointsForced() {
-        const char* force = std::getenv("HOLO_VULKAN_HOST_POINTS");
-        return force && *force && std::string(force) != "0";
+    // The projection's points (and, with masks, the occlusion rays' of them) published for
+    // the splat's preparation (VulkanContext::PublishFramePoints), or none: before any buffer
+    // they name is freed or overwritten, which waits for a preparation reading them.
+    void Publish(bool withMasks) {
+        context_.PublishFramePoints(
+            DeviceFramePoints{deviceCopy_, deviceCopyCount_, projected_.buffer, withMasks ? masks_.buffer : VK_NULL_HANDLE});
+    }
+    void Unpublish() {
+        deviceCopy_ = 0;
+        context_.PublishFramePoints(DeviceFramePoints{});
     }
 
     static void CheckOcclusionCount(std::size_t n) {
@@ -255,7 +264,7 @@ class VulkanRays final : public DeviceRays {
         const std::size_t n = points.size();
         CheckOcclusionCount(n);
         Grow(n);
-        deviceCopy_ = 0;  // the buffer holds these points now, not the projection's
+        Unpublish();  // the buffer holds these points now, not the projection's
         auto* packed = static_cast<GpuOcclusionPoint*>(points_.mapped);
         const bool geometric = points.geometricNormal[0].size() == n;
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
@@ -585,6 +594,7 @@ class VulkanRays final : public DeviceRays {
 
     void Destroy() {
         VkDevice device = context_.Device();
+        if (deviceCopy_) Unpublish();
         context_.DestroyCommandSlot(slot_);
         if (pool_) vkDestroyDescriptorPool(device, pool_, nullptr);
         for (VulkanBuffer* b : {&frame_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_,
@@ -598,7 +608,7 @@ class VulkanRays final : public DeviceRays {
     void Grow(std::size_t count) {
         if (points_.buffer && capacity_ >= count) return;
         const std::size_t capacity = Doubled(capacity_, count);
-        deviceCopy_ = 0;
+        Unpublish();
         context_.DestroyBuffer(points_);  // no dispatch in flight: SegmentMasks waited for it
         context_.DestroyBuffer(masks_);
         points_ = context_.CreateBuffer(capacity * sizeof(GpuOcclusionPoint), kStorage, MemoryUse::Upload);

@@ -494,39 +494,61 @@ TEST(VulkanRays, OcclusionReadsTheProjectedPointsOnTheDevice) {
 // projected points on the device, against the same run with the host hand-off
 // (HOLO_VULKAN_HOST_POINTS=1): the same phase maps to the byte (the same floats reach the
 // same shaders), no occlusion point uploaded (timings.json's counters), every one uploaded
-// with the switch, and stage_devices naming the GPU for every stage. Lavapipe: 2.5-4 s a run
-// (4 s with Mesa's shader cache off).
-TEST(VulkanRays, RenderWithDevicePointsEqualsTheHostHandOff) {
-    HOLO_SKIP_UNDER_ASAN();
-    if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
+// with the switch, and stage_devices naming the GPU for every stage. `prepare`: the splat's
+// preparation (HOLO_VULKAN_PREPARE; "" the default, the host's on lavapipe); with "gpu" it
+// reads the projection's points and the occlusion rays' masks on the device too, so that no
+// point is uploaded for the splat either (splat_points_uploaded), and all 600 are with the
+// switch. Lavapipe: 2.5-4 s a run (4 s with Mesa's shader cache off).
+void RenderWithDevicePoints(const std::string& prepare) {
     const testing::ScopedTempDir dir;
     const std::string args =
         "render --backend vulkan --set render.rays=gpu --set slm.width=64 --set slm.height=36 --points 300 "
         "--frames 2";
+    const std::string env = prepare.empty() ? std::string() : "HOLO_VULKAN_PREPARE=" + prepare + " ";
     const std::filesystem::path device = dir.Path() / "device", host = dir.Path() / "host";
-    const testing::CommandRun a = testing::RunHolo(fmt::format("{} --out {}", args, device.string()));
+    const testing::CommandRun a =
+        testing::RunCommand(fmt::format("{}{} {} --out {}", env, HOLO_BINARY, args, device.string()));
     const testing::CommandRun b = testing::RunCommand(
-        fmt::format("HOLO_VULKAN_HOST_POINTS=1 {} {} --out {}", HOLO_BINARY, args, host.string()));
+        fmt::format("{}HOLO_VULKAN_HOST_POINTS=1 {} {} --out {}", env, HOLO_BINARY, args, host.string()));
     ASSERT_EQ(a.status, 0) << a.out;
     ASSERT_EQ(b.status, 0) << b.out;
     const std::string timings = testing::ReadText((device / "timings.json").string());
     if (timings.find("\"rays_device\": \"cpu\"") != std::string::npos)
         GTEST_SKIP() << "the Vulkan device has no ray tracing: " << a.out;
     EXPECT_EQ(timings.find("occlusion_points_uploaded"), std::string::npos) << timings;
+    EXPECT_EQ(timings.find("splat_points_uploaded"), std::string::npos) << timings;
     for (const char* stage : {"scatter", "shade", "project", "occlusion", "splat", "propagate", "encode"}) {
         EXPECT_NE(timings.find(fmt::format("\"{}\": \"", stage)), std::string::npos) << stage << "\n"
                                                                                      << timings;
         EXPECT_EQ(timings.find(fmt::format("\"{}\": \"cpu\"", stage)), std::string::npos) << stage << "\n"
                                                                                           << timings;
     }
-    EXPECT_NE(testing::ReadText((host / "timings.json").string()).find("occlusion_points_uploaded"),
-              std::string::npos);
+    const std::string hostTimings = testing::ReadText((host / "timings.json").string());
+    EXPECT_NE(hostTimings.find("occlusion_points_uploaded"), std::string::npos);
+    if (prepare == "gpu") {
+        EXPECT_NE(timings.find("\"splat_prepare\": \""), std::string::npos) << timings;
+        EXPECT_EQ(timings.find("\"splat_prepare\": \"cpu\""), std::string::npos) << timings;
+        EXPECT_NE(hostTimings.find("\"splat_points_uploaded\": 600"), std::string::npos) << hostTimings;
+    }
     for (const char* channel : {"r", "g", "b"})
         for (const char* f : {"000", "001"}) {
             const std::string name = fmt::format("phase_{}_{}.png", channel, f);
             EXPECT_EQ(testing::ReadText((device / name).string()), testing::ReadText((host / name).string()))
                 << name;
         }
+}
+
+TEST(VulkanRays, RenderWithDevicePointsEqualsTheHostHandOff) {
+    HOLO_SKIP_UNDER_ASAN();
+    if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
+    RenderWithDevicePoints("");
+}
+
+TEST(VulkanRays, SplatPreparationReadsTheDevicesPoints) {
+    HOLO_SKIP_UNDER_ASAN();
+    if (!VulkanDevicePrepareProblem().empty())
+        GTEST_SKIP() << "no preparation on the device: " << VulkanDevicePrepareProblem();
+    RenderWithDevicePoints("gpu");
 }
 
 // Where the device has no ray tracing (forced here by HOLO_VULKAN_NO_RAY_TRACING), render.rays

@@ -25,6 +25,10 @@ class FrameBackend {
     // The three channels' WRPs, cleared, with every point added to its channel's (paper
     // Eq. 6), occluded segments dropped. segmentMasks: per point, or nullptr (all visible).
     virtual void Splat(const HologramPoints& points, const uint16_t* segmentMasks, KernelStats& kernel) = 0;
+    // The next Splat's points (and masks, when it has them) are also those the device
+    // projection `copy` left on its device (SplatInput::deviceCopy): a backend on that device
+    // may read them there instead of the host's arrays. The default ignores it.
+    virtual void UseDevicePoints(uint64_t copy) {}
     // Each WRP propagated by -z_w to the SLM plane (band-limited ASM, DESIGN.md "Propagation").
     virtual void Propagate() = 0;
     // Starts the frame's remaining work where it runs asynchronously (a GPU backend records

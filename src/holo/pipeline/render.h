@@ -24,6 +24,9 @@ namespace holo {
 struct SplatInput {
     const HologramPoints* points = nullptr;
     const uint16_t* segmentMasks = nullptr;  // per point visible segments; nullptr: all visible
+    // FramePoints::deviceCopy when the points (and the masks, where given) are still those the
+    // device's projection and occlusion rays left on the device, unchanged on the host; else 0.
+    uint64_t deviceCopy = 0;
 };
 
 // Produces frame f's points, adding its stage times (scatter, shade, ...) to stats.

@@ -64,7 +64,7 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         stats.Count("rays", int64_t(pointStats.rays));
         stats.Count("shadow_rays", int64_t(pointStats.shadowRays));
         const RunOptions& o = pipeline->Options();
-        if (!o.render.occlusion) return SplatInput{&frame->hologram, nullptr};
+        if (!o.render.occlusion) return SplatInput{&frame->hologram, nullptr, frame->deviceCopy};
         ScopedTimer timer(&stats, "occlusion");
         OcclusionSettings settings;
         settings.seed = o.render.seed;
@@ -80,7 +80,8 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         const bool weighted = o.render.visibilityWeight && (o.render.scatterMethod == ScatterMethod::Raycast ||
                                                             o.render.scatterMethod == ScatterMethod::Viewports);
         if (weighted) ApplyVisibilityWeights(*masks, frame->hologram.amplitude);
-        return SplatInput{&frame->hologram, masks->data()};
+        // The weights changed the amplitudes on the host: the device's copy is stale then.
+        return SplatInput{&frame->hologram, masks->data(), weighted ? 0 : frame->deviceCopy};
     };
 }
 

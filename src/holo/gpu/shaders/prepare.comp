@@ -20,7 +20,8 @@ layout(local_size_x = HOLO_PREPARE_GROUP) in;
 
 layout(std430, set = 0, binding = 0) readonly buffer Frame { GpuPrepareFrame frame; };
 layout(std430, set = 0, binding = 1) readonly buffer Points { GpuProjectedPoint points[]; };
-// Two 16-bit masks a word, point 2 w in the low half (the host's uint16 array as it lies).
+// The segment masks (GpuPrepareFrame::hasMasks): two 16-bit masks a word, point 2 w in the low
+// half (the host's uint16 array as it lies), or one a word (the occlusion rays' own buffer).
 layout(std430, set = 0, binding = 2) readonly buffer Masks { uint masks[]; };
 layout(std430, set = 0, binding = 3) buffer Disks { GpuDisk disks[]; };
 layout(std430, set = 0, binding = 4) buffer Counts { uint counts[]; };  // bins + 1
@@ -78,7 +79,10 @@ void main() {
     // RecordingPlanes::PlaneOf: the first plane whose midpoint with the next lies beyond the point.
     int k = 0;
     while (k + 1 < int(frame.planeCount) && point.depth > 0.5 * (frame.planeDepths[k] + frame.planeDepths[k + 1])) ++k;
-    const uint mask = frame.hasMasks != 0u ? (masks[p >> 1u] >> (16u * (p & 1u))) & 0xFFFFu : kAllSegments;
+    // hasMasks 1: the host's uint16 array as it lies; 2: the occlusion rays' buffer, a word each.
+    uint mask = kAllSegments;
+    if (frame.hasMasks == 1u) mask = (masks[p >> 1u] >> (16u * (p & 1u))) & 0xFFFFu;
+    if (frame.hasMasks == 2u) mask = masks[p] & 0xFFFFu;
     // PlaneGeometry ColumnOf, RowOf.
     const double column = point.x / frame.pitch + 0.5 * double(frame.gridWidth - 1);
     const double row = 0.5 * double(frame.gridHeight - 1) - point.y / frame.pitch;
