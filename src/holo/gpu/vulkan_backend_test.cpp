@@ -6,6 +6,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <complex>
 #include <filesystem>
@@ -549,6 +550,43 @@ TEST(VulkanCli, RenderPreparedOnTheDeviceAndTheHost) {
         fmt::format("HOLO_VULKAN_PREPARE=cuda {} {} --out {}", HOLO_BINARY, args, (root / "bad").string()));
     EXPECT_EQ(bad.status, 2) << bad.out;
     EXPECT_NE(bad.out.find("HOLO_VULKAN_PREPARE"), std::string::npos) << bad.out;
+}
+
+// A frame whose buffers a device cannot span (HOLO_VULKAN_MAX_BUFFER_BYTES rehearses a
+// smaller maxStorageBufferRange): exit 2 and one line naming the limit, what needs the bytes
+// and what to change, no phase map written; 4096 bytes refuse the recording planes (4.3 MB at
+// 64 x 36 with the guard band and the linear padding), 5 MB the 50000 prepared disks (6.4 MB)
+// with either preparation. A bad value of the variable names it.
+TEST(VulkanCli, FrameBeyondTheBufferRangeIsAnInputError) {
+    HOLO_REQUIRE_VULKAN();
+    const std::filesystem::path root = testing::TestTempRoot() / "vulkan_buffer_range";
+    std::filesystem::remove_all(root);
+    struct Case {
+        const char* prepare;
+        const char* bytes;
+        int points;
+        const char* what;
+    };
+    for (const Case& c : {Case{"host", "4096", 300, "the recording planes"}, Case{"gpu", "5000000", 50000, "prepared disks"},
+                          Case{"host", "5000000", 50000, "prepared disks"}}) {
+        if (std::string(c.prepare) == "gpu" && !VulkanDevicePrepareProblem().empty()) continue;
+        const std::filesystem::path out = root / fmt::format("{}-{}", c.prepare, c.bytes);
+        const testing::CommandRun run = testing::RunCommand(fmt::format(
+            "HOLO_VULKAN_PREPARE={} HOLO_VULKAN_MAX_BUFFER_BYTES={} {} render --backend vulkan --set slm.width=64 "
+            "--set slm.height=36 --set render.rays=cpu --points {} --out {}",
+            c.prepare, c.bytes, HOLO_BINARY, c.points, out.string()));
+        EXPECT_EQ(run.status, 2) << run.out;
+        EXPECT_NE(run.out.find("maxStorageBufferRange"), std::string::npos) << run.out;
+        EXPECT_NE(run.out.find(c.what), std::string::npos) << run.out;
+        EXPECT_NE(run.out.find("hologram.wrp"), std::string::npos) << run.out;
+        EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 1) << run.out;
+        EXPECT_FALSE(std::filesystem::exists(out / "phase_r_000.png"));
+    }
+    const testing::CommandRun bad = testing::RunCommand(fmt::format(
+        "HOLO_VULKAN_MAX_BUFFER_BYTES=lots {} render --backend vulkan --set render.rays=cpu --points 30 --out {}",
+        HOLO_BINARY, (root / "bad").string()));
+    EXPECT_EQ(bad.status, 2) << bad.out;
+    EXPECT_NE(bad.out.find("HOLO_VULKAN_MAX_BUFFER_BYTES"), std::string::npos) << bad.out;
 }
 
 // `holo render --set render.splat=mesh`: where the device has mesh shaders, the run succeeds

@@ -138,6 +138,7 @@ VulkanContext::VulkanContext() {
                     vendorId_ = properties.vendorID;
                     deviceId_ = properties.deviceID;
                     timestampPeriod_ = properties.limits.timestampPeriod;
+                    maxStorageBufferRange_ = properties.limits.maxStorageBufferRange;
                     timestampBits_ = properties.limits.timestampComputeAndGraphics
                                          ? familyProperties[f].timestampValidBits
                                          : 0;
@@ -149,6 +150,13 @@ VulkanContext::VulkanContext() {
             NoDevice(count == 0 ? std::string("no Vulkan device found (docs/gpu.md: mesa-vulkan-drivers gives lavapipe)")
                                 : fmt::format("no usable Vulkan device:{}", rejected));
         vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
+        if (const char* cap = std::getenv("HOLO_VULKAN_MAX_BUFFER_BYTES"); cap && *cap) {
+            char* end = nullptr;
+            const unsigned long long bytes = std::strtoull(cap, &end, 10);
+            if (*end != '\0' || bytes == 0)
+                NoDevice(fmt::format("HOLO_VULKAN_MAX_BUFFER_BYTES = \"{}\": expected a positive number of bytes", cap));
+            maxStorageBufferRange_ = std::min<VkDeviceSize>(maxStorageBufferRange_, bytes);
+        }
 
         // ---- Device: one compute queue; float64 for the per-row constants of the splat.
         const float priority = 1.0f;
@@ -259,8 +267,10 @@ VulkanContext::VulkanContext() {
         embed_ = MakeKernel(kEmbedSpirv, sizeof(kEmbedSpirv), 2, 32);
         accumulate_ = MakeKernel(kAccumulateSpirv, sizeof(kAccumulateSpirv), 2, 8);
         if (hasInt64_) prepare_ = MakeKernel(kPrepareSpirv, sizeof(kPrepareSpirv), 7, 4);
-        scan_ = MakeKernel(kScanSpirv, sizeof(kScanSpirv), 4, 8);
-        sort_ = MakeKernel(kSortSpirv, sizeof(kSortSpirv), 2, 4);
+        if (hasInt64_) {
+            scan_ = MakeKernel(kScanSpirv, sizeof(kScanSpirv), 4, 8);
+            sort_ = MakeKernel(kSortSpirv, sizeof(kSortSpirv), 2, 4);
+        }
     } catch (...) {
         Release();  // a constructor that throws runs no destructor
         throw;

@@ -209,6 +209,9 @@ class VulkanContext {
         std::lock_guard<std::mutex> guard(framePointsMutex_);
         use(static_cast<const DeviceFramePoints&>(framePoints_));
     }
+    // The most bytes one storage-buffer binding spans (VkPhysicalDeviceLimits), or less by
+    // HOLO_VULKAN_MAX_BUFFER_BYTES (to rehearse a smaller device).
+    VkDeviceSize MaxStorageBufferRange() const { return maxStorageBufferRange_; }
     // A device that runs on the host's own cores (lavapipe).
     bool IsCpuDevice() const { return cpuDevice_; }
     const ComputeKernel& PrepareKernel() const { return prepare_; }
@@ -261,6 +264,7 @@ class VulkanContext {
     PFN_vkCmdDrawMeshTasksEXT drawMeshTasks_ = nullptr;
     ComputeKernel splat_, multiply_, encode_, spectrumSum_, embed_, accumulate_, prepare_, scan_, sort_;
     bool hasInt64_ = false, cpuDevice_ = false;
+    VkDeviceSize maxStorageBufferRange_ = 0;
     std::mutex framePointsMutex_;
     DeviceFramePoints framePoints_;
     std::string rayTracingProblem_ = "not asked";

@@ -233,21 +233,35 @@ class VulkanFrameBackend final : public FrameBackend {
             const uint32_t push[2] = {uint32_t(bins), pass};
             Dispatch(commands, context_.ScanKernel(), scanSet_, push, sizeof(push), pass == 1 ? 1u : blocks, 1);
         }
-        const VkBufferCopy totals[2] = {{bins * sizeof(uint32_t), 0, sizeof(uint32_t)},
-                                        {bins * sizeof(uint32_t), sizeof(uint32_t), sizeof(uint32_t)}};
-        vkCmdCopyBuffer(commands, offsets_.buffer, prepareTotals_.buffer, 1, &totals[0]);
+        // The whole 64-bit total (scan.comp's blocks[blockCount]) and the binned points.
+        const VkBufferCopy totals[2] = {{blocks * sizeof(uint64_t), 0, sizeof(uint64_t)},
+                                        {bins * sizeof(uint32_t), sizeof(uint64_t), sizeof(uint32_t)}};
+        vkCmdCopyBuffer(commands, scanBlocks_.buffer, prepareTotals_.buffer, 1, &totals[0]);
         vkCmdCopyBuffer(commands, binCounts_.buffer, prepareTotals_.buffer, 1, &totals[1]);
         if (prepareSlot_.queries)
             vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, prepareSlot_.queries, 1);
         BarrierToHost(commands);
         context_.SubmitCommands(prepareSlot_);
-        const auto* totalsRead = static_cast<const uint32_t*>(prepareTotals_.mapped);
-        const uint32_t diskTiles = totalsRead[0], binnedPoints = totalsRead[1];
+        uint64_t diskTiles = 0;
+        uint32_t binnedPoints = 0;
+        std::memcpy(&diskTiles, prepareTotals_.mapped, sizeof(diskTiles));
+        std::memcpy(&binnedPoints, static_cast<const uint8_t*>(prepareTotals_.mapped) + sizeof(diskTiles),
+                    sizeof(binnedPoints));
         prepareMs_ = prepareSlot_.queries ? context_.TimestampMs(prepareSlot_, 0, 1) : 0.0;
-        EnsureTileDisks(diskTiles);
+        CheckDiskTiles(n, diskTiles);
+        EnsureTileDisks(std::size_t(diskTiles));
         kernel.points += binnedPoints;
         kernel.diskTiles += diskTiles;
         binOnDevice_ = n != 0;
+    }
+
+    // The bins' offsets are 32-bit.
+    void CheckDiskTiles(std::size_t points, uint64_t diskTiles) const {
+        if (diskTiles >= (uint64_t(1) << 32))
+            ThrowInput("render.backend = \"vulkan\": the frame's {} points reach {} tiles of {} x {} pixels in "
+                       "all, more than the splat's 32-bit bins hold ({}); fewer points or smaller disks "
+                       "(hologram.wrp = \"auto\" or more recording planes)",
+                       points, diskTiles, kTile, kTile, DescribePlanes(planes_));
     }
 
     // The preparation on the host: the CPU's own PrepareDisk and a counting sort into the bins.
@@ -287,6 +301,9 @@ class VulkanFrameBackend final : public FrameBackend {
             binnedPoints += any;
             if (mesh_) meshSlot_[i] = any ? planeOf_[i] : kNotDrawn;
         }
+        uint64_t total = 0;
+        for (std::size_t b = 0; b < bins; ++b) total += offsets[b + 1];
+        CheckDiskTiles(n, total);
         for (std::size_t b = 0; b < bins; ++b) offsets[b + 1] += offsets[b];
         EnsureTileDisks(offsets[bins]);
         cursor_.assign(offsets, offsets + bins);
@@ -551,6 +568,14 @@ class VulkanFrameBackend final : public FrameBackend {
         // One workgroup per tile and plane: Vulkan guarantees 65535 workgroups along x and y;
         // every index fits in 32 bits.
         const double values = double(planeSlots_) * double(std::max(planePixels_, linear_ ? fftPixels_ : 0));
+        // The planes (and as many transfer-function values) are each one storage buffer.
+        const double bytes = values * double(sizeof(Complex));
+        if (bytes > double(context_.MaxStorageBufferRange()))
+            ThrowInput("render.backend = \"vulkan\": the recording planes ({}, {} x {} each) need {:.0f} bytes, more "
+                       "than the device {} lets one buffer span ({} bytes, maxStorageBufferRange); a smaller grid "
+                       "or fewer planes (hologram.wrp = \"auto\", propagate.padding = \"guard\")",
+                       DescribePlanes(planes), width_, height_, bytes, context_.DeviceName(),
+                       context_.MaxStorageBufferRange());
         if (tileCount_ > 65535 || values >= double(uint64_t(1) << 31))
             ThrowInput("render.backend = \"vulkan\": the WRP grid {} x {} ({}) is too large for the Vulkan backend "
                        "(at most 65535 tiles of {} x {} pixels, 2^31 values over all planes)",
@@ -629,10 +654,10 @@ class VulkanFrameBackend final : public FrameBackend {
             HOLO_CHECK(bins <= std::size_t(kScanBlock) * kScanBlock);  // scan.comp's reach: 48 x 65535 bins fit
             binCounts_ = context_.CreateBuffer(VkDeviceSize(bins + 1) * sizeof(uint32_t), kStorage, MemoryUse::Device);
             binCursor_ = context_.CreateBuffer(VkDeviceSize(bins) * sizeof(uint32_t), kStorage, MemoryUse::Device);
-            scanBlocks_ = context_.CreateBuffer(VkDeviceSize(kScanBlock + 1) * sizeof(uint32_t), kStorage,
+            scanBlocks_ = context_.CreateBuffer(VkDeviceSize(kScanBlock + 1) * sizeof(uint64_t), kStorage,
                                                 MemoryUse::Device);
             prepareFrame_ = context_.CreateBuffer(sizeof(GpuPrepareFrame), kStorage, MemoryUse::Upload);
-            prepareTotals_ = context_.CreateBuffer(2 * sizeof(uint32_t), kStorage, MemoryUse::Readback);
+            prepareTotals_ = context_.CreateBuffer(2 * sizeof(uint64_t), kStorage, MemoryUse::Readback);
             prepareSlot_ = context_.CreateCommandSlot(2);
         }
         fragments_ = context_.CreateBuffer(VkDeviceSize(bins) * sizeof(uint32_t), kStorage, MemoryUse::Readback);
@@ -670,10 +695,10 @@ class VulkanFrameBackend final : public FrameBackend {
             sortSet_ = sets[9];
             prepareDeviceSet_ = sets[10];
             Bind(scanSet_, {&binCounts_, &offsets_, &binCursor_, &scanBlocks_});
-            EnsurePoints(1024);
+            EnsurePoints(1);
         }
-        EnsureDisks(1024);
-        EnsureTileDisks(4096);
+        EnsureDisks(1);  // 1024 at first (Grow), frames grow them
+        EnsureTileDisks(1);
         if (!planes_.onSlm) {
             VulkanBuffer& spectra = linear_ ? work_ : wrp_;
             Bind(multiplySet_, {&spectra, &transfer_});
@@ -772,10 +797,19 @@ class VulkanFrameBackend final : public FrameBackend {
     // steady size allocate nothing); the splat's descriptor set follows.
     // With the preparation on the device the disks and bins live in device memory, the points
     // and masks go up; on the host the disks and bins go up.
-    void Grow(VulkanBuffer& buffer, std::size_t count, std::size_t itemBytes, MemoryUse use) {
+    // One binding spans at most the device's maxStorageBufferRange: beyond, the frame is
+    // refused with a message naming what it holds.
+    void Grow(VulkanBuffer& buffer, std::size_t count, std::size_t itemBytes, MemoryUse use, const char* what) {
         if (buffer.buffer && buffer.size >= count * itemBytes) return;
+        const std::size_t most = std::size_t(context_.MaxStorageBufferRange()) / itemBytes;
+        if (count > most)
+            ThrowInput("render.backend = \"vulkan\": the frame's {} need {} bytes, more than the device {} lets "
+                       "one buffer span ({} bytes, maxStorageBufferRange); fewer points or smaller disks "
+                       "(hologram.wrp = \"auto\" or more recording planes)",
+                       what, count * itemBytes, context_.DeviceName(), context_.MaxStorageBufferRange());
         std::size_t capacity = buffer.buffer ? buffer.size / itemBytes : 1024;
         while (capacity < count) capacity *= 2;
+        capacity = std::min(capacity, most);
         context_.DestroyBuffer(buffer);  // no frame in flight: Encode() waited for it
         buffer = context_.CreateBuffer(VkDeviceSize(capacity * itemBytes), kStorage, use);
         if (disks_.buffer && tileDisks_.buffer) Bind(splatSet_, {&disks_, &offsets_, &tileDisks_, &wrp_, &fragments_});
@@ -785,13 +819,15 @@ class VulkanFrameBackend final : public FrameBackend {
         }
     }
     MemoryUse DiskMemory() const { return devicePrepare_ ? MemoryUse::Device : MemoryUse::Upload; }
-    void EnsureDisks(std::size_t count) { Grow(disks_, std::max<std::size_t>(count, 1), sizeof(GpuDisk), DiskMemory()); }
+    void EnsureDisks(std::size_t count) {
+        Grow(disks_, std::max<std::size_t>(count, 1), sizeof(GpuDisk), DiskMemory(), "prepared disks");
+    }
     void EnsureTileDisks(std::size_t count) {
-        Grow(tileDisks_, std::max<std::size_t>(count, 1), sizeof(uint32_t), DiskMemory());
+        Grow(tileDisks_, std::max<std::size_t>(count, 1), sizeof(uint32_t), DiskMemory(), "tile bins");
     }
     void EnsurePoints(std::size_t count) {
-        Grow(points_, std::max<std::size_t>(count, 1), sizeof(GpuProjectedPoint), MemoryUse::Upload);
-        Grow(masks_, std::max<std::size_t>((count + 1) / 2, 1), sizeof(uint32_t), MemoryUse::Upload);
+        Grow(points_, std::max<std::size_t>(count, 1), sizeof(GpuProjectedPoint), MemoryUse::Upload, "points");
+        Grow(masks_, std::max<std::size_t>((count + 1) / 2, 1), sizeof(uint32_t), MemoryUse::Upload, "masks");
     }
 
     void EnsureFieldReadback() {

@@ -1,4 +1,5 @@
 #version 460
+#extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 // The exclusive prefix sum of the splat's per-bin disk counts (prepare.comp pass 0), in three
 // passes of 2048-value blocks (256 invocations, 8 values each), for up to 2048 blocks (4 Mi
 // bins; the backend checks): bin b's disks are tileDisks[offsets[b] .. offsets[b + 1]).
@@ -6,12 +7,14 @@
 //  1  one workgroup scans the block sums in place, their total into blocks[blockCount];
 //  2  each block's offsets moved by its block's start, copied to the binning's cursors, and
 //     the total written after the last bin (offsets[count]).
+// The sums are 64-bit and the total is also kept whole (blocks[blockCount]): the offsets are
+// 32-bit, so the host refuses a frame whose total does not fit (vulkan_frame.cpp).
 layout(local_size_x = 256) in;
 
 layout(std430, set = 0, binding = 0) readonly buffer Counts { uint counts[]; };
 layout(std430, set = 0, binding = 1) buffer Offsets { uint offsets[]; };
 layout(std430, set = 0, binding = 2) writeonly buffer Cursor { uint cursor[]; };
-layout(std430, set = 0, binding = 3) buffer Blocks { uint blocks[]; };
+layout(std430, set = 0, binding = 3) buffer Blocks { uint64_t blocks[]; };
 
 layout(push_constant) uniform Push {
     uint count;  // bins
@@ -19,16 +22,16 @@ layout(push_constant) uniform Push {
 } pc;
 
 const uint kPerThread = 8u, kBlock = 256u * kPerThread;
-shared uint sums[256];
+shared uint64_t sums[256];
 
 // Exclusive scan of the 256 threads' totals (Hillis-Steele on shared memory); returns this
 // thread's start and leaves the block's total in `total`.
-uint ScanThreads(uint value, out uint total) {
+uint64_t ScanThreads(uint64_t value, out uint64_t total) {
     const uint t = gl_LocalInvocationID.x;
     sums[t] = value;
     barrier();
     for (uint step = 1u; step < 256u; step <<= 1u) {
-        const uint add = t >= step ? sums[t - step] : 0u;
+        const uint64_t add = t >= step ? sums[t - step] : 0ul;
         barrier();
         sums[t] += add;
         barrier();
@@ -41,7 +44,7 @@ void main() {
     const uint t = gl_LocalInvocationID.x, g = gl_WorkGroupID.x;
     const uint blockCount = (pc.count + kBlock - 1u) / kBlock;
     if (pc.pass == 2u) {
-        const uint start = blocks[g];
+        const uint start = uint(blocks[g]);
         for (uint k = 0u; k < kPerThread; ++k) {
             const uint e = g * kBlock + t * kPerThread + k;
             if (e < pc.count) {
@@ -50,26 +53,26 @@ void main() {
                 cursor[e] = offset;
             }
         }
-        if (g == 0u && t == 0u) offsets[pc.count] = blocks[blockCount];
+        if (g == 0u && t == 0u) offsets[pc.count] = uint(blocks[blockCount]);
         return;
     }
     // Pass 0 scans this block of counts into offsets; pass 1 the block sums in place.
     const uint n = pc.pass == 0u ? pc.count : blockCount;
     const uint first = (pc.pass == 0u ? g * kBlock : 0u) + t * kPerThread;
-    uint values[kPerThread];
-    uint sum = 0u;
+    uint64_t values[kPerThread];
+    uint64_t sum = 0ul;
     for (uint k = 0u; k < kPerThread; ++k) {
         const uint e = first + k;
-        values[k] = e < n ? (pc.pass == 0u ? counts[e] : blocks[e]) : 0u;
+        values[k] = e < n ? (pc.pass == 0u ? uint64_t(counts[e]) : blocks[e]) : 0ul;
         sum += values[k];
     }
-    uint total;
-    uint running = ScanThreads(sum, total);
+    uint64_t total;
+    uint64_t running = ScanThreads(sum, total);
     for (uint k = 0u; k < kPerThread; ++k) {
         const uint e = first + k;
         if (e < n) {
             if (pc.pass == 0u)
-                offsets[e] = running;
+                offsets[e] = uint(running);
             else
                 blocks[e] = running;
         }
