@@ -20,6 +20,7 @@
 #include "holo/gpu/vulkan_mesh_splat.h"
 #include "holo/pipeline/recording_planes.h"
 #include "holo/propagate/asm.h"
+#include "holo/splat/pointfield.h"
 #include "holo/splat/psf.h"
 #include "holo/util/error.h"
 
@@ -125,27 +126,13 @@ class VulkanFrameBackend final : public FrameBackend {
     void Splat(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) override {
         HOLO_CHECK(!submitted_);  // the frame in flight is collected (Encode) first
         EnsureCreated();
-        CheckPoints(points);
+        CheckHologramPoints(points);
         if (devicePrepare_)
             PrepareDevice(points, masks, kernel);
         else
             PrepareHost(points, masks, kernel);
         pendingKernel_ = &kernel;  // its fragments arrive with the frame, in Encode()
         RecordSplat();
-    }
-
-    // The checks of splat/pointfield.cpp SelectPoints, with its messages.
-    static void CheckPoints(const HologramPoints& points) {
-        for (std::size_t i = 0; i < points.size(); ++i) {
-            if (!std::isfinite(points.x[i]) || !std::isfinite(points.y[i]))
-                ThrowInput("point {}: position ({}, {}) must be finite", i, points.x[i], points.y[i]);
-            if (!(points.depth[i] >= 0.0) || !std::isfinite(points.depth[i]))
-                ThrowInput("point {}: depth {} must be zero or positive (metres behind the WRP)", i, points.depth[i]);
-            if (!std::isfinite(points.amplitude[i]) || !std::isfinite(points.phase[i]))
-                ThrowInput("point {}: amplitude {} and phase {} must be finite", i, points.amplitude[i],
-                           points.phase[i]);
-            HOLO_CHECK(points.channel[i] < kChannels);
-        }
     }
 
     // The preparation on the device (docs/gpu.md "Preparation on the device"): the points and

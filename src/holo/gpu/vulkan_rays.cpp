@@ -307,7 +307,9 @@ class VulkanRays final : public DeviceRays {
             Trace(kernel_, set_, frame.launchWidth, n, "gpu_occlusion", stats);
 
         const auto* words = static_cast<const uint32_t*>(masks_.mapped);
-        for (std::size_t p = 0; p < n; ++p) masks[p] = uint16_t(words[p]);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 65536), [&](const auto& range) {
+            for (std::size_t p = range.begin(); p != range.end(); ++p) masks[p] = uint16_t(words[p]);
+        });
         return CountOcclusion(masks);
     }
 

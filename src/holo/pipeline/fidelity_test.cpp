@@ -2,20 +2,24 @@
 // metrics"): brightness that does not depend on depth, and a colour balance that survives
 // phase-only encoding, measured on reconstructions of rendered phase maps.
 #include <gtest/gtest.h>
+#include <tbb/global_control.h>
 
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <memory>
 #include <random>
 
+#include "holo/core/slm.h"
 #include "holo/encode/lut.h"
 #include "holo/encode/phase.h"
 #include "holo/pipeline/hologram.h"
 #include "holo/pipeline/frame_backend.h"
 #include "holo/pipeline/render.h"
 #include "holo/pipeline/sources.h"
+#include "holo/project/assign_math.h"
 #include "holo/project/pipeline.h"
 #include "holo/reconstruct/reconstruct.h"
 #include "holo/scene/test_scenes.h"
@@ -210,6 +214,46 @@ TEST(Fidelity, EstimatedWrpEnergyMatchesThePlanes) {
         EXPECT_NEAR(estimate[c] / result.energy[c], 1.0, 0.03) << c;
     }
     RecordProperty("estimate_worst", std::to_string(worst));
+}
+
+// EstimateWrpEnergy sums fixed blocks on all cores, in block order: against a plain serial sum
+// of the same per-point terms (both rules, with and without masks) within 1e-12 relative
+// (the order of the additions differs), and the same bits with one thread as with two.
+TEST(Fidelity, EstimatedWrpEnergyIsTheSerialSumOnAnyThreadCount) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> unit(0.0, 1.0);
+    HologramPoints points;
+    std::vector<uint16_t> masks;
+    for (int i = 0; i < 300000; ++i) {
+        points.push_back(0.0, 0.0, unit(rng) * 9e-3, float(unit(rng)), 0.0f, uint8_t(i % 3));
+        masks.push_back(uint16_t(rng()));
+    }
+    for (const char* rule : {"energy", "paper"}) {
+        const RunOptions options = Options({fmt::format("hologram.amplitude=\"{}\"", rule), "hologram.inverse_r=true"});
+        for (const uint16_t* m : {static_cast<const uint16_t*>(nullptr), static_cast<const uint16_t*>(masks.data())}) {
+            std::array<double, kChannels> serial{};
+            for (std::size_t i = 0; i < points.size(); ++i) {
+                const int c = points.channel[i];
+                double e = double(points.amplitude[i]) * double(points.amplitude[i]);
+                if (std::string(rule) == "paper") {
+                    const double p = options.slm.pitch;
+                    const double rho = DiskRadius(options.hologram.radiusScale, points.depth[i], options.slm.TanThetaMax(c)) / p;
+                    e *= kPi * rho * rho / std::max(points.depth[i] * points.depth[i], 0.25 * p * p);
+                }
+                if (m) e *= double(std::popcount(m[i])) / 16.0;
+                serial[c] += e;
+            }
+            std::array<std::array<double, kChannels>, 2> parallel;
+            for (int threads : {1, 2}) {
+                tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+                parallel[threads - 1] = EstimateWrpEnergy(points, m, options);
+            }
+            for (int c = 0; c < kChannels; ++c) {
+                EXPECT_NEAR(parallel[1][c] / serial[c], 1.0, 1e-12) << rule << " channel " << c;
+                EXPECT_EQ(parallel[0][c], parallel[1][c]) << rule << " channel " << c;
+            }
+        }
+    }
 }
 
 }  // namespace

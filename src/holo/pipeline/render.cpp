@@ -273,19 +273,34 @@ std::array<double, kChannels> EstimateWrpEnergy(const HologramPoints& points, co
                                                 const RunOptions& options) {
     const HologramOptions& h = options.hologram;
     const double p = options.slm.pitch;
-    std::array<double, kChannels> energy{};
-    for (std::size_t i = 0; i < points.size(); ++i) {
-        const int c = points.channel[i];
-        if (c < 0 || c >= kChannels) continue;
-        double e = double(points.amplitude[i]) * double(points.amplitude[i]);
-        if (h.amplitude == AmplitudeRule::Paper) {
-            const double rho = DiskRadius(h.radiusScale, points.depth[i], options.slm.TanThetaMax(c)) / p;
-            e *= kPi * rho * rho;
-            if (h.inverseR) e /= std::max(points.depth[i] * points.depth[i], 0.25 * p * p);
+    std::array<double, kChannels> tanThetaMax{};
+    for (int c = 0; c < kChannels; ++c) tanThetaMax[c] = options.slm.TanThetaMax(c);
+    // Fixed blocks on all cores, summed in block order: the same bytes for any thread count.
+    constexpr std::size_t kBlock = std::size_t(1) << 16;
+    const std::size_t blocks = (points.size() + kBlock - 1) / kBlock;
+    std::vector<std::array<double, kChannels>> partial(blocks);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks), [&](const auto& r) {
+        for (std::size_t b = r.begin(); b < r.end(); ++b) {
+            std::array<double, kChannels> sum{};
+            const std::size_t end = std::min(points.size(), (b + 1) * kBlock);
+            for (std::size_t i = b * kBlock; i < end; ++i) {
+                const int c = points.channel[i];
+                if (c < 0 || c >= kChannels) continue;
+                double e = double(points.amplitude[i]) * double(points.amplitude[i]);
+                if (h.amplitude == AmplitudeRule::Paper) {
+                    const double rho = DiskRadius(h.radiusScale, points.depth[i], tanThetaMax[c]) / p;
+                    e *= kPi * rho * rho;
+                    if (h.inverseR) e /= std::max(points.depth[i] * points.depth[i], 0.25 * p * p);
+                }
+                if (segmentMasks) e *= double(std::popcount(segmentMasks[i])) / kDiskSegments;
+                sum[c] += e;
+            }
+            partial[b] = sum;
         }
-        if (segmentMasks) e *= double(std::popcount(segmentMasks[i])) / kDiskSegments;
-        energy[c] += e;
-    }
+    });
+    std::array<double, kChannels> energy{};
+    for (const auto& sum : partial)
+        for (int c = 0; c < kChannels; ++c) energy[c] += sum[c];
     return energy;
 }
 

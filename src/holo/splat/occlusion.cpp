@@ -2,6 +2,7 @@
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <bit>
@@ -38,7 +39,14 @@ std::array<double, 3> OcclusionCones(const Camera& camera, const OcclusionSettin
 OcclusionStats CountOcclusion(std::span<const uint16_t> masks) {
     OcclusionStats stats;
     stats.rays = uint64_t(masks.size()) * kDiskSegments;
-    for (uint16_t mask : masks) stats.segmentsCulled += uint64_t(kDiskSegments - std::popcount(mask));
+    const uint64_t visible = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, masks.size(), 65536), uint64_t(0),
+        [&](const tbb::blocked_range<std::size_t>& range, uint64_t sum) {
+            for (std::size_t i = range.begin(); i != range.end(); ++i) sum += uint64_t(std::popcount(masks[i]));
+            return sum;
+        },
+        [](uint64_t a, uint64_t b) { return a + b; });
+    stats.segmentsCulled = stats.rays - visible;
     return stats;
 }
 

@@ -3,6 +3,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <array>
@@ -49,14 +50,7 @@ std::vector<uint32_t> SelectPoints(const HologramPoints& points, int channel) {
     selected.reserve(points.size());
     for (std::size_t i = 0; i < points.size(); ++i) {
         if (channel >= 0 && points.channel[i] != channel) continue;
-        if (!std::isfinite(points.x[i]) || !std::isfinite(points.y[i]))
-            ThrowInput("point {}: position ({}, {}) must be finite", i, points.x[i], points.y[i]);
-        if (!(points.depth[i] >= 0.0) || !std::isfinite(points.depth[i]))
-            ThrowInput("point {}: depth {} must be zero or positive (metres behind the WRP)", i,
-                       points.depth[i]);
-        if (!std::isfinite(points.amplitude[i]) || !std::isfinite(points.phase[i]))
-            ThrowInput("point {}: amplitude {} and phase {} must be finite", i, points.amplitude[i],
-                       points.phase[i]);
+        CheckHologramPoint(points, i);
         selected.push_back(uint32_t(i));
     }
     return selected;
@@ -333,6 +327,35 @@ void AddPointFieldReference(const HologramPoints& points, int channel, const Poi
         stats->points += touched;
         stats->fragments += fragments;
     }
+}
+
+void CheckHologramPoint(const HologramPoints& points, std::size_t i) {
+    if (!std::isfinite(points.x[i]) || !std::isfinite(points.y[i]))
+        ThrowInput("point {}: position ({}, {}) must be finite", i, points.x[i], points.y[i]);
+    if (!(points.depth[i] >= 0.0) || !std::isfinite(points.depth[i]))
+        ThrowInput("point {}: depth {} must be zero or positive (metres behind the WRP)", i, points.depth[i]);
+    if (!std::isfinite(points.amplitude[i]) || !std::isfinite(points.phase[i]))
+        ThrowInput("point {}: amplitude {} and phase {} must be finite", i, points.amplitude[i], points.phase[i]);
+}
+
+void CheckHologramPoints(const HologramPoints& points) {
+    // In blocks on all cores, each the index of its first failing point; the lowest one throws.
+    auto fails = [&](std::size_t i) {
+        return !std::isfinite(points.x[i]) || !std::isfinite(points.y[i]) || !(points.depth[i] >= 0.0) ||
+               !std::isfinite(points.depth[i]) || !std::isfinite(points.amplitude[i]) ||
+               !std::isfinite(points.phase[i]) || points.channel[i] >= kChannels;
+    };
+    const std::size_t first = tbb::parallel_reduce(
+        tbb::blocked_range<std::size_t>(0, points.size(), 16384), points.size(),
+        [&](const tbb::blocked_range<std::size_t>& range, std::size_t lowest) {
+            for (std::size_t i = range.begin(); i != range.end() && i < lowest; ++i)
+                if (fails(i)) return i;
+            return lowest;
+        },
+        [](std::size_t a, std::size_t b) { return std::min(a, b); });
+    if (first == points.size()) return;
+    CheckHologramPoint(points, first);
+    ThrowInput("point {}: channel {} must be 0, 1 or 2", first, int(points.channel[first]));
 }
 
 }  // namespace holo

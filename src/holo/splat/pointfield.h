@@ -92,4 +92,11 @@ void AddPointFieldReference(const HologramPoints& points, int channel, const Poi
 // The DiskOptics of the settings (validated: throws InputError like AddPointField).
 DiskOptics MakeDiskOptics(const PointFieldSettings& settings);
 
+// The checks every splat makes of its input, an InputError naming the point: a finite
+// position, a depth zero or positive and finite, a finite amplitude and phase.
+void CheckHologramPoint(const HologramPoints& points, std::size_t i);
+// CheckHologramPoint of every point, and a channel of 0, 1 or 2; the message is the lowest
+// failing point's.
+void CheckHologramPoints(const HologramPoints& points);
+
 }  // namespace holo

@@ -513,5 +513,37 @@ TEST(PointFieldChannels, OnePassEqualsOneCallPerChannel) {
     }
 }
 
+// CheckHologramPoints runs in blocks on all cores: the message is the lowest failing point's
+// whichever block finds one first, for each kind of bad value, with one thread and with all.
+TEST(PointFieldInput, ChecksNameTheLowestFailingPoint) {
+    HologramPoints points;
+    for (int i = 0; i < 200000; ++i) points.push_back(1e-4, -1e-4, 1e-3, 1.0f, 0.5f, uint8_t(i % 3));
+    CheckHologramPoints(points);  // all good: no throw
+    auto expectMessage = [&](HologramPoints bad, const char* expected) {
+        for (int threads : {1, 2}) {
+            tbb::global_control limit(tbb::global_control::max_allowed_parallelism, std::size_t(threads));
+            try {
+                CheckHologramPoints(bad);
+                ADD_FAILURE() << "no error for " << expected;
+            } catch (const InputError& e) {
+                EXPECT_NE(std::string(e.what()).find(expected), std::string::npos) << e.what();
+            }
+        }
+    };
+    HologramPoints bad = points;
+    bad.depth[150001] = -1.0;
+    bad.x[70001] = NAN;
+    bad.amplitude[190000] = INFINITY;
+    expectMessage(bad, "point 70001: position");
+    bad.depth[3] = -2e-3;
+    expectMessage(bad, "point 3: depth");
+    bad = points;
+    bad.phase[123456] = NAN;
+    bad.channel[123457] = 3;
+    expectMessage(bad, "point 123456: amplitude");
+    bad.phase[123456] = 0.0f;
+    expectMessage(bad, "point 123457: channel 3 must be 0, 1 or 2");
+}
+
 }  // namespace
 }  // namespace holo
