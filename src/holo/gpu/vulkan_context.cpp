@@ -647,7 +647,16 @@ void VulkanContext::DestroyKernel(ComputeKernel& kernel) {
 }
 
 uint32_t VulkanContext::MemoryType(uint32_t allowed, MemoryUse use) const {
-    // Preferences in order; the first memory type that has all of one set's flags wins.
+    const std::vector<uint32_t> types = MemoryTypes(allowed, use, 0);
+    if (types.empty()) throw std::runtime_error("Vulkan: no memory type for a buffer");
+    return types.front();
+}
+
+std::vector<uint32_t> VulkanContext::MemoryTypes(uint32_t allowed, MemoryUse use, VkDeviceSize bytes) const {
+    // Preferences in order: the memory types that have all of one set's flags, on a heap large
+    // enough for `bytes`, then those of the next set. Upload's device-local and host-visible
+    // memory is often a 256 MiB window (no resizable BAR): a larger buffer, or one that no
+    // longer fits there, takes the next type (CreateBuffer).
     std::vector<VkMemoryPropertyFlags> wanted;
     const VkMemoryPropertyFlags host = VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT;
     switch (use) {
@@ -655,10 +664,15 @@ uint32_t VulkanContext::MemoryType(uint32_t allowed, MemoryUse use) const {
         case MemoryUse::Upload: wanted = {host | VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT, host}; break;
         case MemoryUse::Readback: wanted = {host | VK_MEMORY_PROPERTY_HOST_CACHED_BIT, host}; break;
     }
+    std::vector<uint32_t> types;
     for (VkMemoryPropertyFlags flags : wanted)
-        for (uint32_t t = 0; t < memory_.memoryTypeCount; ++t)
-            if ((allowed & (1u << t)) && (memory_.memoryTypes[t].propertyFlags & flags) == flags) return t;
-    throw std::runtime_error("Vulkan: no memory type for a buffer");
+        for (uint32_t t = 0; t < memory_.memoryTypeCount; ++t) {
+            const VkMemoryType& type = memory_.memoryTypes[t];
+            if (!(allowed & (1u << t)) || (type.propertyFlags & flags) != flags) continue;
+            if (memory_.memoryHeaps[type.heapIndex].size < bytes) continue;
+            if (std::find(types.begin(), types.end(), t) == types.end()) types.push_back(t);
+        }
+    return types;
 }
 
 VulkanBuffer VulkanContext::CreateBuffer(VkDeviceSize size, VkBufferUsageFlags usage, MemoryUse use) {
@@ -678,17 +692,18 @@ VulkanBuffer VulkanContext::CreateBuffer(VkDeviceSize size, VkBufferUsageFlags u
     VkMemoryAllocateFlagsInfo addressed{VK_STRUCTURE_TYPE_MEMORY_ALLOCATE_FLAGS_INFO};
     addressed.flags = VK_MEMORY_ALLOCATE_DEVICE_ADDRESS_BIT;
     if (usage & VK_BUFFER_USAGE_SHADER_DEVICE_ADDRESS_BIT) allocate.pNext = &addressed;
-    try {
-        allocate.memoryTypeIndex = MemoryType(requirements.memoryTypeBits, use);
-    } catch (...) {
-        vkDestroyBuffer(device_, b.buffer, nullptr);
-        throw;
+    // The preferred memory type first; where it is full (a small device-local window), the next.
+    VkResult result = VK_ERROR_OUT_OF_DEVICE_MEMORY;
+    for (uint32_t type : MemoryTypes(requirements.memoryTypeBits, use, requirements.size)) {
+        allocate.memoryTypeIndex = type;
+        result = vkAllocateMemory(device_, &allocate, nullptr, &b.memory);
+        if (result == VK_SUCCESS) break;
     }
-    const VkResult result = vkAllocateMemory(device_, &allocate, nullptr, &b.memory);
     if (result != VK_SUCCESS) {
         vkDestroyBuffer(device_, b.buffer, nullptr);
-        throw std::runtime_error(fmt::format("Vulkan: cannot allocate {} MiB of device memory (VkResult {})",
-                                             requirements.size >> 20, int(result)));
+        ThrowInput("render.backend = \"vulkan\": {} cannot allocate {} MiB more (VkResult {}); fewer points, a "
+                   "smaller grid or fewer recording planes (hologram.wrp)",
+                   deviceName_, (requirements.size + (1u << 20) - 1) >> 20, int(result));
     }
     CheckVulkan(vkBindBufferMemory(device_, b.buffer, b.memory, 0), "vkBindBufferMemory");
     const VkMemoryPropertyFlags flags = memory_.memoryTypes[allocate.memoryTypeIndex].propertyFlags;

@@ -238,6 +238,7 @@ class VulkanContext {
                             std::size_t closestHitBytes = 0);
     void DestroyRayKernel(RayKernel& kernel);
     uint32_t MemoryType(uint32_t allowed, MemoryUse use) const;
+    std::vector<uint32_t> MemoryTypes(uint32_t allowed, MemoryUse use, VkDeviceSize bytes) const;
     std::string MeshShaderSupport() const;
     VkCommandBuffer BeginOneOff();
     void EndOneOff(VkCommandBuffer commands);

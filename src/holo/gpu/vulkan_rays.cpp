@@ -34,7 +34,9 @@ namespace holo {
 namespace {
 
 constexpr uint32_t kLaunchWidth = 16384;
-constexpr VkBufferUsageFlags kStorage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+// Storage buffers, some copied out to their host-visible twins (VulkanRays::Finish).
+constexpr VkBufferUsageFlags kStorage =
+    VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
 
 class VulkanRays final : public DeviceRays {
   public:
@@ -122,8 +124,9 @@ class VulkanRays final : public DeviceRays {
         g.randomPhase = constants.randomPhase ? 1u : 0u;
         g.evenSplit = constants.evenSplit ? 1u : 0u;
         std::memcpy(projectFrame_.mapped, &g, sizeof(g));
+        copies_.push_back({projected_.buffer, projectedHost_.buffer, VkDeviceSize(n * sizeof(GpuProjectedPoint))});
         Dispatch(*projectKernel_, projectSet_, g.launchWidth, n, "gpu_project", stats);
-        const auto* results = static_cast<const GpuProjectedPoint*>(projected_.mapped);
+        const auto* results = static_cast<const GpuProjectedPoint*>(projectedHost_.mapped);
         HologramPoints& out = frame.hologram;
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
             for (std::size_t p = range.begin(); p != range.end(); ++p) {
@@ -301,12 +304,13 @@ class VulkanRays final : public DeviceRays {
         frame.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
         std::memcpy(frame_.mapped, &frame, sizeof(frame));
 
+        copies_.push_back({masks_.buffer, masksHost_.buffer, VkDeviceSize(n * sizeof(uint32_t))});
         if (queryKernel_)
             Query(frame.launchWidth, n, stats);
         else
             Trace(kernel_, set_, frame.launchWidth, n, "gpu_occlusion", stats);
 
-        const auto* words = static_cast<const uint32_t*>(masks_.mapped);
+        const auto* words = static_cast<const uint32_t*>(masksHost_.mapped);
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 65536), [&](const auto& range) {
             for (std::size_t p = range.begin(); p != range.end(); ++p) masks[p] = uint16_t(words[p]);
         });
@@ -406,13 +410,31 @@ class VulkanRays final : public DeviceRays {
 
     // Ends a dispatch: its second timestamp, the barrier to the host's reads, the submission
     // and the wait; the device time goes to stats[timer].
+    // With copies_ (results that stay in device memory for the device's next stages), those
+    // are copied into their host-visible twins before the host reads them.
     void Finish(VkPipelineStageFlags stage, const char* timer, Stats* stats) {
         VkCommandBuffer commands = slot_.commands;
         if (slot_.queries) vkCmdWriteTimestamp(commands, VkPipelineStageFlagBits(stage), slot_.queries, 1);
+        VkPipelineStageFlags last = stage;
+        VkAccessFlags written = VK_ACCESS_SHADER_WRITE_BIT;
+        if (!copies_.empty()) {
+            VkMemoryBarrier toCopy{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+            toCopy.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+            toCopy.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
+            vkCmdPipelineBarrier(commands, stage, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &toCopy, 0, nullptr, 0,
+                                 nullptr);
+            for (const Copy& c : copies_) {
+                const VkBufferCopy region{0, 0, c.bytes};
+                vkCmdCopyBuffer(commands, c.from, c.to, 1, &region);
+            }
+            copies_.clear();
+            last = VK_PIPELINE_STAGE_TRANSFER_BIT;
+            written = VK_ACCESS_TRANSFER_WRITE_BIT;
+        }
         VkMemoryBarrier toHost{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-        toHost.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+        toHost.srcAccessMask = written;
         toHost.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
-        vkCmdPipelineBarrier(commands, stage, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &toHost, 0, nullptr, 0, nullptr);
+        vkCmdPipelineBarrier(commands, last, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &toHost, 0, nullptr, 0, nullptr);
         context_.SubmitCommands(slot_);
         if (slot_.queries && stats) stats->AddTime(timer, context_.TimestampMs(slot_, 0, 1));
     }
@@ -473,8 +495,12 @@ class VulkanRays final : public DeviceRays {
         if (projected_.buffer && projectCapacity_ >= count) return;
         const std::size_t capacity = Doubled(projectCapacity_, count);
         context_.DestroyBuffer(projected_);
+        context_.DestroyBuffer(projectedHost_);
+        // Device memory for the splat's preparation, which reads the points there; the host's
+        // copy comes through projectedHost_.
+        projectedHost_ = context_.CreateBuffer(capacity * sizeof(GpuProjectedPoint), kStorage, MemoryUse::Readback);
         projected_ =
-            context_.CreateBuffer(capacity * sizeof(GpuProjectedPoint), kStorage, MemoryUse::Readback);
+            context_.CreateBuffer(capacity * sizeof(GpuProjectedPoint), kStorage, MemoryUse::Device);
         projectCapacity_ = capacity;
         BindProjectSet();
     }
@@ -601,7 +627,8 @@ class VulkanRays final : public DeviceRays {
         if (pool_) vkDestroyDescriptorPool(device, pool_, nullptr);
         for (VulkanBuffer* b : {&frame_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_,
                                 &shadeResults_, &intersectFrame_, &hostRays_, &hits_, &primaryFrame_,
-                                &foveaCdf_, &primarySamples_, &projectFrame_, &projected_})
+                                &foveaCdf_, &primarySamples_, &projectFrame_, &projected_, &projectedHost_,
+                                &masksHost_})
             context_.DestroyBuffer(*b);
         pool_ = VK_NULL_HANDLE;
     }
@@ -613,8 +640,11 @@ class VulkanRays final : public DeviceRays {
         Unpublish();
         context_.DestroyBuffer(points_);  // no dispatch in flight: SegmentMasks waited for it
         context_.DestroyBuffer(masks_);
+        context_.DestroyBuffer(masksHost_);
         points_ = context_.CreateBuffer(capacity * sizeof(GpuOcclusionPoint), kStorage, MemoryUse::Upload);
-        masks_ = context_.CreateBuffer(capacity * sizeof(uint32_t), kStorage, MemoryUse::Readback);
+        // The masks stay in device memory for the splat's preparation; the host reads masksHost_.
+        masks_ = context_.CreateBuffer(capacity * sizeof(uint32_t), kStorage, MemoryUse::Device);
+        masksHost_ = context_.CreateBuffer(capacity * sizeof(uint32_t), kStorage, MemoryUse::Readback);
         capacity_ = capacity;
         BindSet();
     }
@@ -628,7 +658,13 @@ class VulkanRays final : public DeviceRays {
     VulkanContext& context_;
     const RayKernel& kernel_;
     VulkanAccel accel_;
-    VulkanBuffer frame_, points_, masks_;
+    VulkanBuffer frame_, points_, masks_, masksHost_;
+    // Device-to-host copies the next Finish records (device results the host reads too).
+    struct Copy {
+        VkBuffer from, to;
+        VkDeviceSize bytes;
+    };
+    std::vector<Copy> copies_;
     std::size_t capacity_ = 0;
     VkDescriptorPool pool_ = VK_NULL_HANDLE;
     VkDescriptorSet set_ = VK_NULL_HANDLE;
@@ -649,7 +685,7 @@ class VulkanRays final : public DeviceRays {
     std::size_t primaryCapacity_ = 0;
     VkDescriptorSet primarySet_ = VK_NULL_HANDLE;
     const ComputeKernel* projectKernel_ = nullptr;
-    VulkanBuffer projectFrame_, projected_;
+    VulkanBuffer projectFrame_, projected_, projectedHost_;
     std::size_t projectCapacity_ = 0;
     VkDescriptorSet projectSet_ = VK_NULL_HANDLE;
     // The projection whose points the occlusion buffer holds (FramePoints::deviceCopy), 0 for
