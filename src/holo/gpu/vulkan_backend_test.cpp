@@ -5,8 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <complex>
 #include <filesystem>
@@ -629,13 +631,18 @@ int64_t TimingsCounter(const std::filesystem::path& out, const std::string& name
     return std::stoll(timings.substr(at + name.size() + 4));
 }
 
-// Renders into `out` with `cacheDir` as HOLO_CACHE_DIR (and the Vulkan disk caches off when
-// `cacheOff`); the phase PNGs and saved fields, byte for byte, in one string.
-std::string RenderWithCache(const std::filesystem::path& cacheDir, const std::filesystem::path& out, bool cacheOff) {
+constexpr const char* kCachesOn = "";
+constexpr const char* kCachesOff = "HOLO_VULKAN_NO_DISK_CACHE=1";
+
+// Renders into `out` with `cacheDir` as HOLO_CACHE_DIR and `environment` (kCachesOn,
+// kCachesOff, HOLO_VULKAN_CACHE_BYTES=N); the phase PNGs and saved fields, byte for byte, in
+// one string.
+std::string RenderWithCache(const std::filesystem::path& cacheDir, const std::filesystem::path& out,
+                            const std::string& environment) {
     const testing::CommandRun run = testing::RunCommand(fmt::format(
         "HOLO_CACHE_DIR={} {} {} render --backend vulkan --set slm.width=64 --set slm.height=36 --points 300 "
         "--save-field --out {}",
-        cacheDir.string(), cacheOff ? "HOLO_VULKAN_NO_DISK_CACHE=1" : "", HOLO_BINARY, out.string()));
+        cacheDir.string(), environment, HOLO_BINARY, out.string()));
     EXPECT_EQ(run.status, 0) << run.out;
     std::string bytes;
     for (const char* channel : {"r", "g", "b"})
@@ -664,9 +671,9 @@ TEST(VulkanCache, SecondRunLoadsFromTheDiskCache) {
     HOLO_REQUIRE_VULKAN();
     const testing::ScopedTempDir dir;
     const std::filesystem::path cache = dir.Path() / "cache", offCache = dir.Path() / "off-cache";
-    const std::string off = RenderWithCache(offCache, dir.Path() / "off", true);
-    const std::string first = RenderWithCache(cache, dir.Path() / "first", false);
-    const std::string second = RenderWithCache(cache, dir.Path() / "second", false);
+    const std::string off = RenderWithCache(offCache, dir.Path() / "off", kCachesOff);
+    const std::string first = RenderWithCache(cache, dir.Path() / "first", kCachesOn);
+    const std::string second = RenderWithCache(cache, dir.Path() / "second", kCachesOn);
     EXPECT_TRUE(first == off) << "first run with the cache differs from the run without";
     EXPECT_TRUE(second == off) << "run from the cache differs from the run without";
     EXPECT_TRUE(CacheFiles(offCache, "pipelines").empty());
@@ -691,8 +698,8 @@ TEST(VulkanCache, DamagedFilesAreIgnoredAndRewritten) {
     HOLO_REQUIRE_VULKAN();
     const testing::ScopedTempDir dir;
     const std::filesystem::path cache = dir.Path() / "cache";
-    const std::string off = RenderWithCache(dir.Path() / "off-cache", dir.Path() / "off", true);
-    RenderWithCache(cache, dir.Path() / "first", false);
+    const std::string off = RenderWithCache(dir.Path() / "off-cache", dir.Path() / "off", kCachesOff);
+    RenderWithCache(cache, dir.Path() / "first", kCachesOn);
     const std::vector<std::filesystem::path> plans = CacheFiles(cache, "vkfft"), pipelines = CacheFiles(cache, "pipelines");
     ASSERT_GE(plans.size(), 1u);
     ASSERT_EQ(pipelines.size(), 1u);
@@ -706,11 +713,11 @@ TEST(VulkanCache, DamagedFilesAreIgnoredAndRewritten) {
         testing::WriteText(plans[p].string(), bytes);
     }
     std::filesystem::resize_file(pipelines[0], std::filesystem::file_size(pipelines[0]) / 2);
-    const std::string damaged = RenderWithCache(cache, dir.Path() / "damaged", false);
+    const std::string damaged = RenderWithCache(cache, dir.Path() / "damaged", kCachesOn);
     EXPECT_TRUE(damaged == off) << "run on damaged cache files differs from the run without the caches";
     EXPECT_EQ(TimingsCounter(dir.Path() / "damaged", "vkfft_plans_loaded"), 0);
     EXPECT_EQ(TimingsCounter(dir.Path() / "damaged", "vulkan_pipeline_cache_loaded_bytes"), 0);
-    const std::string again = RenderWithCache(cache, dir.Path() / "again", false);
+    const std::string again = RenderWithCache(cache, dir.Path() / "again", kCachesOn);
     EXPECT_TRUE(again == off) << "run on the rewritten cache files differs from the run without the caches";
     EXPECT_EQ(TimingsCounter(dir.Path() / "again", "vkfft_plans_loaded"), int64_t(plans.size()));
     EXPECT_GT(TimingsCounter(dir.Path() / "again", "vulkan_pipeline_cache_loaded_bytes"), 0);
@@ -718,10 +725,58 @@ TEST(VulkanCache, DamagedFilesAreIgnoredAndRewritten) {
     const std::string plan = testing::ReadText(plans[0].string()), pipeline = testing::ReadText(pipelines[0].string());
     testing::WriteText(plans[0].string(), pipeline);
     testing::WriteText(pipelines[0].string(), plan);
-    const std::string swapped = RenderWithCache(cache, dir.Path() / "swapped", false);
+    const std::string swapped = RenderWithCache(cache, dir.Path() / "swapped", kCachesOn);
     EXPECT_TRUE(swapped == off) << "run on swapped cache files differs from the run without the caches";
     EXPECT_EQ(TimingsCounter(dir.Path() / "swapped", "vkfft_plans_loaded"), 0);
     EXPECT_EQ(TimingsCounter(dir.Path() / "swapped", "vulkan_pipeline_cache_loaded_bytes"), 0);
+}
+
+// A run with HOLO_VULKAN_CACHE_BYTES = 1 MB on a cache folder that holds three older 1 MiB
+// .hvc files and a 1 MiB file of another kind: the old .hvc files are removed (any one of them
+// would go over the budget beside the run's own files), the other file stays, the run's own
+// pipeline cache and plans are kept.
+TEST(VulkanCache, RunTrimsTheFolderToTheBudget) {
+    HOLO_REQUIRE_VULKAN();
+    const testing::ScopedTempDir dir;
+    const std::filesystem::path cache = dir.Path() / "cache", folder = cache / "vulkan";
+    std::filesystem::create_directories(folder);
+    for (const char* name : {"stale-0.hvc", "stale-1.hvc", "stale-2.hvc", "notes.txt"}) {
+        testing::WriteText((folder / name).string(), std::string(std::size_t(1) << 20, 'x'));
+        std::filesystem::last_write_time(folder / name,
+                                         std::filesystem::file_time_type::clock::now() - std::chrono::hours(1));
+    }
+    RenderWithCache(cache, dir.Path() / "trimmed", "HOLO_VULKAN_CACHE_BYTES=1000000");
+    std::vector<std::string> left;
+    std::uintmax_t bytes = 0;
+    for (const auto& entry : std::filesystem::directory_iterator(folder)) {
+        left.push_back(entry.path().filename().string());
+        if (entry.path().extension() == ".hvc") bytes += entry.file_size();
+    }
+    const std::vector<std::filesystem::path> plans = CacheFiles(cache, "vkfft");
+    const std::vector<std::filesystem::path> pipelines = CacheFiles(cache, "pipelines");
+    EXPECT_EQ(pipelines.size(), 1u);
+    EXPECT_GE(plans.size(), 1u);
+    EXPECT_EQ(left.size(), 1 + plans.size() + pipelines.size()) << fmt::format("{}", fmt::join(left, " "));
+    EXPECT_NE(std::find(left.begin(), left.end(), "notes.txt"), left.end());
+    for (const std::string& name : {"stale-0.hvc", "stale-1.hvc", "stale-2.hvc"})
+        EXPECT_EQ(std::find(left.begin(), left.end(), name), left.end()) << name;
+    EXPECT_LE(bytes, 1000000u);
+    fmt::print("left in the folder: {} ({} bytes of .hvc files)\n", fmt::join(left, " "), bytes);
+}
+
+// HOLO_VULKAN_CACHE_BYTES that is not a non-negative integer: exit status 2 and one line
+// naming the variable.
+TEST(VulkanCache, BadBudgetIsAnInputError) {
+    HOLO_REQUIRE_VULKAN();
+    const testing::ScopedTempDir dir;
+    const testing::CommandRun run = testing::RunCommand(
+        fmt::format("HOLO_CACHE_DIR={} HOLO_VULKAN_CACHE_BYTES=256MiB {} render --backend vulkan --set slm.width=64 "
+                    "--set slm.height=36 --points 300 --out {}",
+                    (dir.Path() / "cache").string(), HOLO_BINARY, (dir.Path() / "out").string()));
+    EXPECT_EQ(run.status, 2) << run.out;
+    EXPECT_NE(run.out.find("HOLO_VULKAN_CACHE_BYTES = \"256MiB\": expected a byte count"), std::string::npos)
+        << run.out;
+    EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 1) << run.out;
 }
 
 }  // namespace

@@ -600,6 +600,7 @@ ComputeKernel VulkanContext::MakeKernel(const uint32_t* code, std::size_t bytes,
 // empty. The driver checks the blob again and may ignore it; neither ever fails the run.
 void VulkanContext::CreatePipelineCache() {
     cacheFolder_ = VulkanCacheFolder();
+    cacheBudgetBytes_ = VulkanCacheBudget();  // a bad value is an error even with the caches off
     pipelineCachePath_ = VulkanCachePath(cacheFolder_, "pipelines", "pipelines " + deviceTag_);
     std::vector<uint8_t> blob;
     if (ReadVulkanCacheFile(pipelineCachePath_, "pipelines " + deviceTag_, blob)) {
@@ -635,7 +636,8 @@ void VulkanContext::SavePipelineCache() {
     const VkResult result = vkGetPipelineCacheData(device_, pipelineCache_, &bytes, blob.data());
     if (result != VK_SUCCESS) return;  // VK_INCOMPLETE: it grew meanwhile; a later save writes it
     blob.resize(bytes);
-    if (WriteVulkanCacheFile(pipelineCachePath_, "pipelines " + deviceTag_, blob.data(), blob.size()))
+    if (WriteVulkanCacheFile(pipelineCachePath_, "pipelines " + deviceTag_, blob.data(), blob.size(),
+                             cacheBudgetBytes_))
         pipelineCacheSavedBytes_ = bytes;
 }
 

@@ -114,10 +114,11 @@ class VulkanContext {
     // Disk caches (docs/gpu.md "Caches on disk"): the pipeline cache every pipeline is made
     // with, loaded from <holo cache>/vulkan at start and saved by SavePipelineCache (after a
     // frame backend's first frame, and when the context goes); the folder for VkFFT's kernels
-    // ("" when the caches are off: HOLO_VULKAN_NO_DISK_CACHE=1, or no cache folder); the
-    // device's identity for cache keys (DeviceCacheTag).
+    // ("" when the caches are off: HOLO_VULKAN_NO_DISK_CACHE=1, or no cache folder) and its
+    // byte budget (VulkanCacheBudget); the device's identity for cache keys (DeviceCacheTag).
     VkPipelineCache PipelineCache() const { return pipelineCache_; }
     const std::string& DiskCacheFolder() const { return cacheFolder_; }
+    std::size_t DiskCacheBudget() const { return cacheBudgetBytes_; }
     const std::string& DeviceTag() const { return deviceTag_; }
     // The bytes handed to the pipeline cache from disk at start (0: it started empty).
     std::size_t PipelineCacheLoadedBytes() const { return pipelineCacheLoadedBytes_; }
@@ -256,6 +257,7 @@ class VulkanContext {
     VkPipelineCache pipelineCache_ = VK_NULL_HANDLE;
     std::mutex pipelineCacheMutex_;
     std::string cacheFolder_, pipelineCachePath_;
+    std::size_t cacheBudgetBytes_ = 0;
     std::size_t pipelineCacheLoadedBytes_ = 0, pipelineCacheSavedBytes_ = 0;
     float timestampPeriod_ = 1.0f;
     uint32_t timestampBits_ = 0;

@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <charconv>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
@@ -11,6 +12,8 @@
 #include "holo/io/file.h"
 #include "holo/propagate/fft.h"
 #include "holo/propagate/transfer_cache.h"
+#include "holo/util/cache_folder.h"
+#include "holo/util/error.h"
 
 namespace holo {
 
@@ -38,6 +41,20 @@ std::string VulkanCacheFolder() {
     const std::string root = ResolveCacheDirectory("");
     if (root.empty()) return {};
     return (std::filesystem::path(root) / "vulkan").string();
+}
+
+std::size_t VulkanCacheBudget() {
+    const char* value = std::getenv("HOLO_VULKAN_CACHE_BYTES");
+    if (!value || !*value) return kDefaultVulkanCacheBytes;
+    // Digits only: from_chars takes no sign, space or suffix, and reports a value too large.
+    const char* end = value + std::strlen(value);
+    std::size_t bytes = 0;
+    const std::from_chars_result parsed = std::from_chars(value, end, bytes);
+    if (parsed.ec != std::errc() || parsed.ptr != end)
+        ThrowInput("HOLO_VULKAN_CACHE_BYTES = \"{}\": expected a byte count, a non-negative integer (0 keeps only "
+                   "the file just written; unset: {} MiB)",
+                   value, kDefaultVulkanCacheBytes >> 20);
+    return bytes;
 }
 
 std::string DeviceCacheTag(const VkPhysicalDeviceProperties& properties) {
@@ -79,10 +96,12 @@ bool ReadVulkanCacheFile(const std::string& path, const std::string& key, std::v
     if (TransferChecksum(file.data() + payloadOffset, Padded(header.payloadBytes)) != header.checksum) return false;
     payload.assign(file.begin() + std::ptrdiff_t(payloadOffset),
                    file.begin() + std::ptrdiff_t(payloadOffset + header.payloadBytes));
+    MarkCacheFileUsed(path);
     return true;
 }
 
-bool WriteVulkanCacheFile(const std::string& path, const std::string& key, const void* payload, std::size_t bytes) {
+bool WriteVulkanCacheFile(const std::string& path, const std::string& key, const void* payload, std::size_t bytes,
+                          std::size_t budgetBytes) {
     if (path.empty()) return false;
     const std::size_t payloadOffset = sizeof(Header) + Padded(key.size());
     std::vector<uint8_t> file(payloadOffset + Padded(bytes), 0);
@@ -101,6 +120,7 @@ bool WriteVulkanCacheFile(const std::string& path, const std::string& key, const
     } catch (const std::exception&) {
         return false;  // the temporary file is gone; an earlier file stays as it was
     }
+    TrimCacheFolder(std::filesystem::path(path).parent_path(), ".hvc", budgetBytes, path);
     return true;
 }
 

@@ -7,6 +7,8 @@
 // The key is the text of everything the payload depends on, the device's identity included
 // (DeviceCacheTag); a file whose key, size or checksum does not match reads as absent (and is
 // replaced on the next save). Writes go to a temporary file renamed over the destination.
+// After each write the folder's least recently used .hvc files beyond a byte budget are
+// removed (util/cache_folder.h); a successful read counts as a use.
 #pragma once
 
 #include <vulkan/vulkan.h>
@@ -21,6 +23,16 @@ namespace holo {
 // <holo cache>/vulkan, or "" when there is no cache folder or HOLO_VULKAN_NO_DISK_CACHE=1.
 std::string VulkanCacheFolder();
 
+// The folder's byte budget when HOLO_VULKAN_CACHE_BYTES is unset: some 650 VkFFT plans' kernels
+// at 320 x 180 (about 400 KiB each), fewer of bigger grids'.
+inline constexpr std::size_t kDefaultVulkanCacheBytes = std::size_t(256) << 20;
+
+// The folder's byte budget: $HOLO_VULKAN_CACHE_BYTES (a non-negative integer; 0 keeps only the
+// file just written), kDefaultVulkanCacheBytes when unset or empty. Anything else throws
+// InputError naming the variable. Read with the folder when the context is made, and by
+// MakeDeviceRays before it (there a failed context means "trace on the CPU").
+std::size_t VulkanCacheBudget();
+
 // The device and driver a compiled blob belongs to: vendor, device, driver version and the
 // pipeline-cache UUID, as text usable in a file name.
 std::string DeviceCacheTag(const VkPhysicalDeviceProperties& properties);
@@ -32,7 +44,9 @@ std::string VulkanCachePath(const std::string& folder, const std::string& stem, 
 // missing, damaged or for another key.
 bool ReadVulkanCacheFile(const std::string& path, const std::string& key, std::vector<uint8_t>& payload);
 
-// Writes the file; false (and nothing left behind) when it cannot.
-bool WriteVulkanCacheFile(const std::string& path, const std::string& key, const void* payload, std::size_t bytes);
+// Writes the file; false (and nothing left behind) when it cannot. Then removes the least
+// recently used .hvc files of its folder beyond `budgetBytes`, never this one.
+bool WriteVulkanCacheFile(const std::string& path, const std::string& key, const void* payload, std::size_t bytes,
+                          std::size_t budgetBytes);
 
 }  // namespace holo

@@ -100,7 +100,8 @@ VulkanFft::VulkanFft(VulkanContext& context, int nx, int ny, int batches, VkBuff
         config.saveApplicationToString = path.empty() ? 0 : 1;
         result = initializeVkFFT(&m.app, config);
         if (result == VKFFT_SUCCESS && m.app.saveApplicationString && m.app.applicationStringSize > 0)
-            WriteVulkanCacheFile(path, key, m.app.saveApplicationString, m.app.applicationStringSize);
+            WriteVulkanCacheFile(path, key, m.app.saveApplicationString, m.app.applicationStringSize,
+                                 context.DiskCacheBudget());
     }
     if (result != VKFFT_SUCCESS) {
         vkDestroyFence(m.device, m.fence, nullptr);

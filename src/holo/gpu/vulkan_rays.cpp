@@ -26,6 +26,7 @@
 #include "holo/gpu/gpu_rays.h"
 #include "holo/gpu/vulkan_accel.h"
 #include "holo/gpu/vulkan_context.h"
+#include "holo/gpu/vulkan_disk_cache.h"
 #include "holo/shade/shade_math.h"
 #include "holo/util/error.h"
 #include "holo/util/random.h"
@@ -659,6 +660,9 @@ class VulkanRays final : public DeviceRays {
 }  // namespace
 
 std::unique_ptr<DeviceRays> MakeDeviceRays(const Scene& scene, std::string& why) {
+    // A bad HOLO_VULKAN_CACHE_BYTES would fail the context too, and read here as a reason to
+    // trace on the CPU: it is the user's error (one line, exit status 2), so it goes first.
+    VulkanCacheBudget();
     VulkanContext* context = nullptr;
     try {
         context = &VulkanContext::Shared();

@@ -6,7 +6,6 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <algorithm>
 #include <atomic>
 #include <cstdio>
 #include <cstring>
@@ -14,6 +13,8 @@
 #include <memory>
 #include <system_error>
 #include <vector>
+
+#include "holo/util/cache_folder.h"
 
 namespace holo {
 
@@ -38,34 +39,6 @@ using File = std::unique_ptr<std::FILE, FileCloser>;
 
 bool WriteExactly(std::FILE* f, const void* data, std::size_t bytes) {
     return std::fwrite(data, 1, bytes, f) == bytes;
-}
-
-// Removes the oldest .htf files (by modification time, which a load refreshes) in `folder`
-// until the rest fit in `budgetBytes`.
-void TrimFolder(const std::filesystem::path& folder, std::size_t budgetBytes) {
-    namespace fs = std::filesystem;
-    struct Entry {
-        fs::path path;
-        fs::file_time_type time;
-        std::uintmax_t size;
-    };
-    std::vector<Entry> files;
-    std::uintmax_t total = 0;
-    std::error_code ec;
-    for (const fs::directory_entry& e : fs::directory_iterator(folder, ec)) {
-        if (e.path().extension() != ".htf") continue;
-        std::error_code sizeError, timeError;
-        std::uintmax_t size = e.file_size(sizeError);
-        fs::file_time_type time = e.last_write_time(timeError);
-        if (sizeError || timeError) continue;
-        files.push_back({e.path(), time, size});
-        total += size;
-    }
-    std::sort(files.begin(), files.end(), [](const Entry& a, const Entry& b) { return a.time < b.time; });
-    for (const Entry& e : files) {
-        if (total <= budgetBytes) break;
-        if (fs::remove(e.path, ec)) total -= e.size;
-    }
 }
 
 }  // namespace
@@ -127,8 +100,7 @@ std::unique_ptr<MappedTransfer> MapTransferFile(const std::string& path, const s
         return nullptr;
     mapped->values_ = reinterpret_cast<const Complex*>(bytePtr + offset);
     if (TransferChecksum(mapped->values_, bytes) != header.checksum) return nullptr;
-    std::error_code ec;
-    std::filesystem::last_write_time(path, std::filesystem::file_time_type::clock::now(), ec);  // recently used
+    MarkCacheFileUsed(path);
     return mapped;
 }
 
@@ -163,7 +135,7 @@ bool SaveTransferFile(const std::string& path, const std::string& key, const Com
         fs::remove(temp, ec);
         return false;
     }
-    TrimFolder(folder, budgetBytes);
+    TrimCacheFolder(folder, ".htf", budgetBytes, path);
     return true;
 }
 

@@ -45,7 +45,8 @@ class MappedTransfer {
 std::unique_ptr<MappedTransfer> MapTransferFile(const std::string& path, const std::string& key, std::size_t count);
 
 // Writes the file; false (and nothing left behind) when it cannot. Then removes the least
-// recently used transfer files beyond `budgetBytes` in that folder.
+// recently used transfer files beyond `budgetBytes` in that folder, never this one
+// (util/cache_folder.h; a load counts as a use).
 bool SaveTransferFile(const std::string& path, const std::string& key, const Complex* values, std::size_t count,
                       std::size_t budgetBytes);
 
