@@ -558,7 +558,8 @@ TEST(VulkanCli, RenderPreparedOnTheDeviceAndTheHost) {
 // smaller maxStorageBufferRange): exit 2 and one line naming the limit, what needs the bytes
 // and what to change, no phase map written; 4096 bytes refuse the recording planes (4.3 MB at
 // 64 x 36 with the guard band and the linear padding), 5 MB the 50000 prepared disks (6.4 MB)
-// with either preparation. A bad value of the variable names it.
+// with either preparation. A bad value of the variable (not a positive integer) is one line
+// naming it, the GPU's rays included (render.rays = "auto" does not fall back over it).
 TEST(VulkanCli, FrameBeyondTheBufferRangeIsAnInputError) {
     HOLO_REQUIRE_VULKAN();
     const std::filesystem::path root = testing::TestTempRoot() / "vulkan_buffer_range";
@@ -584,11 +585,14 @@ TEST(VulkanCli, FrameBeyondTheBufferRangeIsAnInputError) {
         EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 1) << run.out;
         EXPECT_FALSE(std::filesystem::exists(out / "phase_r_000.png"));
     }
-    const testing::CommandRun bad = testing::RunCommand(fmt::format(
-        "HOLO_VULKAN_MAX_BUFFER_BYTES=lots {} render --backend vulkan --set render.rays=cpu --points 30 --out {}",
-        HOLO_BINARY, (root / "bad").string()));
-    EXPECT_EQ(bad.status, 2) << bad.out;
-    EXPECT_NE(bad.out.find("HOLO_VULKAN_MAX_BUFFER_BYTES"), std::string::npos) << bad.out;
+    for (const char* value : {"lots", "-1", "0", "4k"}) {
+        const testing::CommandRun bad = testing::RunCommand(
+            fmt::format("HOLO_VULKAN_MAX_BUFFER_BYTES={} {} render --backend vulkan --points 30 --out {}", value,
+                        HOLO_BINARY, (root / "bad").string()));
+        EXPECT_EQ(bad.status, 2) << bad.out;
+        EXPECT_NE(bad.out.find("HOLO_VULKAN_MAX_BUFFER_BYTES"), std::string::npos) << bad.out;
+        EXPECT_EQ(std::count(bad.out.begin(), bad.out.end(), '\n'), 1) << bad.out;
+    }
 }
 
 // `holo render --set render.splat=mesh`: where the device has mesh shaders, the run succeeds
@@ -758,7 +762,7 @@ TEST(VulkanCache, RunTrimsTheFolderToTheBudget) {
     EXPECT_GE(plans.size(), 1u);
     EXPECT_EQ(left.size(), 1 + plans.size() + pipelines.size()) << fmt::format("{}", fmt::join(left, " "));
     EXPECT_NE(std::find(left.begin(), left.end(), "notes.txt"), left.end());
-    for (const std::string& name : {"stale-0.hvc", "stale-1.hvc", "stale-2.hvc"})
+    for (const char* name : {"stale-0.hvc", "stale-1.hvc", "stale-2.hvc"})
         EXPECT_EQ(std::find(left.begin(), left.end(), name), left.end()) << name;
     EXPECT_LE(bytes, 1000000u);
     fmt::print("left in the folder: {} ({} bytes of .hvc files)\n", fmt::join(left, " "), bytes);

@@ -150,13 +150,7 @@ VulkanContext::VulkanContext() {
             NoDevice(count == 0 ? std::string("no Vulkan device found (docs/gpu.md: mesa-vulkan-drivers gives lavapipe)")
                                 : fmt::format("no usable Vulkan device:{}", rejected));
         vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
-        if (const char* cap = std::getenv("HOLO_VULKAN_MAX_BUFFER_BYTES"); cap && *cap) {
-            char* end = nullptr;
-            const unsigned long long bytes = std::strtoull(cap, &end, 10);
-            if (*end != '\0' || bytes == 0)
-                NoDevice(fmt::format("HOLO_VULKAN_MAX_BUFFER_BYTES = \"{}\": expected a positive number of bytes", cap));
-            maxStorageBufferRange_ = std::min<VkDeviceSize>(maxStorageBufferRange_, bytes);
-        }
+        maxStorageBufferRange_ = std::min<VkDeviceSize>(maxStorageBufferRange_, VulkanMaxBufferBytes());
 
         // ---- Device: one compute queue; float64 for the per-row constants of the splat.
         const float priority = 1.0f;

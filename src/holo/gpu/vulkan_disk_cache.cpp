@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <charconv>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
@@ -43,18 +44,22 @@ std::string VulkanCacheFolder() {
     return (std::filesystem::path(root) / "vulkan").string();
 }
 
-std::size_t VulkanCacheBudget() {
-    const char* value = std::getenv("HOLO_VULKAN_CACHE_BYTES");
-    if (!value || !*value) return kDefaultVulkanCacheBytes;
+std::size_t EnvironmentBytes(const char* name, std::size_t fallback, const std::string& hint) {
+    const char* value = std::getenv(name);
+    if (!value || !*value) return fallback;
     // Digits only: from_chars takes no sign, space or suffix, and reports a value too large.
     const char* end = value + std::strlen(value);
     std::size_t bytes = 0;
     const std::from_chars_result parsed = std::from_chars(value, end, bytes);
     if (parsed.ec != std::errc() || parsed.ptr != end)
-        ThrowInput("HOLO_VULKAN_CACHE_BYTES = \"{}\": expected a byte count, a non-negative integer (0 keeps only "
-                   "the file just written; unset: {} MiB)",
-                   value, kDefaultVulkanCacheBytes >> 20);
+        ThrowInput("{} = \"{}\": expected a byte count, {}", name, value, hint);
     return bytes;
+}
+
+std::size_t VulkanCacheBudget() {
+    return EnvironmentBytes("HOLO_VULKAN_CACHE_BYTES", kDefaultVulkanCacheBytes,
+                            fmt::format("a non-negative integer (0 keeps only the file just written; unset: {} MiB)",
+                                        kDefaultVulkanCacheBytes >> 20));
 }
 
 std::string DeviceCacheTag(const VkPhysicalDeviceProperties& properties) {
@@ -122,6 +127,15 @@ bool WriteVulkanCacheFile(const std::string& path, const std::string& key, const
     }
     TrimCacheFolder(std::filesystem::path(path).parent_path(), ".hvc", budgetBytes, path);
     return true;
+}
+
+std::size_t VulkanMaxBufferBytes() {
+    const std::size_t bytes = EnvironmentBytes("HOLO_VULKAN_MAX_BUFFER_BYTES", SIZE_MAX,
+                                           "a positive integer (unset: the device's limit)");
+    if (bytes == 0)
+        ThrowInput("HOLO_VULKAN_MAX_BUFFER_BYTES = \"0\": expected a byte count, a positive integer (unset: the "
+                   "device's limit)");
+    return bytes;
 }
 
 }  // namespace holo

@@ -33,6 +33,14 @@ inline constexpr std::size_t kDefaultVulkanCacheBytes = std::size_t(256) << 20;
 // MakeDeviceRays before it (there a failed context means "trace on the CPU").
 std::size_t VulkanCacheBudget();
 
+// The byte count the environment variable `name` holds, `fallback` when unset or empty; digits
+// only (no sign, space or suffix), else one line naming the variable, with `hint`, exit 2.
+std::size_t EnvironmentBytes(const char* name, std::size_t fallback, const std::string& hint);
+
+// HOLO_VULKAN_MAX_BUFFER_BYTES (docs/gpu.md): the most bytes one buffer may span, below the
+// device's own limit, to rehearse a smaller device; SIZE_MAX when unset; 0 is refused.
+std::size_t VulkanMaxBufferBytes();
+
 // The device and driver a compiled blob belongs to: vendor, device, driver version and the
 // pipeline-cache UUID, as text usable in a file name.
 std::string DeviceCacheTag(const VkPhysicalDeviceProperties& properties);

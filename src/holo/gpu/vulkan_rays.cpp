@@ -698,9 +698,10 @@ class VulkanRays final : public DeviceRays {
 }  // namespace
 
 std::unique_ptr<DeviceRays> MakeDeviceRays(const Scene& scene, std::string& why) {
-    // A bad HOLO_VULKAN_CACHE_BYTES would fail the context too, and read here as a reason to
+    // A bad HOLO_VULKAN_CACHE_BYTES or HOLO_VULKAN_MAX_BUFFER_BYTES would fail the context too, and read here as a reason to
     // trace on the CPU: it is the user's error (one line, exit status 2), so it goes first.
     VulkanCacheBudget();
+    VulkanMaxBufferBytes();
     VulkanContext* context = nullptr;
     try {
         context = &VulkanContext::Shared();
