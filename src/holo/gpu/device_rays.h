@@ -34,7 +34,8 @@ namespace holo {
 //              (RandomFrameKey(seed, frame));
 //  pixel grid  the gbuffer's and viewports:K's: pixel p = j width + i through the centre of
 //              pixel (i, j) of a width x height view, from the lens offset (lensX, lensY)
-//              along the camera's right and up.
+//              along the camera's right and up; or, with viewLenses (lens offsets in pairs),
+//              one such view per pair, view v's pixels at v width height + p.
 struct PrimaryRays {
     bool pixelGrid = false;
     ImageSampling sampling{};
@@ -42,7 +43,9 @@ struct PrimaryRays {
     uint64_t frameKey = 0;
     int width = 0, height = 0;
     double lensX = 0.0, lensY = 0.0;
+    std::span<const double> viewLenses;  // at most kMaxPrimaryViews pairs
 };
+inline constexpr std::size_t kMaxPrimaryViews = 256;  // viewports:16
 
 // One primary ray's sample and closest hit.
 struct PrimarySample {

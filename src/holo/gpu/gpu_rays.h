@@ -120,13 +120,15 @@ struct GpuPrimaryFrame {
     double cameraForward[3];
     double tanHalfFovX, tanHalfFovY;
     double lensRadius;    // the circle of confusion's (samples)
-    double lensX, lensY;  // the view's lens offset (pixel grid)
+    double lensX, lensY;  // the view's lens offset (pixel grid, one view)
     uint64_t frameKey;    // RandomFrameKey(seed, frame) (samples)
     ImageSampling sampling;
     HOLO_GPU_UINT count, launchWidth;
     HOLO_GPU_UINT pixelGrid;  // 1: a pixel grid of width x height, 0: samples
     int width, height;
-    HOLO_GPU_UINT padding;
+    // Pixel grid: 0 for one view at (lensX, lensY); else the number of views, view v's lens
+    // offset at table[2 v], table[2 v + 1] and its pixels at v width height + p.
+    HOLO_GPU_UINT views;
 };
 // One primary ray's closest hit, image position, weight, lens point and direction.
 struct GpuPrimarySample {

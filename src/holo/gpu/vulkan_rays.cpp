@@ -181,7 +181,10 @@ class VulkanRays final : public DeviceRays {
         if (count == 0) return;
         if (count >= (std::size_t(1) << 32))
             ThrowInput("render.rays = \"gpu\": {} primary rays are too many at once", count);
-        HOLO_CHECK(!rays.pixelGrid || std::size_t(rays.width) * std::size_t(rays.height) == count);
+        const std::size_t views = rays.viewLenses.size() / 2;
+        HOLO_CHECK(views <= kMaxPrimaryViews && 2 * kMaxPrimaryViews <= std::size_t(HOLO_FOVEA_TABLE + 1));
+        HOLO_CHECK(!rays.pixelGrid ||
+                   std::size_t(rays.width) * std::size_t(rays.height) * std::max<std::size_t>(views, 1) == count);
         GrowPrimary(count);
         GpuPrimaryFrame frame{};
         const Vec3 position = camera.position, right = camera.right, up = camera.up, forward = camera.forward;
@@ -203,7 +206,9 @@ class VulkanRays final : public DeviceRays {
         frame.pixelGrid = rays.pixelGrid ? 1u : 0u;
         frame.width = rays.width;
         frame.height = rays.height;
+        frame.views = rays.pixelGrid ? uint32_t(views) : 0u;
         std::memcpy(primaryFrame_.mapped, &frame, sizeof(frame));
+        if (rays.pixelGrid && views) std::memcpy(foveaCdf_.mapped, rays.viewLenses.data(), rays.viewLenses.size_bytes());
         if (!rays.pixelGrid && rays.sampling.mode == HOLO_SAMPLING_FOVEATED) {
             HOLO_CHECK(rays.foveaCdf.size() == std::size_t(HOLO_FOVEA_TABLE + 1));
             std::memcpy(foveaCdf_.mapped, rays.foveaCdf.data(), rays.foveaCdf.size_bytes());

@@ -33,6 +33,13 @@ void Compact(ScenePoints& points, const std::vector<uint8_t>& keep) {
     compact(points.viewDepth), compact(points.weight);
 }
 
+// A view pixel that hit nothing: no surface, no light.
+void StoreMiss(ScenePoints& out, std::size_t q) {
+    for (int k = 0; k < 3; ++k)
+        out.position[k][q] = out.normal[k][q] = out.geometricNormal[k][q] = out.albedo[k][q] = out.radiance[k][q] =
+            0.0f;
+}
+
 // Stores a surface point seen along `view` (from the eye towards the point): position,
 // shading normal turned to the side the eye sees, albedo, view depth.
 void StoreSurface(const SurfaceSample& s, Vec3 view, const Camera& camera, ScenePoints& points,
@@ -213,34 +220,38 @@ void Scatterer::Raycast(const FrameRandom& random, int64_t count, ScatterStats& 
     Compact(points, hit);
 }
 
+void Scatterer::RenderViews(std::span<const double> lenses, ScenePoints& out, std::vector<uint8_t>& hit,
+                            ScatterStats& stats, std::size_t offset) const {
+    const Camera& camera = camera_;
+    const std::size_t views = lenses.size() / 2;
+    const std::size_t rays = std::size_t(viewWidth_) * std::size_t(viewHeight_) * views;
+    stats.rays += rays;
+    PrimaryRays primary;
+    primary.pixelGrid = true;
+    primary.width = viewWidth_, primary.height = viewHeight_;
+    primary.lensX = lenses[0], primary.lensY = lenses[1];
+    if (views > 1) primary.viewLenses = lenses;
+    const std::vector<PrimarySample>& samples = DevicePrimaryHits(*deviceRays_, camera, primary, rays, stats);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, rays, RayTracer::kGrain), [&](const auto& range) {
+        for (std::size_t p = range.begin(); p != range.end(); ++p) {
+            const std::size_t q = offset + p;
+            hit[q] = StoreDeviceSample(scene_, camera, samples[p], out, q);
+            if (!hit[q]) StoreMiss(out, q);
+        }
+    });
+}
+
 void Scatterer::RenderView(double lensX, double lensY, ScenePoints& out, std::size_t offset,
                            std::vector<uint8_t>& hit, ScatterStats& stats) const {
+    if (deviceRays_) {
+        const double lens[2] = {lensX, lensY};
+        RenderViews(lens, out, hit, stats, offset);
+        return;
+    }
     const Camera& camera = camera_;
     const int width = viewWidth_, height = viewHeight_;
     const std::size_t pixels = std::size_t(width) * height;
     stats.rays += pixels;
-    auto storeMiss = [&](std::size_t q) {
-        for (int k = 0; k < 3; ++k)
-            out.position[k][q] = out.normal[k][q] = out.geometricNormal[k][q] = out.albedo[k][q] =
-                out.radiance[k][q] = 0.0f;
-    };
-    if (deviceRays_) {
-        PrimaryRays primary;
-        primary.pixelGrid = true;
-        primary.width = width, primary.height = height;
-        primary.lensX = lensX, primary.lensY = lensY;
-        const std::vector<PrimarySample>& samples =
-            DevicePrimaryHits(*deviceRays_, camera, primary, pixels, stats);
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, pixels, RayTracer::kGrain),
-                          [&](const auto& range) {
-                              for (std::size_t p = range.begin(); p != range.end(); ++p) {
-                                  const std::size_t q = offset + p;
-                                  hit[q] = StoreDeviceSample(scene_, camera, samples[p], out, q);
-                                  if (!hit[q]) storeMiss(q);
-                              }
-                          });
-        return;
-    }
     Vec3 origin = camera.position + lensX * camera.right + lensY * camera.up;
     tracer_.IntersectEach(
         pixels,
@@ -260,7 +271,7 @@ void Scatterer::RenderView(double lensX, double lensY, ScenePoints& out, std::si
             if (h.Valid())
                 StoreHit(scene_, camera, ray, h, out, q);
             else
-                storeMiss(q);
+                StoreMiss(out, q);
         });
 }
 
@@ -297,9 +308,20 @@ void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats
     views.resize(total);
     std::vector<uint8_t>& hit = viewHits_;
     hit.resize(total);
-    for (int view = 0; view < grid * grid; ++view) {
-        const ViewportLens lens = ViewportLensPosition(view, grid * grid, camera_.lensRadius);
-        RenderView(lens.x, lens.y, views, std::size_t(view) * pixels, hit, stats);
+    if (deviceRays_) {
+        // Every view's rays in one launch on the device, view v's pixels after view v - 1's.
+        std::vector<double> lenses;
+        for (int view = 0; view < grid * grid; ++view) {
+            const ViewportLens lens = ViewportLensPosition(view, grid * grid, camera_.lensRadius);
+            lenses.push_back(lens.x);
+            lenses.push_back(lens.y);
+        }
+        RenderViews(lenses, views, hit, stats);
+    } else {
+        for (int view = 0; view < grid * grid; ++view) {
+            const ViewportLens lens = ViewportLensPosition(view, grid * grid, camera_.lensRadius);
+            RenderView(lens.x, lens.y, views, std::size_t(view) * pixels, hit, stats);
+        }
     }
     // Dense shading of every view pixel (misses have zero albedo, hence zero radiance).
     if (deviceRays_) {

@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <mutex>
+#include <span>
 #include <vector>
 
 #include "holo/core/options.h"
@@ -89,6 +90,10 @@ class Scatterer {
     void Gbuffer(const FrameRandom& random, int64_t count, ScatterStats& stats, ScenePoints& points) const;
     void Viewports(const FrameRandom& random, int64_t count, ScatterStats& stats, ScenePoints& points) const;
     void Surface(int64_t count, ScatterStats& stats, ScenePoints& points) const;
+    // The device's primary rays of one view or several (lens offsets in pairs; views after
+    // one another from `offset` in `out`), one launch.
+    void RenderViews(std::span<const double> lenses, ScenePoints& out, std::vector<uint8_t>& hit,
+                     ScatterStats& stats, std::size_t offset = 0) const;
     // All pixels of one view through pixel centres from the lens offset (lx, ly); misses
     // are marked in `hit`.
     void RenderView(double lensX, double lensY, ScenePoints& out, std::size_t offset,
