@@ -162,7 +162,8 @@ if(HOLO_BUILD_TESTS)
   file(GLOB_RECURSE HOLO_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/*_test.cpp)
   add_executable(holo_tests ${HOLO_TESTS})
   target_link_libraries(holo_tests PRIVATE holo_core GTest::gtest GTest::gtest_main GTest::gmock)
-  target_compile_definitions(holo_tests PRIVATE HOLO_BINARY="$<TARGET_FILE:holo>")
+  # The holo binary the CLI tests run (io/test_support.h HOLO_BINARY; HOLO_TEST_BINARY overrides it).
+  target_compile_definitions(holo_tests PRIVATE HOLO_BINARY_PATH="$<TARGET_FILE:holo>")
   if(HOLO_MPI)
     set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/holo/batch/batch_test.cpp PROPERTIES
       COMPILE_DEFINITIONS "HOLO_MPI=1")

@@ -9,7 +9,8 @@
 #   bench/gpu.sh run          there, from the repository root, in one call with
 #                             carry [".gpu", ".gl"] and timeout_s 480: prints the device's
 #                             name and Table 2 (CPU and Vulkan), holo render timings and
-#                             the occlusion rays on the GPU against Embree
+#                             the occlusion rays on the GPU against Embree, then the
+#                             Vulkan unit tests on the device (vulkan-tests.txt)
 #
 # No window, no network on the device side; everything it needs travels in the two folders.
 set -euo pipefail
@@ -23,6 +24,8 @@ prepare)
     grep -qx '/.gl/' .git/info/exclude 2>/dev/null || echo '/.gl/' >>"$(git rev-parse --git-path info/exclude)"
     rm -rf .gpu && mkdir -p /tmp/holo-gpu-bundle && rm -rf /tmp/holo-gpu-bundle/* && mkdir -p .gpu /tmp/holo-gpu-bundle/lib
     strip -o /tmp/holo-gpu-bundle/holo "$build/holo"
+    # The unit tests too, for the Vulkan ones on the real device (the same libraries as holo).
+    if [[ -x $build/holo_tests ]]; then strip -o /tmp/holo-gpu-bundle/holo_tests "$build/holo_tests"; fi
     # Every library the executable loads except the C library family, which must be the
     # device image's own (mixing glibc versions breaks the process at load time).
     ldd "$build/holo" | awk '/=> \// { print $3 }' | while read -r lib; do
@@ -120,6 +123,14 @@ run)
             END { if (ms > 0) printf "occlusion rays per second on the device: %.3g\n", rays / 4 / (ms * 1e-3) }' \
             "/tmp/rays-$rays/timings.json"
     done
+    # Last, the Vulkan tests on this device (GPU against CPU, mesh against compute, the
+    # preparation on the device against the host's, the rays against Embree): their measured
+    # errors and verdicts, in $out/vulkan-tests.txt; the CLI tests run the bundle's holo.
+    if [[ -x $bundle/holo_tests ]]; then
+        HOLO_TEST_BINARY=$holo timeout 150 "$bundle/holo_tests" --gtest_filter='Vulkan*' \
+            >"$out/vulkan-tests.txt" 2>&1 || true
+        grep -E '^\[  (PASSED|FAILED|SKIPPED) |tests ran' "$out/vulkan-tests.txt" | tail -30
+    fi
     ;;
 *)
     echo "usage: bench/gpu.sh prepare | run" >&2
