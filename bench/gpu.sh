@@ -67,42 +67,48 @@ run)
     # timings.json (medians over 5 frames after the warm-up frame).
     # Each under the linear padding (the default) and the guard band, on the paper's plane and
     # on K recording planes (hologram.wrp: fewer fragments at 4e6).
+    # One holo render of the demo: render_case NAME TITLE KEYS [ENV=VALUE ...] -- [holo render
+    # arguments]: timings.json into $out, the title and its KEYS' lines printed; a failed run
+    # prints its last line (a device without VK_EXT_mesh_shader says so, exit 2) and is skipped.
+    render_case() {
+        local name=$1 title=$2 keys=$3
+        shift 3
+        local env=()
+        while [[ $1 != -- ]]; do env+=("$1"); shift; done
+        shift
+        if ! env "${env[@]}" timeout 45 "$holo" render --backend vulkan --frames 4 "$@" --out "/tmp/render-$name" \
+            >"/tmp/render-$name.log" 2>&1; then
+            echo "render $title: $(tail -1 "/tmp/render-$name.log")"
+            return
+        fi
+        cp "/tmp/render-$name/timings.json" "$out/timings-$name.json"
+        echo "render $title:"
+        grep -E "\"($keys)\"" "/tmp/render-$name/timings.json" | head -14
+    }
     for n in 100000 4000000; do
         for layout in "paper linear" "paper guard" "2 linear" "3 guard"; do
             read -r wrp padding <<<"$layout"
-            name="$n-wrp$wrp-$padding"
-            timeout 45 "$holo" render --backend vulkan --points "$n" --frames 4 --set "hologram.wrp=$wrp" \
-                --set "propagate.padding=\"$padding\"" --out "/tmp/render-$name" >/dev/null || continue
-            cp "/tmp/render-$name/timings.json" "$out/timings-$name.json"
-            echo "render n_p $n, hologram.wrp $wrp, padding $padding:"
-            grep -E '"(device|rays_device|recording_planes|fragments|gpu_[a-z]+|occlusion|splat|propagate|encode|total)"' "/tmp/render-$name/timings.json" | head -14
+            render_case "$n-wrp$wrp-$padding" "n_p $n, hologram.wrp $wrp, padding $padding" \
+                'device|rays_device|recording_planes|fragments|gpu_[a-z]+|occlusion|splat|propagate|encode|total' -- \
+                --points "$n" --set "hologram.wrp=$wrp" --set "propagate.padding=\"$padding\""
         done
     done
     # The mesh path (render.splat = "mesh", docs/gpu.md "The mesh path") beside the compute
-    # splat on the same frames; a device without VK_EXT_mesh_shader says so (exit 2) and is skipped.
+    # splat on the same frames.
     for n in 100000 4000000; do
         for splat in compute mesh; do
-            name="$n-splat-$splat"
-            if ! timeout 45 "$holo" render --backend vulkan --points "$n" --frames 4 --set hologram.wrp=2 \
-                --set "render.splat=$splat" --out "/tmp/render-$name" >"/tmp/render-$name.log" 2>&1; then
-                echo "render n_p $n, render.splat $splat: $(tail -1 "/tmp/render-$name.log")"
-                continue
-            fi
-            cp "/tmp/render-$name/timings.json" "$out/timings-$name.json"
-            echo "render n_p $n, hologram.wrp 2, render.splat $splat:"
-            grep -E '"(device|fragments|gpu_prepare|gpu_splat|gpu_total|splat|total)"' "/tmp/render-$name/timings.json" | head -9
+            render_case "$n-splat-$splat" "n_p $n, hologram.wrp 2, render.splat $splat" \
+                'device|fragments|gpu_prepare|gpu_splat|gpu_total|splat|total' -- \
+                --points "$n" --set hologram.wrp=2 --set "render.splat=$splat"
         done
     done
     # The splat's preparation and binning on the device (the default on a GPU) against the
     # host's (HOLO_VULKAN_PREPARE, docs/gpu.md "Preparation on the device"), same frames.
     for n in 100000 4000000; do
         for where in gpu host; do
-            name="$n-prepare-$where"
-            HOLO_VULKAN_PREPARE=$where timeout 45 "$holo" render --backend vulkan --points "$n" --frames 4 \
-                --set hologram.wrp=2 --out "/tmp/render-$name" >/dev/null || continue
-            cp "/tmp/render-$name/timings.json" "$out/timings-$name.json"
-            echo "render n_p $n, hologram.wrp 2, HOLO_VULKAN_PREPARE=$where:"
-            grep -E '"(splat_prepare|gpu_prepare|gpu_splat|gpu_total|splat|total)"' "/tmp/render-$name/timings.json" | head -8
+            render_case "$n-prepare-$where" "n_p $n, hologram.wrp 2, HOLO_VULKAN_PREPARE=$where" \
+                'splat_prepare|gpu_prepare|gpu_splat|gpu_total|splat|total' "HOLO_VULKAN_PREPARE=$where" -- \
+                --points "$n" --set hologram.wrp=2
         done
     done
     # The raycast, shading and occlusion rays (16 per point) on the GPU's ray-tracing pipeline

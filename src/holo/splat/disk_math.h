@@ -18,13 +18,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#ifndef HOLO_HOST_DEVICE
-#if defined(__CUDACC__) || defined(__HIPCC__)
-#define HOLO_HOST_DEVICE __host__ __device__
-#else
-#define HOLO_HOST_DEVICE
-#endif
-#endif
+
+#include "holo/splat/fragment_math.h"  // HOLO_HOST_DEVICE
 // Per-row helpers are forced inline: called once per disk row from code compiled for AVX-512
 // etc. (tile.cpp), an out-of-line copy would be compiled for baseline x86-64, where for
 // instance std::round is a libm call (measured: 30% slower).
