@@ -115,18 +115,13 @@ if(HOLO_VULKAN)
       string(TOLOWER ${name} name)
     endif()
     set(header ${CMAKE_BINARY_DIR}/generated/holo/gpu/shaders/${name}.spv.h)
+    # glslang's depfile names every header a shader includes (the *_math.h files shared with
+    # the C++ side among them), so that a change to any of them rebuilds the shader.
     add_custom_command(OUTPUT ${header}
       COMMAND ${HOLO_GLSLANG_VALIDATOR} --quiet --target-env vulkan1.2 -I${CMAKE_CURRENT_SOURCE_DIR}/src
-              --vn k${first}${rest}Spirv -o ${header} ${shader}
-      DEPENDS ${shader} ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/splat/fragment_math.h
-              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_disk.h ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/gpu/gpu_rays.h
-              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/splat/occlusion_math.h
-              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/util/random_math.h
-              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/shade/shade_math.h
-              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/scatter/image_sampling_math.h
-              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/scene/camera_math.h
-              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/project/assign_math.h
-              ${CMAKE_CURRENT_SOURCE_DIR}/src/holo/splat/disk_math.h ${HOLO_SHADER_INCLUDES}
+              --depfile ${header}.d --vn k${first}${rest}Spirv -o ${header} ${shader}
+      DEPENDS ${shader} ${HOLO_SHADER_INCLUDES}
+      DEPFILE ${header}.d
       COMMENT "glslangValidator ${shader_file}"
       VERBATIM)
     list(APPEND HOLO_SHADER_HEADERS ${header})

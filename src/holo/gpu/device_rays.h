@@ -65,7 +65,9 @@ class DeviceRays {
                                         const uint8_t* channels, const OcclusionSettings& settings,
                                         std::vector<uint16_t>& masks, Stats* stats) = 0;
     // shade/shade.cpp Shade on the device: points.radiance from position, normal and albedo,
-    // points.shaded set. Adds gpu_shade (GPU timestamps) to `stats` when given.
+    // points.shaded set; where points.deviceCopy names this device's copy of them
+    // (PrimaryPoints), they are read there, else packed and uploaded. Adds gpu_shade (GPU
+    // timestamps) to `stats` when given.
     virtual ShadeStats Shade(const Lighting& lighting, ScenePoints& points, Stats* stats) = 0;
     // SegmentMasks of `frame`'s points (frame.scene, frame.hologram.channel, frame.camera):
     // where frame.deviceCopy names this device's last projection, the rays read the points
@@ -92,6 +94,17 @@ class DeviceRays {
     // has width x height). Adds gpu_scatter (GPU timestamps) to `stats` when given.
     virtual void PrimaryHits(const Camera& camera, const PrimaryRays& rays, std::size_t count,
                              std::vector<PrimarySample>& samples, Stats* stats) = 0;
+    // The raycast scatterer's primary rays (rays.pixelGrid false) made and traced as
+    // PrimaryHits does, and their hits made into surface points on the device as the host's
+    // StoreHit makes them (gpu/shaders/surface.comp, scene/surface_math.h: position, normals
+    // turned to the eye, albedo; misses dropped, the hits in sample order): `points` holds
+    // them, unshaded, and points.deviceCopy names the device's copy, which Shade and
+    // ShadeAndProject then read where it is instead of uploading the points. Adds gpu_scatter
+    // (GPU timestamps) to `stats` when given. False, with `points` untouched, where the device
+    // does not make them (the scene's mesh beyond one buffer's range, or
+    // HOLO_VULKAN_HOST_SURFACES=1): the caller takes PrimaryHits and StoreHit then.
+    virtual bool PrimaryPoints(const Camera& camera, const PrimaryRays& rays, std::size_t count,
+                               ScenePoints& points, Stats* stats) = 0;
     // The scene changed (not the camera): refit or rebuild the acceleration structures.
     virtual void UpdateScene(const Scene& scene) = 0;
     virtual std::string DeviceName() const = 0;

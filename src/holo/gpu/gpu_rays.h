@@ -109,6 +109,13 @@ struct GpuHit {
     HOLO_GPU_UINT primitive;  // the triangle, 0xffffffff for a miss
 };
 
+// One primary ray's closest hit, image position, weight, lens point and direction.
+struct GpuPrimarySample {
+    GpuHit hit;
+    float ndcX, ndcY, weight, lensX, lensY;
+    float direction[3];
+};
+
 // The primary rays made on the device (primary.rgen, device_rays.h PrimaryRays): the camera,
 // in double as the CPU's, and what the kind of rays needs. Where image_sampling_math.h is
 // included (C++; primary.rgen includes it first, with its CDF table's buffer).
@@ -130,13 +137,39 @@ struct GpuPrimaryFrame {
     // offset at table[2 v], table[2 v + 1] and its pixels at v width height + p.
     HOLO_GPU_UINT views;
 };
-// One primary ray's closest hit, image position, weight, lens point and direction.
-struct GpuPrimarySample {
-    GpuHit hit;
-    float ndcX, ndcY, weight, lensX, lensY;
-    float direction[3];
-};
 #endif
+
+// The primary hits made into surface points on the device (surface.comp): the camera (the
+// view depth), the sRGB-to-linear table (scene.h SrgbToLinearTable), the samples, and where
+// each attribute starts in the mesh's two buffers, in items: the vertex floats hold the
+// positions (3 per vertex) from 0, then the normals (3), the texture coordinates (2) and the
+// colours (3), the last two only where the scene has them (else HOLO_SURFACE_NONE); the
+// triangle words hold the indices (3 per triangle) from 0, then each triangle's material.
+#define HOLO_SURFACE_NONE 0xffffffffu
+#define HOLO_SURFACE_GROUP 256
+struct GpuSurfaceFrame {
+    double cameraPosition[3];
+    double cameraForward[3];
+    float toLinear[256];
+    HOLO_GPU_UINT count;  // primary samples
+    HOLO_GPU_UINT normalsAt, uvsAt, colorsAt;
+    HOLO_GPU_UINT materialsAt;
+    HOLO_GPU_UINT padding[3];
+};
+// One material (scene.h Material) with its texture's image where it has one and the scene
+// texture coordinates: texture -1 for none, else the image's first byte in the texel buffer
+// (8-bit sRGB, 3 bytes a texel, rows from the top) and its size.
+struct GpuMaterial {
+    float baseColor[3];
+    int texture;
+    HOLO_GPU_UINT first;
+    int width, height;
+    HOLO_GPU_UINT padding;
+};
+// What the host's ScenePoints keep of a surface point besides its GpuShadePoint.
+struct GpuSurfaceExtra {
+    float ndcX, ndcY, lensX, lensY, viewDepth;
+};
 
 #ifdef __cplusplus
 static_assert(sizeof(ImageSampling) == 80, "ImageSampling must match its std430 layout");
@@ -153,6 +186,9 @@ static_assert(sizeof(GpuProjectedPoint) == 48,
               "GpuProjectedPoint must match the std430 layout of project.comp");
 static_assert(sizeof(GpuOcclusionFrame) == 128,
               "GpuOcclusionFrame must match the std430 layout of occlusion.rgen");
+static_assert(sizeof(GpuSurfaceFrame) == 1104, "GpuSurfaceFrame must match the std430 layout of surface.comp");
+static_assert(sizeof(GpuMaterial) == 32, "GpuMaterial must match the std430 layout of surface.comp");
+static_assert(sizeof(GpuSurfaceExtra) == 20, "GpuSurfaceExtra must match the std430 layout of surface.comp");
 static_assert(sizeof(GpuOcclusionPoint) == 32,
               "GpuOcclusionPoint must match the std430 layout of occlusion.rgen");
 }  // namespace holo

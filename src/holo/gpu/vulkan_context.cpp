@@ -25,6 +25,7 @@
 #include "holo/gpu/shaders/prepare.spv.h"
 #include "holo/gpu/shaders/primary_rgen.spv.h"
 #include "holo/gpu/shaders/project.spv.h"
+#include "holo/gpu/shaders/surface.spv.h"
 #include "holo/gpu/shaders/scan.spv.h"
 #include "holo/gpu/shaders/shade_rgen.spv.h"
 #include "holo/gpu/shaders/sort.spv.h"
@@ -34,9 +35,28 @@
 
 namespace holo {
 
-bool VulkanHostPointsForced() {
-    const char* force = std::getenv("HOLO_VULKAN_HOST_POINTS");
-    return force && *force && std::string(force) != "0";
+bool VulkanSwitchOn(const char* name) {
+    const char* value = std::getenv(name);
+    return value && *value && std::string(value) != "0";
+}
+
+bool VulkanHostPointsForced() { return VulkanSwitchOn("HOLO_VULKAN_HOST_POINTS"); }
+
+bool VulkanHostSurfacesForced() { return VulkanSwitchOn("HOLO_VULKAN_HOST_SURFACES"); }
+
+void RecordBarrier(VkCommandBuffer commands, VkPipelineStageFlags from, VkPipelineStageFlags to) {
+    VkMemoryBarrier barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+    barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
+    barrier.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
+    vkCmdPipelineBarrier(commands, from, to, 0, 1, &barrier, 0, nullptr, 0, nullptr);
+}
+
+void RecordDispatch(VkCommandBuffer commands, const ComputeKernel& kernel, VkDescriptorSet set, const void* push,
+                    uint32_t pushBytes, uint32_t x, uint32_t y) {
+    vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.pipeline);
+    vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.layout, 0, 1, &set, 0, nullptr);
+    if (pushBytes) vkCmdPushConstants(commands, kernel.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes, push);
+    vkCmdDispatch(commands, x, y, 1);
 }
 
 void CheckVulkan(VkResult result, const char* what) {
@@ -369,6 +389,12 @@ const ComputeKernel& VulkanContext::ProjectKernel() {
     return project_;
 }
 
+const ComputeKernel& VulkanContext::SurfaceKernel() {
+    std::lock_guard<std::mutex> guard(rayKernelMutex_);
+    if (!surface_.pipeline) surface_ = MakeKernel(kSurfaceSpirv, sizeof(kSurfaceSpirv), 11, sizeof(uint32_t));
+    return surface_;
+}
+
 const RayKernel& VulkanContext::OcclusionKernel() {
     HOLO_CHECK(HasRayTracing());
     std::lock_guard<std::mutex> guard(rayKernelMutex_);
@@ -529,6 +555,7 @@ void VulkanContext::Release() {
         DestroyKernel(sort_);
         DestroyKernel(occlude_);
         DestroyKernel(project_);
+        DestroyKernel(surface_);
         DestroyRayKernel(occlusion_);
         DestroyRayKernel(shade_);
         DestroyRayKernel(intersect_);

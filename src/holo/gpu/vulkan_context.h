@@ -79,6 +79,19 @@ struct DeviceFramePoints {
 // (the occlusion rays and the splat's preparation take the host's, packed and uploaded), the
 // hand-off before, for comparisons.
 bool VulkanHostPointsForced();
+// HOLO_VULKAN_HOST_SURFACES=1: the raycast scatterer's primary hits come back to the host and
+// become points there (StoreHit), to go up again for the shading (DeviceRays::PrimaryPoints
+// declines), for comparisons.
+bool VulkanHostSurfacesForced();
+// Whether the environment variable `name` is set to something other than "" or "0".
+bool VulkanSwitchOn(const char* name);
+
+// Recording helpers for the backends' command buffers: a memory barrier from the shader and
+// transfer writes of `from`'s stages to the shader and transfer accesses of `to`'s, and one
+// compute dispatch of `kernel` on `set` with `pushBytes` of push constants (none when 0).
+void RecordBarrier(VkCommandBuffer commands, VkPipelineStageFlags from, VkPipelineStageFlags to);
+void RecordDispatch(VkCommandBuffer commands, const ComputeKernel& kernel, VkDescriptorSet set,
+                    const void* push, uint32_t pushBytes, uint32_t x, uint32_t y);
 
 // The ray-tracing entry points (extension functions, from vkGetDeviceProcAddr).
 struct RayTracingFunctions {
@@ -168,6 +181,12 @@ class VulkanContext {
     // GpuProjectFrame, 1 and 2 the shading's points and radiances, 3 the projected points, 4
     // the occlusion rays' points), made on first use.
     const ComputeKernel& ProjectKernel();
+    // The raycast scatterer's primary hits made into surface points (shaders/surface.comp:
+    // binding 0 the GpuSurfaceFrame, 1 the primary samples, 2 and 3 the workgroups' hit counts
+    // and their scan, 4 and 5 the shading's points and the host's copy, 6 the GpuSurfaceExtra,
+    // 7..10 the mesh: vertex floats, triangle words, materials, texels; a 4-byte push
+    // constant, the pass), made on first use.
+    const ComputeKernel& SurfaceKernel();
 
     // A command slot with `timestamps` queries; freed by DestroyCommandSlot.
     CommandSlot CreateCommandSlot(uint32_t timestamps);
@@ -277,7 +296,7 @@ class VulkanContext {
     std::mutex rayKernelMutex_;
     RayKernel occlusion_, shade_, intersect_, primary_;
     std::string rayQueryProblem_ = "not asked";
-    ComputeKernel occlude_, project_;
+    ComputeKernel occlude_, project_, surface_;
 };
 
 template <class Record>

@@ -13,6 +13,7 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cstdlib>
@@ -35,6 +36,15 @@ namespace holo {
 namespace {
 
 constexpr uint32_t kLaunchWidth = 16384;
+constexpr uint32_t kScanBlock = 2048;  // scan.comp's values per workgroup, and its blocks at most
+constexpr uint32_t kMaxGroupsX = 65535;
+
+// A name for a copy of points on a device (ScenePoints::deviceCopy, FramePoints::deviceCopy):
+// unique across devices, never 0.
+uint64_t NewDeviceCopy() {
+    static std::atomic<uint64_t> copies{0};
+    return ++copies;
+}
 // Storage buffers, some copied out to their host-visible twins (VulkanRays::Finish).
 constexpr VkBufferUsageFlags kStorage =
     VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT;
@@ -45,6 +55,7 @@ class VulkanRays final : public DeviceRays {
         : context_(context), kernel_(context.OcclusionKernel()), accel_(context, scene) {
         try {
             Create();
+            UploadMesh(scene);
         } catch (...) {
             Destroy();
             throw;
@@ -92,7 +103,7 @@ class VulkanRays final : public DeviceRays {
             // Shaded already (viewports:K shades its views itself): the radiances go up here.
             CheckShadeCount(n);
             GrowShade(n, lighting.lights.size());
-            PackShadePoints(points);
+            PackShadePoints(points, stats);
             auto* radiance = static_cast<GpuShadeResult*>(shadeResults_.mapped);
             for (std::size_t p = 0; p < n; ++p)
                 for (int k = 0; k < 3; ++k) radiance[p].radiance[k] = points.radiance[k][p];
@@ -138,8 +149,7 @@ class VulkanRays final : public DeviceRays {
                 frame.diskRadius[p] = r.diskRadius;
             }
         });
-        static std::atomic<uint64_t> copies{0};  // unique across devices, never 0
-        deviceCopy_ = frame.deviceCopy = ++copies;
+        deviceCopy_ = frame.deviceCopy = NewDeviceCopy();
         deviceCopyCount_ = n;
         Publish(false);
         if (stats)
@@ -179,6 +189,102 @@ class VulkanRays final : public DeviceRays {
         std::lock_guard<std::mutex> guard(mutex_);
         samples.resize(count);
         if (count == 0) return;
+        const uint32_t width = SetUpPrimary(camera, rays, count);
+        Trace(*primaryKernel_, primarySet_, width, count, "gpu_scatter", stats);
+        const auto* results = static_cast<const GpuPrimarySample*>(primarySamples_.mapped);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 4096), [&](const auto& range) {
+            for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                const GpuPrimarySample& g = results[i];
+                PrimarySample& s = samples[i];
+                s.hit = Hit{};
+                if (g.hit.primitive != 0xffffffffu) {
+                    s.hit.t = g.hit.t, s.hit.u = g.hit.u, s.hit.v = g.hit.v;
+                    s.hit.primId = g.hit.primitive;
+                    s.hit.geomId = 0;
+                }
+                s.ndcX = g.ndcX, s.ndcY = g.ndcY, s.weight = g.weight, s.lensX = g.lensX, s.lensY = g.lensY;
+                s.dx = g.direction[0], s.dy = g.direction[1], s.dz = g.direction[2];
+            }
+        });
+    }
+
+    bool PrimaryPoints(const Camera& camera, const PrimaryRays& rays, std::size_t count, ScenePoints& points,
+                       Stats* stats) override {
+        std::lock_guard<std::mutex> guard(mutex_);
+        HOLO_CHECK(!rays.pixelGrid);
+        // Beyond 2^31 samples the workgroups' slots could pass 32 bits.
+        if (!meshOnDevice_ || VulkanHostSurfacesForced() || count > (std::size_t(1) << 31)) return false;
+        points.shaded = false;
+        points.deviceCopy = 0;
+        if (count == 0) {
+            points.resize(0);
+            return true;
+        }
+        const uint32_t width = SetUpPrimary(camera, rays, count);
+        const std::size_t groups = (count + HOLO_SURFACE_GROUP - 1) / HOLO_SURFACE_GROUP;
+        GrowShade(count, 0);
+        GrowSurface(count);
+        GpuSurfaceFrame frame = surfaceConstants_;
+        for (int k = 0; k < 3; ++k) {
+            frame.cameraPosition[k] = camera.position[k];
+            frame.cameraForward[k] = camera.forward[k];
+        }
+        frame.count = uint32_t(count);
+        std::memcpy(surfaceFrame_.mapped, &frame, sizeof(frame));
+        BindSurfaceSets();
+
+        // The rays, the workgroups' hit counts, their scan, the points: one submission.
+        context_.BeginCommands(slot_);
+        VkCommandBuffer commands = slot_.commands;
+        if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
+        RecordTrace(*primaryKernel_, primarySet_, width, count);
+        RecordBarrier(commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
+        const uint32_t x = uint32_t(std::min<std::size_t>(groups, kMaxGroupsX));
+        const uint32_t y = uint32_t((groups + x - 1) / x);
+        const uint32_t blocks = uint32_t((groups + kScanBlock - 1) / kScanBlock);
+        const auto compute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
+        const uint32_t countPass = 0, pointPass = 1;
+        RecordDispatch(commands, *surfaceKernel_, surfaceSet_, &countPass, sizeof(countPass), x, y);
+        for (uint32_t pass = 0; pass < 3; ++pass) {
+            RecordBarrier(commands, compute, compute);
+            const uint32_t push[2] = {uint32_t(groups), pass};
+            RecordDispatch(commands, context_.ScanKernel(), scanSet_, push, sizeof(push), pass == 1 ? 1u : blocks, 1);
+        }
+        RecordBarrier(commands, compute, compute);
+        RecordDispatch(commands, *surfaceKernel_, surfaceSet_, &pointPass, sizeof(pointPass), x, y);
+        Finish(compute, "gpu_scatter", stats);
+
+        // The hits (scan.comp's total after the last workgroup's offset), into the host's points.
+        const std::size_t n = static_cast<const uint32_t*>(groupOffsets_.mapped)[groups];
+        HOLO_CHECK(n <= count);
+        points.resize(n);
+        const auto* shaded = static_cast<const GpuShadePoint*>(shadePointsHost_.mapped);
+        const auto* extras = static_cast<const GpuSurfaceExtra*>(surfaceExtras_.mapped);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
+            for (std::size_t p = range.begin(); p != range.end(); ++p) {
+                const GpuShadePoint& g = shaded[p];
+                const GpuSurfaceExtra& e = extras[p];
+                for (int k = 0; k < 3; ++k) {
+                    points.position[k][p] = g.position[k];
+                    points.normal[k][p] = g.normal[k];
+                    points.geometricNormal[k][p] = g.geometricNormal[k];
+                    points.albedo[k][p] = g.albedo[k];
+                    points.radiance[k][p] = 0.0f;
+                }
+                points.ndcX[p] = e.ndcX, points.ndcY[p] = e.ndcY;
+                points.lensX[p] = e.lensX, points.lensY[p] = e.lensY;
+                points.viewDepth[p] = e.viewDepth, points.weight[p] = g.weight;
+            }
+        });
+        surfaceCopy_ = points.deviceCopy = NewDeviceCopy();
+        surfaceCount_ = n;
+        return true;
+    }
+
+  private:
+    // The primary rays' checks, buffers and constants for `count` rays; returns the launch's
+    // row width.
+    uint32_t SetUpPrimary(const Camera& camera, const PrimaryRays& rays, std::size_t count) {
         if (count >= (std::size_t(1) << 32))
             ThrowInput("render.rays = \"gpu\": {} primary rays are too many at once", count);
         const std::size_t views = rays.viewLenses.size() / 2;
@@ -213,27 +319,15 @@ class VulkanRays final : public DeviceRays {
             HOLO_CHECK(rays.foveaCdf.size() == std::size_t(HOLO_FOVEA_TABLE + 1));
             std::memcpy(foveaCdf_.mapped, rays.foveaCdf.data(), rays.foveaCdf.size_bytes());
         }
-        Trace(*primaryKernel_, primarySet_, frame.launchWidth, count, "gpu_scatter", stats);
-        const auto* results = static_cast<const GpuPrimarySample*>(primarySamples_.mapped);
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 4096), [&](const auto& range) {
-            for (std::size_t i = range.begin(); i != range.end(); ++i) {
-                const GpuPrimarySample& g = results[i];
-                PrimarySample& s = samples[i];
-                s.hit = Hit{};
-                if (g.hit.primitive != 0xffffffffu) {
-                    s.hit.t = g.hit.t, s.hit.u = g.hit.u, s.hit.v = g.hit.v;
-                    s.hit.primId = g.hit.primitive;
-                    s.hit.geomId = 0;
-                }
-                s.ndcX = g.ndcX, s.ndcY = g.ndcY, s.weight = g.weight, s.lensX = g.lensX, s.lensY = g.lensY;
-                s.dx = g.direction[0], s.dy = g.direction[1], s.dz = g.direction[2];
-            }
-        });
+        return frame.launchWidth;
     }
+
+  public:
 
     void UpdateScene(const Scene& scene) override {
         std::lock_guard<std::mutex> guard(mutex_);
         accel_.Update(scene);
+        UploadMesh(scene);
         BindSet();
         if (shadeSet_) BindShadeSet();
         if (intersectSet_) Write(intersectSet_, {&intersectFrame_, &hostRays_, &hits_});
@@ -330,7 +424,9 @@ class VulkanRays final : public DeviceRays {
 
     // The points' positions, normals, albedos, weights and geometric normals (zero where they
     // have none, as OcclusionNormal reads them) into the shading's buffer.
-    void PackShadePoints(const ScenePoints& points) {
+    void PackShadePoints(const ScenePoints& points, Stats* stats) {
+        surfaceCopy_ = 0;  // the buffer holds these points now, not PrimaryPoints'
+        if (stats) stats->Count("shade_points_uploaded", int64_t(points.size()));
         auto* packed = static_cast<GpuShadePoint*>(shadePoints_.mapped);
         const bool geometric = points.geometricNormal[0].size() == points.size();
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, points.size(), 4096), [&](const auto& range) {
@@ -356,8 +452,10 @@ class VulkanRays final : public DeviceRays {
         CheckShadeCount(n);
         points.shaded = true;
         if (n == 0) return {};
+        // Points PrimaryPoints made are in the shading's buffer already.
+        const bool onDevice = points.deviceCopy != 0 && points.deviceCopy == surfaceCopy_ && n == surfaceCount_;
         GrowShade(n, lighting.lights.size());
-        PackShadePoints(points);
+        if (!onDevice) PackShadePoints(points, stats);
         auto* lights = static_cast<GpuLight*>(lights_.mapped);
         for (std::size_t l = 0; l < lighting.lights.size(); ++l) {
             const Light& light = lighting.lights[l];
@@ -450,15 +548,20 @@ class VulkanRays final : public DeviceRays {
     void Trace(const RayKernel& kernel, VkDescriptorSet set, uint32_t width, std::size_t count,
                const char* timer, Stats* stats) {
         context_.BeginCommands(slot_);
+        if (slot_.queries) vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
+        RecordTrace(kernel, set, width, count);
+        Finish(VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, timer, stats);
+    }
+
+    // Records the ray-tracing dispatch of `kernel` over `count` rays in rows of `width`.
+    void RecordTrace(const RayKernel& kernel, VkDescriptorSet set, uint32_t width, std::size_t count) {
         VkCommandBuffer commands = slot_.commands;
-        if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
         vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR, kernel.pipeline);
         vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_RAY_TRACING_KHR, kernel.layout, 0, 1, &set,
                                 0, nullptr);
         const uint32_t height = uint32_t((count + width - 1) / width);
         context_.Rt().cmdTraceRays(commands, &kernel.raygen, &kernel.miss, &kernel.hit, &kernel.callable,
                                    width, height, 1);
-        Finish(VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, timer, stats);
     }
 
     // The shading's buffers and descriptor set, made on its first use and grown like the
@@ -485,6 +588,7 @@ class VulkanRays final : public DeviceRays {
             shadeResults_ =
                 context_.CreateBuffer(capacity * sizeof(GpuShadeResult), kStorage, MemoryUse::Readback);
             shadeCapacity_ = capacity;
+            surfaceCopy_ = 0;  // the device's surface points went with the old buffer
             changed = true;
         }
         if (changed) BindShadeSet();
@@ -555,6 +659,103 @@ class VulkanRays final : public DeviceRays {
 
     void BindPrimarySet() { Write(primarySet_, {&primaryFrame_, &foveaCdf_, &primarySamples_}); }
 
+    // The surface pass's buffers for `count` samples (PrimaryPoints; the shading's points come
+    // from GrowShade) and its two sets, the pass's and the scan's, made on first use and grown
+    // like the others.
+    void GrowSurface(std::size_t count) {
+        if (!surfaceSet_) {
+            surfaceKernel_ = &context_.SurfaceKernel();
+            surfaceFrame_ = context_.CreateBuffer(sizeof(GpuSurfaceFrame), kStorage, MemoryUse::Upload);
+            scanBlocks_ = context_.CreateBuffer((kScanBlock + 1) * sizeof(uint64_t), kStorage, MemoryUse::Device);
+            surfaceSet_ = AllocateSet(*surfaceKernel_);
+            scanSet_ = AllocateSet(context_.ScanKernel());
+        }
+        if (surfaceExtras_.buffer && surfaceCapacity_ >= count) return;
+        const std::size_t capacity = Doubled(surfaceCapacity_, count);
+        const std::size_t groups = (capacity + HOLO_SURFACE_GROUP - 1) / HOLO_SURFACE_GROUP;
+        for (VulkanBuffer* b : {&shadePointsHost_, &surfaceExtras_, &groupCounts_, &groupOffsets_, &groupCursor_})
+            context_.DestroyBuffer(*b);
+        shadePointsHost_ = context_.CreateBuffer(capacity * sizeof(GpuShadePoint), kStorage, MemoryUse::Readback);
+        surfaceExtras_ = context_.CreateBuffer(capacity * sizeof(GpuSurfaceExtra), kStorage, MemoryUse::Readback);
+        groupCounts_ = context_.CreateBuffer(groups * sizeof(uint32_t), kStorage, MemoryUse::Device);
+        groupOffsets_ = context_.CreateBuffer((groups + 1) * sizeof(uint32_t), kStorage, MemoryUse::Readback);
+        groupCursor_ = context_.CreateBuffer(groups * sizeof(uint32_t), kStorage, MemoryUse::Device);
+        surfaceCapacity_ = capacity;
+    }
+
+    // Both of the surface pass's sets, bound before each use (its inputs grow elsewhere too:
+    // the samples, the shading's points, the mesh).
+    void BindSurfaceSets() {
+        Write(surfaceSet_,
+              {&surfaceFrame_, &primarySamples_, &groupCounts_, &groupOffsets_, &shadePoints_, &shadePointsHost_,
+               &surfaceExtras_, &meshVertices_, &meshTriangles_, &meshMaterials_, &meshTexels_},
+              false);
+        Write(scanSet_, {&groupCounts_, &groupOffsets_, &groupCursor_, &scanBlocks_}, false);
+    }
+
+    // The scene's vertex attributes, triangles, materials and texture images in the surface
+    // pass's layout (GpuSurfaceFrame), and the constants that say where each starts. A mesh
+    // that one buffer cannot span leaves the surface points to the host (PrimaryPoints
+    // declines).
+    void UploadMesh(const Scene& scene) {
+        meshOnDevice_ = false;
+        surfaceCopy_ = 0;
+        for (VulkanBuffer* b : {&meshVertices_, &meshTriangles_, &meshMaterials_, &meshTexels_})
+            context_.DestroyBuffer(*b);
+        const std::size_t vertices = scene.VertexCount(), triangles = scene.TriangleCount();
+        const bool uvs = !scene.uvs.empty(), colors = !scene.colors.empty();
+        std::vector<float> floats(scene.positions.begin(), scene.positions.begin() + 3 * vertices);
+        floats.insert(floats.end(), scene.normals.begin(), scene.normals.end());
+        floats.insert(floats.end(), scene.uvs.begin(), scene.uvs.end());
+        floats.insert(floats.end(), scene.colors.begin(), scene.colors.end());
+        std::vector<uint32_t> words(scene.indices);
+        words.insert(words.end(), scene.triangleMaterial.begin(), scene.triangleMaterial.end());
+        std::vector<GpuMaterial> materials;
+        std::vector<std::size_t> firstTexel;  // each texture's first byte
+        std::size_t texelBytes = 0;
+        for (const Texture& texture : scene.textures) {
+            firstTexel.push_back(texelBytes);
+            texelBytes += texture.srgb.size();
+        }
+        std::vector<uint32_t> texels((texelBytes + 3) / 4 + 1, 0u);
+        for (std::size_t t = 0; t < scene.textures.size(); ++t)
+            std::memcpy(reinterpret_cast<uint8_t*>(texels.data()) + firstTexel[t], scene.textures[t].srgb.data(),
+                        scene.textures[t].srgb.size());
+        for (const Material& m : scene.materials) {
+            GpuMaterial g{};
+            for (int c = 0; c < 3; ++c) g.baseColor[c] = m.baseColor[c];
+            g.texture = -1;
+            if (m.texture >= 0 && uvs) {
+                const Texture& texture = scene.textures[std::size_t(m.texture)];
+                g.texture = m.texture;
+                g.first = uint32_t(firstTexel[std::size_t(m.texture)]);
+                g.width = texture.width, g.height = texture.height;
+            }
+            materials.push_back(g);
+        }
+        const VkDeviceSize range = context_.MaxStorageBufferRange();
+        for (std::size_t bytes : {floats.size() * sizeof(float), words.size() * sizeof(uint32_t),
+                                  materials.size() * sizeof(GpuMaterial), texels.size() * sizeof(uint32_t)})
+            if (bytes > range || bytes >= (std::size_t(1) << 32)) return;
+        auto upload = [&](VulkanBuffer& buffer, const void* data, std::size_t bytes) {
+            buffer = context_.CreateBuffer(std::max<std::size_t>(bytes, 16), kStorage, MemoryUse::Upload);
+            std::memcpy(buffer.mapped, data, bytes);
+        };
+        upload(meshVertices_, floats.data(), floats.size() * sizeof(float));
+        upload(meshTriangles_, words.data(), words.size() * sizeof(uint32_t));
+        upload(meshMaterials_, materials.data(), materials.size() * sizeof(GpuMaterial));
+        upload(meshTexels_, texels.data(), texels.size() * sizeof(uint32_t));
+        GpuSurfaceFrame& c = surfaceConstants_;
+        c = GpuSurfaceFrame{};
+        const std::array<float, 256>& toLinear = SrgbToLinearTable();
+        std::copy(toLinear.begin(), toLinear.end(), c.toLinear);
+        c.normalsAt = uint32_t(3 * vertices);
+        c.uvsAt = uvs ? uint32_t(6 * vertices) : HOLO_SURFACE_NONE;
+        c.colorsAt = colors ? uint32_t((uvs ? 8 : 6) * vertices) : HOLO_SURFACE_NONE;
+        c.materialsAt = uint32_t(3 * triangles);
+        meshOnDevice_ = true;
+    }
+
     template <class Kernel>
     VkDescriptorSet AllocateSet(const Kernel& kernel) {
         VkDescriptorSetAllocateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
@@ -610,10 +811,11 @@ class VulkanRays final : public DeviceRays {
         frame_ = context_.CreateBuffer(sizeof(GpuOcclusionFrame), kStorage, MemoryUse::Upload);
         // Six sets: the occlusion's (the pipeline's and the ray queries'), the shading's, the
         // closest hits', the primary rays' and the projection's (no top level).
+        // Two more without it: the surface pass's and its scan's.
         const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 5},
-                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 20}};
+                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 40}};
         VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-        poolInfo.maxSets = 6;
+        poolInfo.maxSets = 8;
         poolInfo.poolSizeCount = 2;
         poolInfo.pPoolSizes = sizes;
         CheckVulkan(vkCreateDescriptorPool(device, &poolInfo, nullptr, &pool_), "vkCreateDescriptorPool");
@@ -634,7 +836,9 @@ class VulkanRays final : public DeviceRays {
         for (VulkanBuffer* b : {&frame_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_,
                                 &shadeResults_, &intersectFrame_, &hostRays_, &hits_, &primaryFrame_,
                                 &foveaCdf_, &primarySamples_, &projectFrame_, &projected_, &projectedHost_,
-                                &masksHost_})
+                                &masksHost_, &surfaceFrame_, &scanBlocks_, &shadePointsHost_, &surfaceExtras_,
+                                &groupCounts_, &groupOffsets_, &groupCursor_, &meshVertices_, &meshTriangles_,
+                                &meshMaterials_, &meshTexels_})
             context_.DestroyBuffer(*b);
         pool_ = VK_NULL_HANDLE;
     }
@@ -694,6 +898,21 @@ class VulkanRays final : public DeviceRays {
     VulkanBuffer projectFrame_, projected_, projectedHost_;
     std::size_t projectCapacity_ = 0;
     VkDescriptorSet projectSet_ = VK_NULL_HANDLE;
+    const ComputeKernel* surfaceKernel_ = nullptr;
+    // The surface pass's constants and buffers (PrimaryPoints): the host's copy of the shading's
+    // points and the rest of each point, the workgroups' hit counts, their offsets (the scan's,
+    // with the total after them) and the scan's cursors and block sums; the mesh.
+    VulkanBuffer surfaceFrame_, shadePointsHost_, surfaceExtras_, groupCounts_, groupOffsets_, groupCursor_,
+        scanBlocks_;
+    VulkanBuffer meshVertices_, meshTriangles_, meshMaterials_, meshTexels_;
+    GpuSurfaceFrame surfaceConstants_{};  // the mesh's part, from UploadMesh
+    bool meshOnDevice_ = false;
+    std::size_t surfaceCapacity_ = 0;
+    VkDescriptorSet surfaceSet_ = VK_NULL_HANDLE, scanSet_ = VK_NULL_HANDLE;
+    // The points PrimaryPoints left in the shading's buffer (ScenePoints::deviceCopy), 0 for
+    // none, and their count.
+    uint64_t surfaceCopy_ = 0;
+    std::size_t surfaceCount_ = 0;
     // The projection whose points the occlusion buffer holds (FramePoints::deviceCopy), 0 for
     // none, and their count.
     uint64_t deviceCopy_ = 0;

@@ -12,6 +12,7 @@
 #include <filesystem>
 
 #include "holo/gpu/device_rays.h"
+#include "holo/gpu/gpu_test_support.h"
 #include "holo/io/test_support.h"
 #include "holo/pipeline/frame_backend.h"
 #include "holo/pipeline/sources.h"
@@ -22,32 +23,14 @@
 namespace holo {
 namespace {
 
-// As vulkan_backend_test.cpp: the driver's JIT and allocations do not suit AddressSanitizer
-// (its leaks cannot be suppressed by name), so under it every test that would make the
-// Vulkan device, in this process or a child, says so first and is skipped.
-#if defined(__SANITIZE_ADDRESS__)
-#define HOLO_SKIP_UNDER_ASAN() \
-    GTEST_SKIP() << "Vulkan tests run in the Release build (scripts/test.sh), not under AddressSanitizer"
-#else
-#define HOLO_SKIP_UNDER_ASAN() \
-    do {                       \
-    } while (0)
-#endif
+using testing::SmallRunOptions;
+
+
 #define HOLO_REQUIRE_GPU_RAYS(scene, rays)                               \
     HOLO_SKIP_UNDER_ASAN();                                              \
     std::string why;                                                     \
     std::unique_ptr<DeviceRays> rays = MakeDeviceRays(scene, why);       \
     if (!rays) GTEST_SKIP() << "no GPU rays: " << why
-
-RunOptions Options(const std::vector<std::string>& sets) {
-    Config config;
-    config.Set("slm.width=160");
-    config.Set("slm.height=90");
-    for (const std::string& s : sets) config.Set(s);
-    RunOptions options = ParseRunOptions(config);
-    config.CheckAllRead();
-    return options;
-}
 
 // Segments on which two sets of masks agree, out of 16 per point.
 double SegmentAgreement(const std::vector<uint16_t>& a, const std::vector<uint16_t>& b) {
@@ -99,12 +82,12 @@ void ExpectMasksMatchTheCpu(const PointPipeline& pipeline, const RunOptions& o, 
 }
 
 TEST(VulkanRays, OcclusionMasksMatchTheCpuOnTheDemo) {
-    const RunOptions o = Options({"render.points=4000"});
+    const RunOptions o = SmallRunOptions({"render.points=4000"});
     ExpectMasksMatchTheCpu(PointPipeline(o), o, 0.01);
 }
 
 TEST(VulkanRays, OcclusionMasksMatchTheCpuOnTheHiddenGap) {
-    const RunOptions o = Options({"render.points=4000"});
+    const RunOptions o = SmallRunOptions({"render.points=4000"});
     ExpectMasksMatchTheCpu(PointPipeline(testing::HiddenGapScene(), o), o, 0.01);
 }
 
@@ -114,7 +97,7 @@ TEST(VulkanRays, OcclusionMasksMatchTheCpuOnTheHiddenGap) {
 // identical to the pipeline's, 0.99998 against Embree's). Skipped where the device has no
 // ray queries.
 TEST(VulkanRays, RayQueriesCastTheSameOcclusionRays) {
-    const RunOptions o = Options({"render.points=4000"});
+    const RunOptions o = SmallRunOptions({"render.points=4000"});
     const PointPipeline pipeline(o);
     HOLO_REQUIRE_GPU_RAYS(pipeline.GetScene(), traced);
     ASSERT_EQ(traced->OcclusionPath(), "ray-tracing pipeline");
@@ -186,12 +169,12 @@ void ExpectShadingMatchesTheCpu(const PointPipeline& pipeline) {
 }
 
 TEST(VulkanRays, ShadingMatchesTheCpuOnTheDemo) {
-    const RunOptions o = Options({"render.points=4000"});
+    const RunOptions o = SmallRunOptions({"render.points=4000"});
     ExpectShadingMatchesTheCpu(PointPipeline(o));
 }
 
 TEST(VulkanRays, ShadingMatchesTheCpuOnTheHiddenGap) {
-    const RunOptions o = Options({"render.points=4000"});
+    const RunOptions o = SmallRunOptions({"render.points=4000"});
     ExpectShadingMatchesTheCpu(PointPipeline(testing::HiddenGapScene(), o));
 }
 
@@ -245,7 +228,7 @@ TEST(VulkanRays, ProjectionMatchesTheCpuOnTheDemo) {
     for (const char* select : {"importance", "even"})
         for (const char* phase : {"random", "zero"}) {
             const RunOptions o =
-                Options({"render.points=4000", fmt::format("render.channel_select=\"{}\"", select),
+                SmallRunOptions({"render.points=4000", fmt::format("render.channel_select=\"{}\"", select),
                          fmt::format("render.point_phase=\"{}\"", phase), "render.rays=\"cpu\""});
             const PointPipeline pipeline(o);
             HOLO_REQUIRE_GPU_RAYS(pipeline.GetScene(), rays);
@@ -314,7 +297,7 @@ void ExpectPointsMatchTheCpu(const std::vector<std::string>& sets) {
     const std::string what = fmt::format("{}", fmt::join(sets, " "));
     std::vector<std::string> gpuSets = sets;
     gpuSets.push_back("render.rays=\"gpu\"");
-    const RunOptions cpuOptions = Options(sets), gpuOptions = Options(gpuSets);
+    const RunOptions cpuOptions = SmallRunOptions(sets), gpuOptions = SmallRunOptions(gpuSets);
     const PointPipeline cpu(cpuOptions), gpu(gpuOptions);
     if (!gpu.GpuRays()) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
     PointStats stats;
@@ -410,7 +393,7 @@ TEST(VulkanRays, EdgeHidesItsSideOfTheApertureAndRefits) {
 // (measured on lavapipe: 500 of 500 in about 100 runs, 498 once on a loaded machine).
 TEST(VulkanRays, PointSourceChoosesTheDevice) {
     HOLO_SKIP_UNDER_ASAN();
-    const RunOptions o = Options({"render.points=500", "render.backend=\"vulkan\""});
+    const RunOptions o = SmallRunOptions({"render.points=500", "render.backend=\"vulkan\""});
     auto pipeline = std::make_shared<PointPipeline>(o);
     HOLO_REQUIRE_GPU_RAYS(pipeline->GetScene(), occlusion);
     Stats gpuStats;
@@ -449,7 +432,7 @@ TEST(VulkanRays, PointSourceChoosesTheDevice) {
 // Measured on lavapipe: identical masks, 0 points uploaded; 100% agreement with Embree.
 TEST(VulkanRays, OcclusionReadsTheProjectedPointsOnTheDevice) {
     HOLO_SKIP_UNDER_ASAN();
-    const RunOptions o = Options({"render.points=4000", "render.rays=\"gpu\""});
+    const RunOptions o = SmallRunOptions({"render.points=4000", "render.rays=\"gpu\""});
     const PointPipeline pipeline(o);
     DeviceRays* rays = pipeline.GpuRays();
     if (!rays) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
@@ -490,11 +473,11 @@ TEST(VulkanRays, OcclusionReadsTheProjectedPointsOnTheDevice) {
     EXPECT_EQ(forcedStats.counters["occlusion_points_uploaded"], int64_t(frame.size()));
 }
 
-// `holo render --backend vulkan --set render.rays=gpu`, the occlusion rays reading the
-// projected points on the device, against the same run with the host hand-off
-// (HOLO_VULKAN_HOST_POINTS=1): the same phase maps to the byte (the same floats reach the
-// same shaders), no occlusion point uploaded (timings.json's counters), every one uploaded
-// with the switch, and stage_devices naming the GPU for every stage. `prepare`: the splat's
+// `holo render --backend vulkan --set render.rays=gpu`, the shading reading the surface
+// points the device made and the occlusion rays the projected points on the device, against
+// the same run with the host hand-offs (HOLO_VULKAN_HOST_SURFACES=1, HOLO_VULKAN_HOST_POINTS=1):
+// the same phase maps to the byte (the same floats reach the same shaders), no shading or
+// occlusion point uploaded (timings.json's counters), every one uploaded with the switches, and stage_devices naming the GPU for every stage. `prepare`: the splat's
 // preparation (HOLO_VULKAN_PREPARE; "" the default, the host's on lavapipe); with "gpu" it
 // reads the projection's points and the occlusion rays' masks on the device too, so that no
 // point is uploaded for the splat either (splat_points_uploaded), and all 600 are with the
@@ -509,7 +492,8 @@ void RenderWithDevicePoints(const std::string& prepare) {
     const testing::CommandRun a =
         testing::RunCommand(fmt::format("{}{} {} --out {}", env, HOLO_BINARY, args, device.string()));
     const testing::CommandRun b = testing::RunCommand(
-        fmt::format("{}HOLO_VULKAN_HOST_POINTS=1 {} {} --out {}", env, HOLO_BINARY, args, host.string()));
+        fmt::format("{}HOLO_VULKAN_HOST_POINTS=1 HOLO_VULKAN_HOST_SURFACES=1 {} {} --out {}", env, HOLO_BINARY,
+                    args, host.string()));
     ASSERT_EQ(a.status, 0) << a.out;
     ASSERT_EQ(b.status, 0) << b.out;
     const std::string timings = testing::ReadText((device / "timings.json").string());
@@ -517,6 +501,7 @@ void RenderWithDevicePoints(const std::string& prepare) {
         GTEST_SKIP() << "the Vulkan device has no ray tracing: " << a.out;
     EXPECT_EQ(timings.find("occlusion_points_uploaded"), std::string::npos) << timings;
     EXPECT_EQ(timings.find("splat_points_uploaded"), std::string::npos) << timings;
+    EXPECT_EQ(timings.find("shade_points_uploaded"), std::string::npos) << timings;
     for (const char* stage : {"scatter", "shade", "project", "occlusion", "splat", "propagate", "encode"}) {
         EXPECT_NE(timings.find(fmt::format("\"{}\": \"", stage)), std::string::npos) << stage << "\n"
                                                                                      << timings;
@@ -525,6 +510,7 @@ void RenderWithDevicePoints(const std::string& prepare) {
     }
     const std::string hostTimings = testing::ReadText((host / "timings.json").string());
     EXPECT_NE(hostTimings.find("occlusion_points_uploaded"), std::string::npos);
+    EXPECT_NE(hostTimings.find("\"shade_points_uploaded\": 600"), std::string::npos) << hostTimings;
     if (prepare == "gpu") {
         EXPECT_NE(timings.find("\"splat_prepare\": \""), std::string::npos) << timings;
         EXPECT_EQ(timings.find("\"splat_prepare\": \"cpu\""), std::string::npos) << timings;

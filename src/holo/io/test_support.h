@@ -29,6 +29,22 @@ inline std::filesystem::path TestTempRoot() {
     return ::testing::TempDir();
 }
 
+// An environment variable set (or, with nullptr, unset) for the scope, restored after it.
+class ScopedEnvironment {
+  public:
+    ScopedEnvironment(const char* name, const char* value) : name_(name) {
+        if (const char* old = std::getenv(name)) old_ = old, hadOld_ = true;
+        value ? ::setenv(name, value, 1) : ::unsetenv(name);
+    }
+    ~ScopedEnvironment() { hadOld_ ? ::setenv(name_.c_str(), old_.c_str(), 1) : ::unsetenv(name_.c_str()); }
+    ScopedEnvironment(const ScopedEnvironment&) = delete;
+    ScopedEnvironment& operator=(const ScopedEnvironment&) = delete;
+
+  private:
+    std::string name_, old_;
+    bool hadOld_ = false;
+};
+
 // A fresh directory under the test temporary directory, removed with everything in it.
 class ScopedTempDir {
   public:

@@ -63,6 +63,7 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         stats.AddTime("project", pointStats.projectMs);
         stats.Count("rays", int64_t(pointStats.rays));
         stats.Count("shadow_rays", int64_t(pointStats.shadowRays));
+        if (pointStats.shadePointsUploaded) stats.Count("shade_points_uploaded", int64_t(pointStats.shadePointsUploaded));
         const RunOptions& o = pipeline->Options();
         if (!o.render.occlusion) return SplatInput{&frame->hologram, nullptr, frame->deviceCopy};
         ScopedTimer timer(&stats, "occlusion");

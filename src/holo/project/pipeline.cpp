@@ -87,6 +87,7 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats) const 
             local.shadowRays += shading.shadowRays;
             local.gpuShadeMs += device.milliseconds["gpu_shade"];
             local.gpuProjectMs = device.milliseconds["gpu_project"];
+            local.shadePointsUploaded = uint64_t(device.counters["shade_points_uploaded"]);
             // One host interval: the projection's part (its dispatch and read-back) as the call
             // timed it, the rest the shading's.
             const double both = MillisecondsSince(start);

@@ -30,6 +30,9 @@ struct PointStats {
     double gpuShadeMs = 0;    // the device's time of the shading (render.rays on the GPU), else 0
     double gpuScatterMs = 0;  // the device's time of the primary rays, likewise
     double gpuProjectMs = 0;  // the device's time of the projection (after the GPU's shading), likewise
+    // Points packed and uploaded for the GPU's shading: 0 where the device made them itself
+    // (DeviceRays::PrimaryPoints) or the CPU shaded.
+    uint64_t shadePointsUploaded = 0;
 };
 
 class DeviceRays;

@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "holo/gpu/device_rays.h"
+#include "holo/scene/surface_math.h"
 #include "holo/util/error.h"
 
 namespace holo {
@@ -44,8 +45,10 @@ void StoreMiss(ScenePoints& out, std::size_t q) {
 // shading normal turned to the side the eye sees, albedo, view depth.
 void StoreSurface(const SurfaceSample& s, Vec3 view, const Camera& camera, ScenePoints& points,
                   std::size_t i) {
-    Vec3 facing = Dot(s.geometricNormal, view) > 0 ? -s.geometricNormal : s.geometricNormal;
-    Vec3 normal = Dot(s.shadingNormal, facing) < 0 ? -s.shadingNormal : s.shadingNormal;
+    double facing[3] = {s.geometricNormal.x, s.geometricNormal.y, s.geometricNormal.z};
+    double normal[3] = {s.shadingNormal.x, s.shadingNormal.y, s.shadingNormal.z};
+    const double along[3] = {view.x, view.y, view.z};
+    FacingNormals(along, facing, normal);
     for (int k = 0; k < 3; ++k) {
         points.position[k][i] = float(s.position[k]);
         points.normal[k][i] = float(normal[k]);
@@ -156,6 +159,7 @@ void Scatterer::Scatter(int frame, int64_t count, ScenePoints& points, ScatterSt
     ScatterStats local;
     FrameRandom random{render_.seed, uint64_t(frame)};
     points.shaded = false;
+    points.deviceCopy = 0;
     switch (render_.scatterMethod) {
         case ScatterMethod::Raycast:
             Raycast(random, count, local, points);
@@ -178,16 +182,22 @@ void Scatterer::Raycast(const FrameRandom& random, int64_t count, ScatterStats& 
                         ScenePoints& points) const {
     ImageSampler sampler = imageSampler_;
     sampler.SetStrata(count);
-    points.resize(std::size_t(count));
-    std::vector<uint8_t> hit(std::size_t(count), 0);
     const Camera& camera = camera_;
     stats.rays += uint64_t(count);
     if (deviceRays_) {
-        // The same rays made and traced on the device (render.rays, docs/gpu.md "Rays").
+        // The same rays made and traced on the device (render.rays, docs/gpu.md "Rays"), and
+        // there made into surface points too where it can.
         PrimaryRays primary;
         primary.sampling = sampler.Parameters();
         primary.foveaCdf = sampler.FoveaCdf();
         primary.frameKey = RandomFrameKey(random.seed, random.frame);
+        Stats device;
+        if (deviceRays_->PrimaryPoints(camera, primary, std::size_t(count), points, &device)) {
+            stats.gpuScatterMs += device.milliseconds["gpu_scatter"];
+            return;
+        }
+        points.resize(std::size_t(count));
+        std::vector<uint8_t> hit(std::size_t(count), 0);
         const std::vector<PrimarySample>& samples =
             DevicePrimaryHits(*deviceRays_, camera, primary, std::size_t(count), stats);
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, std::size_t(count), RayTracer::kGrain),
@@ -198,6 +208,8 @@ void Scatterer::Raycast(const FrameRandom& random, int64_t count, ScatterStats& 
         Compact(points, hit);
         return;
     }
+    points.resize(std::size_t(count));
+    std::vector<uint8_t> hit(std::size_t(count), 0);
     tracer_.IntersectEach(
         std::size_t(count),
         [&](std::size_t i, Ray& ray) {

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <vector>
 
 #include "holo/util/aligned.h"
@@ -27,6 +28,9 @@ struct ScenePoints {
     // ratio, so that a point's expected intensity stays proportional to its radiance.
     PointArray<float> weight;
     bool shaded = false;  // radiance filled
+    // The device's copy of these points (DeviceRays::PrimaryPoints; 0 for none): code that
+    // changes the points on the host sets it to 0, so that the device reads them anew.
+    uint64_t deviceCopy = 0;
 
     std::size_t size() const { return viewDepth.size(); }
     bool empty() const { return viewDepth.empty(); }

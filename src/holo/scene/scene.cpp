@@ -5,24 +5,12 @@
 
 #include "holo/core/options.h"
 #include "holo/core/slm.h"
+#include "holo/scene/surface_math.h"
 #include "holo/util/error.h"
 #include "holo/util/limits.h"
 
 namespace holo {
 namespace {
-
-// sRGB transfer function to linear, one entry per 8-bit code.
-const std::array<float, 256>& SrgbToLinearTable() {
-    static const std::array<float, 256> table = [] {
-        std::array<float, 256> t{};
-        for (int i = 0; i < 256; ++i) {
-            double c = i / 255.0;
-            t[i] = float(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
-        }
-        return t;
-    }();
-    return table;
-}
 
 Vec3 Transform(const std::array<double, 16>& m, Vec3 p) {
     return {m[0] * p.x + m[1] * p.y + m[2] * p.z + m[3], m[4] * p.x + m[5] * p.y + m[6] * p.z + m[7],
@@ -44,22 +32,24 @@ std::array<double, 9> NormalMatrix(const std::array<double, 16>& m) {
 
 }  // namespace
 
+// sRGB transfer function to linear, one entry per 8-bit code.
+const std::array<float, 256>& SrgbToLinearTable() {
+    static const std::array<float, 256> table = [] {
+        std::array<float, 256> t{};
+        for (int i = 0; i < 256; ++i) {
+            double c = i / 255.0;
+            t[i] = float(c <= 0.04045 ? c / 12.92 : std::pow((c + 0.055) / 1.055, 2.4));
+        }
+        return t;
+    }();
+    return table;
+}
+
 Rgb Texture::SampleLinear(float u, float v) const {
-    const auto& toLinear = SrgbToLinearTable();
-    // Repeat wrapping; texel centres at (i + 0.5) / width, rows from the top.
-    float x = (u - std::floor(u)) * width - 0.5f;
-    float y = (1.0f - (v - std::floor(v))) * height - 0.5f;
-    int x0 = int(std::floor(x)), y0 = int(std::floor(y));
-    float fx = x - x0, fy = y - y0;
-    auto wrap = [](int i, int n) { return ((i % n) + n) % n; };
-    int xs[2] = {wrap(x0, width), wrap(x0 + 1, width)};
-    int ys[2] = {wrap(y0, height), wrap(y0 + 1, height)};
-    float weights[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
-    Rgb out{0, 0, 0};
-    for (int k = 0; k < 4; ++k) {
-        const uint8_t* texel = &srgb[(std::size_t(ys[k >> 1]) * width + xs[k & 1]) * 3];
-        for (int c = 0; c < 3; ++c) out[c] += weights[k] * toLinear[texel[c]];
-    }
+    Rgb out;
+    float rgb[3];
+    SampleTextureLinear(width, height, 0, u, v, rgb HOLO_TEXEL_ARG(srgb.data(), SrgbToLinearTable().data()));
+    for (int c = 0; c < 3; ++c) out[c] = rgb[c];
     return out;
 }
 
@@ -172,37 +162,35 @@ Rgb AlbedoAt(const Scene& scene, uint32_t triangle, float b1, float b2) {
     const Material& material = scene.materials[scene.triangleMaterial[triangle]];
     Rgb albedo = material.baseColor;
     const uint32_t* tri = &scene.indices[3 * std::size_t(triangle)];
-    float b0 = 1.0f - b1 - b2;
     if (material.texture >= 0 && !scene.uvs.empty()) {
         const float* uv = scene.uvs.data();
-        float u = b0 * uv[2 * tri[0]] + b1 * uv[2 * tri[1]] + b2 * uv[2 * tri[2]];
-        float v = b0 * uv[2 * tri[0] + 1] + b1 * uv[2 * tri[1] + 1] + b2 * uv[2 * tri[2] + 1];
+        float u = InterpolateFloat(b1, b2, uv[2 * tri[0]], uv[2 * tri[1]], uv[2 * tri[2]]);
+        float v = InterpolateFloat(b1, b2, uv[2 * tri[0] + 1], uv[2 * tri[1] + 1], uv[2 * tri[2] + 1]);
         Rgb texel = scene.textures[material.texture].SampleLinear(u, v);
         for (int c = 0; c < 3; ++c) albedo[c] *= texel[c];
     }
     if (!scene.colors.empty()) {
         const float* col = scene.colors.data();
         for (int c = 0; c < 3; ++c)
-            albedo[c] *= b0 * col[3 * tri[0] + c] + b1 * col[3 * tri[1] + c] + b2 * col[3 * tri[2] + c];
+            albedo[c] *= InterpolateFloat(b1, b2, col[3 * tri[0] + c], col[3 * tri[1] + c], col[3 * tri[2] + c]);
     }
     return albedo;
 }
 
 SurfaceSample SurfaceAt(const Scene& scene, uint32_t triangle, float b1, float b2) {
     const uint32_t* tri = &scene.indices[3 * std::size_t(triangle)];
-    double b0 = 1.0 - b1 - b2;
-    Vec3 v0 = scene.Vertex(tri[0]), v1 = scene.Vertex(tri[1]), v2 = scene.Vertex(tri[2]);
+    float v[9], n[9];
+    for (int j = 0; j < 3; ++j)
+        for (int k = 0; k < 3; ++k) {
+            v[3 * j + k] = scene.positions[3 * std::size_t(tri[j]) + k];
+            n[3 * j + k] = scene.normals[3 * std::size_t(tri[j]) + k];
+        }
+    double position[3], geometric[3], shading[3];
+    SurfaceGeometry(v, n, b1, b2, position, geometric, shading);
     SurfaceSample s;
-    s.position = b0 * v0 + double(b1) * v1 + double(b2) * v2;
-    Vec3 ng = Cross(v1 - v0, v2 - v0);
-    double lengthNg = Length(ng);
-    s.geometricNormal = lengthNg > 0 ? ng / lengthNg : Vec3(0, 0, 1);
-    const float* n = scene.normals.data();
-    Vec3 ns{b0 * n[3 * tri[0]] + b1 * n[3 * tri[1]] + b2 * n[3 * tri[2]],
-            b0 * n[3 * tri[0] + 1] + b1 * n[3 * tri[1] + 1] + b2 * n[3 * tri[2] + 1],
-            b0 * n[3 * tri[0] + 2] + b1 * n[3 * tri[1] + 2] + b2 * n[3 * tri[2] + 2]};
-    double lengthNs = Length(ns);
-    s.shadingNormal = lengthNs > 1e-12 ? ns / lengthNs : s.geometricNormal;
+    s.position = {position[0], position[1], position[2]};
+    s.geometricNormal = {geometric[0], geometric[1], geometric[2]};
+    s.shadingNormal = {shading[0], shading[1], shading[2]};
     s.albedo = AlbedoAt(scene, triangle, b1, b2);
     return s;
 }

@@ -31,6 +31,9 @@ struct Texture {
     Rgb SampleLinear(float u, float v) const;
 };
 
+// The sRGB transfer function to linear, one entry per 8-bit code (what SampleLinear reads).
+const std::array<float, 256>& SrgbToLinearTable();
+
 // Diffuse material: albedo = baseColor x texture(uv) x vertex colour (each when present).
 struct Material {
     std::string name;

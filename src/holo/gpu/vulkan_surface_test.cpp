@@ -1,0 +1,190 @@
+// The raycast scatterer's surface points made on the device (DeviceRays::PrimaryPoints,
+// shaders/surface.comp, scene/surface_math.h) against the host's StoreHit on the same hits
+// (HOLO_VULKAN_HOST_SURFACES=1) and against the CPU's Embree, on a scene that reads every
+// attribute: a textured quad whose texture coordinates repeat, a vertex-coloured quad behind
+// it under a rotation, smooth normals that are not the faces', two materials. Small sizes for
+// lavapipe in CI; skipped where no device traces rays.
+#include <fmt/format.h>
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "holo/gpu/device_rays.h"
+#include "holo/gpu/gpu_test_support.h"
+#include "holo/io/test_support.h"
+#include "holo/project/pipeline.h"
+#include "holo/util/config.h"
+
+namespace holo {
+namespace {
+
+using testing::SmallRunOptions;
+
+Scene AttributeScene() {
+    Scene scene;
+    scene.source = "surface attribute test scene";
+    testing::Lcg random(7);
+    Texture texture;
+    texture.name = "noise";
+    texture.width = 5, texture.height = 3;
+    for (int i = 0; i < 5 * 3 * 3; ++i) texture.srgb.push_back(uint8_t(random.Next() >> 56));
+    scene.textures.push_back(texture);
+    const uint32_t textured = scene.AddMaterial({"textured", {0.9f, 0.7f, 0.5f}, 0});
+    const uint32_t plain = scene.AddMaterial({"plain", {0.3f, 0.6f, 0.9f}, -1});
+    const std::vector<float> quad = {-1, -1, 0, 1, -1, 0, 1, 1, 0, -1, 1, 0};
+    const std::vector<uint32_t> indices = {0, 1, 2, 0, 2, 3};
+    // Normals leaning different ways at each corner (AddMesh normalises them).
+    const std::vector<float> normals = {0.3f, 0, 1, 0, -0.4f, 1, -0.2f, 0.2f, 1, 0.1f, 0.5f, 1};
+    const std::vector<float> uvs = {-0.7f, -0.3f, 2.4f, -0.3f, 2.4f, 1.9f, -0.7f, 1.9f};
+    scene.AddMesh(quad, indices, textured, Scene::kIdentity, normals, uvs);
+    // Behind it, turned 30 degrees about y and shifted right: vertex colours, no uvs (filled 0).
+    const double c = std::cos(0.5236), s = std::sin(0.5236);
+    const std::array<double, 16> turned{c, 0, s, 1.2, 0, 1, 0, 0.3, -s, 0, c, -0.6, 0, 0, 0, 1};
+    const std::vector<float> colors = {1, 0.2f, 0.2f, 0.2f, 1, 0.2f, 0.2f, 0.2f, 1, 1, 1, 0.5f};
+    scene.AddMesh(quad, indices, plain, turned, {}, {}, colors);
+    return scene;
+}
+
+// worst = max(worst, d), where a difference that is not a number is the worst.
+void Grow(double& worst, double d) { worst = std::isnan(d) ? INFINITY : std::max(worst, d); }
+
+// The largest difference of one attribute between two sets of points, over its k arrays
+// (infinity where either is not a number).
+template <std::size_t K>
+double LargestDifference(const std::array<PointArray<float>, K>& a, const std::array<PointArray<float>, K>& b) {
+    double worst = 0.0;
+    for (std::size_t k = 0; k < K; ++k)
+        for (std::size_t i = 0; i < a[k].size(); ++i) Grow(worst, std::abs(double(a[k][i]) - double(b[k][i])));
+    return worst;
+}
+double LargestDifference(const PointArray<float>& a, const PointArray<float>& b) {
+    return LargestDifference(std::array<PointArray<float>, 1>{a}, std::array<PointArray<float>, 1>{b});
+}
+
+// (1) The device's points against the host's from the same device hits: the same count, the
+// image position, lens point and weight copied exactly, and position, both normals, albedo
+// and view depth within 1e-6 (of the scene's diagonal for positions): the same arithmetic,
+// which a GPU that fuses multiply-adds may change in the last bits. Measured on lavapipe
+// (llvmpipe, LLVM 15.0.6): equal, bit for bit, in every attribute. (2) The textured quad's
+// albedos vary (the texture is read), and the second quad's carry its vertex colours.
+TEST(VulkanSurface, DevicePointsEqualTheHostsFromTheSameHits) {
+    HOLO_SKIP_UNDER_ASAN();
+    const PointPipeline gpu(AttributeScene(), SmallRunOptions({"render.points=4000", "render.rays=\"gpu\""}), LoadOptions{false});
+    if (!gpu.GpuRays()) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
+    for (int frame = 0; frame < 2; ++frame) {
+        const FramePoints device = gpu.Frame(frame);
+        FramePoints host;
+        {
+            testing::ScopedEnvironment hostSurfaces("HOLO_VULKAN_HOST_SURFACES", "1");
+            host = gpu.Frame(frame);
+        }
+        const ScenePoints &a = device.scene, &b = host.scene;
+        ASSERT_EQ(a.size(), b.size());
+        ASSERT_GT(a.size(), 500u);  // 888 of 4000 samples hit on frame 0
+        EXPECT_NE(a.deviceCopy, 0u) << "the device made these points";
+        EXPECT_EQ(b.deviceCopy, 0u) << "the host made these points";
+        const double diagonal = gpu.GetScene().ComputeBounds().Diagonal();
+        const double position = LargestDifference(a.position, b.position) / diagonal;
+        const double normal = LargestDifference(a.normal, b.normal);
+        const double geometric = LargestDifference(a.geometricNormal, b.geometricNormal);
+        const double albedo = LargestDifference(a.albedo, b.albedo);
+        double depth = 0.0;
+        for (std::size_t i = 0; i < a.size(); ++i)
+            Grow(depth, std::abs(double(a.viewDepth[i]) - double(b.viewDepth[i])) / std::abs(double(b.viewDepth[i])));
+        fmt::print("frame {}: {} points; largest differences: position {:.2g} of the diagonal, normal {:.2g}, "
+                   "geometric normal {:.2g}, albedo {:.2g}, view depth {:.2g} relative\n",
+                   frame, a.size(), position, normal, geometric, albedo, depth);
+        EXPECT_LE(position, 1e-6);
+        EXPECT_LE(normal, 1e-6);
+        EXPECT_LE(geometric, 1e-6);
+        EXPECT_LE(albedo, 1e-6);
+        EXPECT_LE(depth, 1e-6);
+        EXPECT_EQ(LargestDifference(a.ndcX, b.ndcX) + LargestDifference(a.ndcY, b.ndcY), 0.0);
+        EXPECT_EQ(LargestDifference(a.lensX, b.lensX) + LargestDifference(a.lensY, b.lensY), 0.0);
+        EXPECT_EQ(LargestDifference(a.weight, b.weight), 0.0);
+        // Both quads seen; the texture and the vertex colours read.
+        std::set<float> texturedRed, colouredBlue;
+        for (std::size_t i = 0; i < a.size(); ++i)
+            (a.position[2][i] > -0.01f ? texturedRed : colouredBlue).insert(a.albedo[a.position[2][i] > -0.01f ? 0 : 2][i]);
+        EXPECT_GT(texturedRed.size(), 100u) << "the texture's red varies over the textured quad";
+        EXPECT_GT(colouredBlue.size(), 100u) << "the vertex colours' blue varies over the second quad";
+        // And so the projected points agree too.
+        double amplitude = 0.0;
+        for (std::size_t i = 0; i < a.size(); ++i)
+            Grow(amplitude, std::abs(double(device.hologram.amplitude[i]) - double(host.hologram.amplitude[i])));
+        EXPECT_LE(amplitude, 1e-6);
+    }
+}
+
+// The shading reads the points PrimaryPoints left on the device: nothing uploaded
+// (shade_points_uploaded absent), and the same radiances, bit for bit, as the same points
+// uploaded (deviceCopy 0: the host changed them, as far as the device knows) and as the
+// host's own points from the same hits (HOLO_VULKAN_HOST_SURFACES=1).
+TEST(VulkanSurface, ShadingReadsThePointsWhereTheyAre) {
+    HOLO_SKIP_UNDER_ASAN();
+    const PointPipeline gpu(AttributeScene(), SmallRunOptions({"render.points=3000", "render.rays=\"gpu\""}), LoadOptions{false});
+    DeviceRays* rays = gpu.GpuRays();
+    if (!rays) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
+    const FramePoints frame = gpu.Frame(0);
+    ASSERT_NE(frame.scene.deviceCopy, 0u);
+    ScenePoints kept = frame.scene, uploaded = frame.scene;
+    uploaded.deviceCopy = 0;
+    Stats keptStats, uploadedStats;
+    rays->Shade(gpu.GetLighting(), kept, &keptStats);
+    rays->Shade(gpu.GetLighting(), uploaded, &uploadedStats);
+    EXPECT_EQ(keptStats.counters.count("shade_points_uploaded"), 0u);
+    EXPECT_EQ(uploadedStats.counters["shade_points_uploaded"], int64_t(frame.scene.size()));
+    for (int k = 0; k < 3; ++k)
+        for (std::size_t i = 0; i < kept.size(); ++i) ASSERT_EQ(kept.radiance[k][i], uploaded.radiance[k][i]) << i;
+    // Both as the host's points from the same hits shade.
+    FramePoints host;
+    {
+        testing::ScopedEnvironment hostSurfaces("HOLO_VULKAN_HOST_SURFACES", "1");
+        host = gpu.Frame(0);
+    }
+    ASSERT_EQ(host.scene.size(), kept.size());
+    for (int k = 0; k < 3; ++k)
+        for (std::size_t i = 0; i < kept.size(); ++i) ASSERT_EQ(kept.radiance[k][i], host.scene.radiance[k][i]) << i;
+    // The upload replaced the device's points: a third shading of the kept ones uploads them.
+    Stats again;
+    rays->Shade(gpu.GetLighting(), kept, &again);
+    EXPECT_EQ(again.counters["shade_points_uploaded"], int64_t(frame.scene.size()));
+}
+
+// Against the CPU's Embree on the same scene and seed: the same number of points, position
+// within 1e-5 of the diagonal, albedo within 1e-5, the same channel and the amplitude (the
+// shading's) within 1e-5 relative for at least 99.9% (the two ray tracers' barycentrics
+// differ in the last bits, and a shadow ray may graze an edge).
+TEST(VulkanSurface, DevicePointsMatchTheCpu) {
+    HOLO_SKIP_UNDER_ASAN();
+    const PointPipeline gpu(AttributeScene(), SmallRunOptions({"render.points=4000", "render.rays=\"gpu\""}), LoadOptions{false});
+    if (!gpu.GpuRays()) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
+    const PointPipeline cpu(AttributeScene(), SmallRunOptions({"render.points=4000"}), LoadOptions{false});
+    const FramePoints a = gpu.Frame(0), b = cpu.Frame(0);
+    ASSERT_EQ(a.scene.size(), b.scene.size());
+    ASSERT_NE(a.scene.deviceCopy, 0u);
+    const double diagonal = cpu.GetScene().ComputeBounds().Diagonal();
+    std::size_t close = 0;
+    double worstPosition = 0.0, worstAlbedo = 0.0;
+    for (std::size_t i = 0; i < a.scene.size(); ++i) {
+        double d = 0.0, e = 0.0;
+        for (int k = 0; k < 3; ++k) {
+            Grow(d, std::abs(double(a.scene.position[k][i]) - double(b.scene.position[k][i])));
+            Grow(e, std::abs(double(a.scene.albedo[k][i]) - double(b.scene.albedo[k][i])));
+        }
+        Grow(worstPosition, d / diagonal);
+        Grow(worstAlbedo, e);
+        const double amplitude = std::abs(double(a.hologram.amplitude[i]) - double(b.hologram.amplitude[i]));
+        close += d <= 1e-5 * diagonal && e <= 1e-5 && a.hologram.channel[i] == b.hologram.channel[i] &&
+                 amplitude <= 1e-5 * double(b.hologram.amplitude[i]);
+    }
+    const double share = double(close) / double(a.scene.size());
+    fmt::print("{} points: {:.6f} agree; largest position error {:.2g} of the diagonal, albedo {:.2g}\n",
+               a.scene.size(), share, worstPosition, worstAlbedo);
+    EXPECT_GE(share, 0.999);
+}
+
+}  // namespace
+}  // namespace holo
