@@ -5,6 +5,7 @@
 #include <tbb/parallel_reduce.h>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 
 #include "holo/util/error.h"
@@ -123,7 +124,12 @@ OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera
 
 void ApplyVisibilityWeights(const std::vector<uint16_t>& masks, std::span<float> amplitude) {
     HOLO_CHECK(masks.size() == amplitude.size());
-    for (std::size_t i = 0; i < masks.size(); ++i) amplitude[i] *= VisibilityWeight(masks[i]);
+    // The weight depends on the number of visible segments only: its 17 values once, so that
+    // the double division and square root are not paid per point.
+    std::array<float, kDiskSegments + 1> weightOf{};
+    for (int visible = 0; visible <= kDiskSegments; ++visible)
+        weightOf[std::size_t(visible)] = VisibilityWeight(uint16_t((1u << visible) - 1u));
+    for (std::size_t i = 0; i < masks.size(); ++i) amplitude[i] *= weightOf[std::size_t(std::popcount(masks[i]))];
 }
 
 }  // namespace holo

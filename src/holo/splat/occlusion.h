@@ -77,17 +77,8 @@ OcclusionStats ComputeSegmentMasks(const RayTracer& tracer, const Camera& camera
                                    const uint8_t* channels, const OcclusionSettings& settings,
                                    std::vector<uint16_t>& masks);
 
-// sqrt(16 / v) for a mask with v of the 16 segments visible (v >= 1); 0 for v = 0 (the point
-// shows nowhere). Scatterers that sample the aperture (raycast, viewports:K) find a surface
-// that a fraction f of the aperture sees with a density proportional to f; an eye within that
-// fraction should see it at full brightness, so its intensity is weighted by 1 / f, estimated
-// by 16 / v.
-inline float VisibilityWeight(uint16_t mask) {
-    const int visible = std::popcount(mask);
-    return visible ? std::sqrt(float(kDiskSegments) / float(visible)) : 0.0f;
-}
-
-// amplitude[i] *= VisibilityWeight(masks[i]) for every point.
+// amplitude[i] *= VisibilityWeight(masks[i]) (occlusion_math.h, which the splat's
+// preparation on the device shares) for every point, in float.
 void ApplyVisibilityWeights(const std::vector<uint16_t>& masks, std::span<float> amplitude);
 
 }  // namespace holo

@@ -2,8 +2,10 @@
 // of C++20 and GLSL 4.50, shared by the CPU's ComputeSegmentMasks and the GPU's ray
 // generation shader (gpu/shaders/occlusion.rgen), so that both cast the same rays: which
 // random stream a segment draws from, where its jittered aperture location lies, the
-// own-surface cull, the origin bias and the ray's extent. Only what both languages accept
-// goes here (fragment_math.h explains the macros); vectors are passed as components.
+// own-surface cull, the origin bias and the ray's extent; and the visibility weight of a
+// mask, shared by the CPU's ApplyVisibilityWeights and the splat's preparation on the device
+// (gpu/shaders/prepare.comp). Only what both languages accept goes here (fragment_math.h
+// explains the macros); vectors are passed as components.
 #ifndef HOLO_SPLAT_OCCLUSION_MATH_H
 #define HOLO_SPLAT_OCCLUSION_MATH_H
 
@@ -15,12 +17,16 @@
 #define HOLO_F64_BITS(high, low) std::bit_cast<double>((uint64_t(high) << 32) | uint64_t(low))
 #define HOLO_OCCLUSION_OUT(type) type&
 #define HOLO_OCCLUSION_SQRT(x) std::sqrt(x)
+#define HOLO_OCCLUSION_MASK uint16_t
+#define HOLO_OCCLUSION_BIT_COUNT(mask) std::popcount(mask)
 namespace holo {
 #else
 #define HOLO_OCCLUSION_FN
 #define HOLO_F64_BITS(high, low) packDouble2x32(uvec2(low, high))
 #define HOLO_OCCLUSION_OUT(type) out type
 #define HOLO_OCCLUSION_SQRT(x) sqrt(x)
+#define HOLO_OCCLUSION_MASK uint
+#define HOLO_OCCLUSION_BIT_COUNT(mask) bitCount(mask)
 #endif
 
 // Segments per disk (kDiskSegments in psf.h).
@@ -78,11 +84,27 @@ HOLO_OCCLUSION_FN void OcclusionRay(float px, float py, float pz, float nx, floa
     dz = tz - oz;
 }
 
+// sqrt(16 / v) for a mask with v of the 16 segments visible (v >= 1); 0 for v = 0 (the point
+// shows nowhere). Scatterers that sample the aperture (raycast, viewports:K) find a surface
+// that a fraction f of the aperture sees with a density proportional to f; an eye within that
+// fraction should see it at full brightness, so its intensity is weighted by 1 / f, estimated
+// by 16 / v. In double, rounded to float: for each of the 16 values of v this is the float
+// sqrt(16.0f / v) to the bit (occlusion_test.cpp checks every mask), and none lies within
+// 7e5 double ulps of a float rounding boundary, so a device whose double division and sqrt
+// are a few ulps off (GLSL does not ask them to be correctly rounded, nor the float ones)
+// still gives the same float.
+HOLO_OCCLUSION_FN float VisibilityWeight(HOLO_OCCLUSION_MASK mask) {
+    const int visible = HOLO_OCCLUSION_BIT_COUNT(mask);
+    return visible > 0 ? float(HOLO_OCCLUSION_SQRT(double(HOLO_OCCLUSION_SEGMENTS) / double(visible))) : 0.0f;
+}
+
 #ifdef __cplusplus
 }  // namespace holo
 #endif
 #undef HOLO_OCCLUSION_FN
 #undef HOLO_OCCLUSION_OUT
 #undef HOLO_OCCLUSION_SQRT
+#undef HOLO_OCCLUSION_MASK
+#undef HOLO_OCCLUSION_BIT_COUNT
 
 #endif  // HOLO_SPLAT_OCCLUSION_MATH_H

@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
 #include <cstdio>
 
@@ -200,6 +201,19 @@ TEST(Occlusion, VisibilityWeightUndoesTheVisibleFraction) {
     EXPECT_FLOAT_EQ(amplitude[0], 0.5f);
     EXPECT_FLOAT_EQ(amplitude[1], 1.0f);
     EXPECT_EQ(amplitude[2], 0.0f);
+}
+
+// occlusion_math.h's weight (double, rounded to float, so that a device's double sqrt a few
+// ulps off gives the same float) is the float sqrt(16.0f / v) the CPU computed before it was
+// shared with prepare.comp, to the bit, for every one of the 65536 masks.
+TEST(Occlusion, VisibilityWeightIsTheFloatSquareRootForEveryMask) {
+    int differ = 0;
+    for (uint32_t mask = 0; mask <= 0xffffu; ++mask) {
+        const int visible = std::popcount(uint16_t(mask));
+        const float expected = visible ? std::sqrt(float(kDiskSegments) / float(visible)) : 0.0f;
+        differ += std::bit_cast<uint32_t>(VisibilityWeight(uint16_t(mask))) != std::bit_cast<uint32_t>(expected);
+    }
+    EXPECT_EQ(differ, 0);
 }
 
 }  // namespace
