@@ -58,6 +58,10 @@ struct GpuPrepareFrame {
     HOLO_GPU_UINT planeCount;  // recording planes (1 for the SLM plane itself)
     HOLO_GPU_UINT hasMasks;    // 0: every segment visible; 1: 16 bits a mask; 2: 32 bits a mask
     HOLO_GPU_UINT launchWidth; // points per row of workgroups (count may exceed 65535 groups)
+    // 1: each point's amplitude times VisibilityWeight (occlusion_math.h) of its mask
+    // (render.visibility_weight on the device's own points; the host's come weighted).
+    HOLO_GPU_UINT visibilityWeight;
+    HOLO_GPU_UINT padding;
 };
 
 // The GpuDisk of a prepared disk, where disk_math.h is included (C++: vulkan_frame.cpp; GLSL:
@@ -90,7 +94,7 @@ static_assert(sizeof(GpuDisk) == 128, "GpuDisk must match the std430 layout of s
 #endif
 #ifdef __cplusplus
 static_assert(sizeof(GpuDiskOptics) == 48, "GpuDiskOptics must match the std430 layout of prepare.comp");
-static_assert(sizeof(GpuPrepareFrame) == 312, "GpuPrepareFrame must match the std430 layout of prepare.comp");
+static_assert(sizeof(GpuPrepareFrame) == 320, "GpuPrepareFrame must match the std430 layout of prepare.comp");
 }  // namespace holo
 #endif
 #undef HOLO_GPU_UINT

@@ -121,7 +121,10 @@ class VulkanFrameBackend final : public FrameBackend {
         Configure(planes);
     }
 
-    void UseDevicePoints(uint64_t copy) override { deviceCopy_ = copy; }
+    void UseDevicePoints(uint64_t copy, bool visibilityWeighted) override {
+        deviceCopy_ = copy;
+        deviceWeighted_ = visibilityWeighted;
+    }
 
     void Splat(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) override {
         HOLO_CHECK(!submitted_);  // the frame in flight is collected (Encode) first
@@ -144,10 +147,13 @@ class VulkanFrameBackend final : public FrameBackend {
     void PrepareDevice(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) {
         const std::size_t n = points.size();
         const uint64_t copy = std::exchange(deviceCopy_, 0);
+        const bool weighted = std::exchange(deviceWeighted_, false);
+        HOLO_CHECK(!weighted || masks);  // the weights are the masks'
         EnsureDisks(n);
         EnsurePoints(n);
         // Where the device's projection (and occlusion rays) left these very points, the
-        // preparation reads them there, holding them in use until it is done.
+        // preparation reads them there, holding them in use until it is done, and applies the
+        // visibility weights that the host's amplitudes carry (the uploaded ones come weighted).
         context_.WithFramePoints([&](const DeviceFramePoints& onDevice) {
             const bool read = copy != 0 && onDevice.copy == copy && onDevice.count == n && n > 0 &&
                               (!masks || onDevice.masks) && !VulkanHostPointsForced();
@@ -159,7 +165,7 @@ class VulkanFrameBackend final : public FrameBackend {
             } else {
                 UploadPoints(points, masks);
             }
-            RunPreparation(points, masks ? (read ? kMasksWords : kMasksHalves) : kNoMasks,
+            RunPreparation(points, masks ? (read ? kMasksWords : kMasksHalves) : kNoMasks, read && weighted,
                            read ? prepareDeviceSet_ : prepareSet_, kernel);
         });
     }
@@ -178,7 +184,9 @@ class VulkanFrameBackend final : public FrameBackend {
     }
 
     // prepare.comp pass 0 and the scan on `set`'s points, then the wait for the totals.
-    void RunPreparation(const HologramPoints& points, uint32_t maskLayout, VkDescriptorSet set, KernelStats& kernel) {
+    // visibilityWeight: the shader weights the amplitudes (GpuPrepareFrame::visibilityWeight).
+    void RunPreparation(const HologramPoints& points, uint32_t maskLayout, bool visibilityWeight,
+                        VkDescriptorSet set, KernelStats& kernel) {
         const std::size_t n = points.size();
         GpuPrepareFrame frame{};
         for (int c = 0; c < kChannels; ++c) {
@@ -198,6 +206,7 @@ class VulkanFrameBackend final : public FrameBackend {
         frame.count = uint32_t(n);
         frame.planeCount = uint32_t(planeCount);
         frame.hasMasks = maskLayout;
+        frame.visibilityWeight = uint32_t(visibilityWeight);
         frame.launchWidth = uint32_t(std::min<std::size_t>(std::max<std::size_t>(n, 1), 65535u * HOLO_PREPARE_GROUP));
         std::memcpy(prepareFrame_.mapped, &frame, sizeof(frame));
         prepareGroups_[0] = (frame.launchWidth + HOLO_PREPARE_GROUP - 1) / HOLO_PREPARE_GROUP;
@@ -868,6 +877,7 @@ class VulkanFrameBackend final : public FrameBackend {
     VkDescriptorSet prepareSet_ = VK_NULL_HANDLE, scanSet_ = VK_NULL_HANDLE, sortSet_ = VK_NULL_HANDLE,
                     prepareDeviceSet_ = VK_NULL_HANDLE;
     uint64_t deviceCopy_ = 0;       // UseDevicePoints, for the next Splat
+    bool deviceWeighted_ = false;   // UseDevicePoints' visibilityWeighted, likewise
     std::size_t uploadedPoints_ = 0;  // by the last Splat (timings.json splat_points_uploaded)
     // GpuPrepareFrame::hasMasks.
     static constexpr uint32_t kNoMasks = 0, kMasksHalves = 1, kMasksWords = 2;

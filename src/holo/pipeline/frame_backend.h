@@ -27,8 +27,11 @@ class FrameBackend {
     virtual void Splat(const HologramPoints& points, const uint16_t* segmentMasks, KernelStats& kernel) = 0;
     // The next Splat's points (and masks, when it has them) are also those the device
     // projection `copy` left on its device (SplatInput::deviceCopy): a backend on that device
-    // may read them there instead of the host's arrays. The default ignores it.
-    virtual void UseDevicePoints(uint64_t copy) {}
+    // may read them there instead of the host's arrays. `visibilityWeighted`
+    // (SplatInput::visibilityWeighted): the host's amplitudes are the device's times
+    // VisibilityWeight of the point's mask, which a backend reading the device's points then
+    // applies itself. The default ignores both.
+    virtual void UseDevicePoints(uint64_t copy, bool visibilityWeighted) {}
     // Each WRP propagated by -z_w to the SLM plane (band-limited ASM, DESIGN.md "Propagation").
     virtual void Propagate() = 0;
     // Starts the frame's remaining work where it runs asynchronously (a GPU backend records

@@ -99,7 +99,7 @@ void FrameRenderer::Start(const SplatInput& input, bool keepFields, bool accumul
     kernel_ = KernelStats{};
     {
         ScopedTimer timer(&stats, "splat");
-        if (input.deviceCopy) backend_->UseDevicePoints(input.deviceCopy);
+        if (input.deviceCopy) backend_->UseDevicePoints(input.deviceCopy, input.visibilityWeighted);
         backend_->Splat(points, masks, kernel_);
     }
     if (accumulate) {

@@ -25,8 +25,12 @@ struct SplatInput {
     const HologramPoints* points = nullptr;
     const uint16_t* segmentMasks = nullptr;  // per point visible segments; nullptr: all visible
     // FramePoints::deviceCopy when the points (and the masks, where given) are still those the
-    // device's projection and occlusion rays left on the device, unchanged on the host; else 0.
+    // device's projection and occlusion rays left on the device, unchanged on the host but for
+    // visibilityWeighted; else 0.
     uint64_t deviceCopy = 0;
+    // The host's amplitudes are multiplied by VisibilityWeight of their masks
+    // (render.visibility_weight, ApplyVisibilityWeights), the device copy's are not.
+    bool visibilityWeighted = false;
 };
 
 // Produces frame f's points, adding its stage times (scatter, shade, ...) to stats.

@@ -80,8 +80,9 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         const bool weighted = o.render.visibilityWeight && (o.render.scatterMethod == ScatterMethod::Raycast ||
                                                             o.render.scatterMethod == ScatterMethod::Viewports);
         if (weighted) ApplyVisibilityWeights(*masks, frame->hologram.amplitude);
-        // The weights changed the amplitudes on the host: the device's copy is stale then.
-        return SplatInput{&frame->hologram, masks->data(), weighted ? 0 : frame->deviceCopy};
+        // The weights changed the host's amplitudes only: a backend that reads the device's
+        // copy applies them there (SplatInput::visibilityWeighted).
+        return SplatInput{&frame->hologram, masks->data(), frame->deviceCopy, weighted};
     };
 }
 

@@ -3,9 +3,10 @@
 // invocation per point, in two passes of the same shader (push constant `pass`):
 //  0  prepare: the point's recording plane (RecordingPlanes::PlaneOf), its disk on that plane
 //     by disk_math.h PrepareDiskAt (the CPU's own double arithmetic: centre, radius, base phase,
-//     series, energy), written as a GpuDisk; then the 16 x 16 tiles it reaches (ForEachDiskTile:
-//     PixelRange, DiskReachesTile) counted per bin (plane slot, tile), and the points that reach
-//     any tile counted at counts[bins];
+//     series, energy; the amplitude first times occlusion_math.h VisibilityWeight of the mask
+//     where GpuPrepareFrame::visibilityWeight asks), written as a GpuDisk; then the 16 x 16
+//     tiles it reaches (ForEachDiskTile: PixelRange, DiskReachesTile) counted per bin (plane
+//     slot, tile), and the points that reach any tile counted at counts[bins];
 //  1  bin: after the exclusive scan of the counts (scan.comp), the point's index written into
 //     each of its bins at the bin's cursor (atomic, so in no particular order: sort.comp puts
 //     each bin back in point order, the order the CPU adds disks in).
@@ -13,6 +14,7 @@
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 
 #include "holo/splat/disk_math.h"
+#include "holo/splat/occlusion_math.h"
 #include "holo/gpu/gpu_disk.h"
 #include "holo/gpu/gpu_rays.h"
 
@@ -83,11 +85,16 @@ void main() {
     uint mask = kAllSegments;
     if (frame.hasMasks == 1u) mask = (masks[p >> 1u] >> (16u * (p & 1u))) & 0xFFFFu;
     if (frame.hasMasks == 2u) mask = masks[p] & 0xFFFFu;
+    // render.visibility_weight on the projection's own points (ApplyVisibilityWeights): the
+    // point's own mask, before PrepareDiskAt turns it for a plane the point lies beyond. A float
+    // product, as the host's; `precise`, so that it is rounded before it reaches the double maths.
+    precise float amplitude = point.amplitude;
+    if (frame.visibilityWeight != 0u) amplitude = point.amplitude * VisibilityWeight(mask);
     // PlaneGeometry ColumnOf, RowOf.
     const double column = point.x / frame.pitch + 0.5 * double(frame.gridWidth - 1);
     const double row = 0.5 * double(frame.gridHeight - 1) - point.y / frame.pitch;
     const PreparedDisk prepared = PrepareDiskAt(OpticsOf(c), column, row, point.depth - frame.planeDepths[k],
-                                                point.amplitude, point.phase, mask);
+                                                amplitude, point.phase, mask);
     const GpuDisk disk = GpuDiskOf(prepared, uint(k) * 3u + c);
     disks[p] = disk;
     if (VisitTiles(p, disk, 0u) != 0u) atomicAdd(counts[frame.planeCount * 3u * uint(frame.tileCount)], 1u);
