@@ -97,7 +97,10 @@ class DeviceRays {
     // The raycast scatterer's primary rays (rays.pixelGrid false) made and traced as
     // PrimaryHits does, and their hits made into surface points on the device as the host's
     // StoreHit makes them (gpu/shaders/surface.comp, scene/surface_math.h: position, normals
-    // turned to the eye, albedo; misses dropped, the hits in sample order): `points` holds
+    // turned to the eye, albedo; misses dropped, the hits in sample order). With
+    // rays.pixelGrid (one view: the gbuffer's), the rays are the view's pixels and each of the
+    // `count` samples takes pixel UniformIndexOf(its RandomPurpose::GbufferPixel bits under
+    // rays.frameKey, pixels), as Scatterer::Gbuffer draws them on the host. `points` holds
     // them, unshaded, and points.deviceCopy names the device's copy, which Shade and
     // ShadeAndProject then read where it is instead of uploading the points. Adds gpu_scatter
     // (GPU timestamps) to `stats` when given. False, with `points` untouched, where the device

@@ -147,14 +147,19 @@ struct GpuPrimaryFrame {
 // triangle words hold the indices (3 per triangle) from 0, then each triangle's material.
 #define HOLO_SURFACE_NONE 0xffffffffu
 #define HOLO_SURFACE_GROUP 256
+// With `pixels` (the gbuffer's view, a pixel grid), each of the `count` samples takes the
+// primary sample of pixel UniformIndexOf(its GbufferPixel bits under frameKey, pixels), as the
+// CPU's gbuffer draws them; with 0, sample i is primary sample i.
 struct GpuSurfaceFrame {
     double cameraPosition[3];
     double cameraForward[3];
+    uint64_t frameKey;
     float toLinear[256];
-    HOLO_GPU_UINT count;  // primary samples
+    HOLO_GPU_UINT count;  // samples
     HOLO_GPU_UINT normalsAt, uvsAt, colorsAt;
     HOLO_GPU_UINT materialsAt;
-    HOLO_GPU_UINT padding[3];
+    HOLO_GPU_UINT pixels;
+    HOLO_GPU_UINT padding[2];
 };
 // One material (scene.h Material) with its texture's image where it has one and the scene
 // texture coordinates: texture -1 for none, else the image's first byte in the texel buffer
@@ -186,7 +191,7 @@ static_assert(sizeof(GpuProjectedPoint) == 48,
               "GpuProjectedPoint must match the std430 layout of project.comp");
 static_assert(sizeof(GpuOcclusionFrame) == 128,
               "GpuOcclusionFrame must match the std430 layout of occlusion.rgen");
-static_assert(sizeof(GpuSurfaceFrame) == 1104, "GpuSurfaceFrame must match the std430 layout of surface.comp");
+static_assert(sizeof(GpuSurfaceFrame) == 1112, "GpuSurfaceFrame must match the std430 layout of surface.comp");
 static_assert(sizeof(GpuMaterial) == 32, "GpuMaterial must match the std430 layout of surface.comp");
 static_assert(sizeof(GpuSurfaceExtra) == 20, "GpuSurfaceExtra must match the std430 layout of surface.comp");
 static_assert(sizeof(GpuOcclusionPoint) == 32,

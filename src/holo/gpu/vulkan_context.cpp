@@ -342,7 +342,7 @@ std::string VulkanContext::MeshShaderSupport() const {
 }
 
 std::string VulkanContext::RayTracingMissing() const {
-    if (const char* off = std::getenv("HOLO_VULKAN_NO_RAY_TRACING"); off && *off && std::string(off) != "0")
+    if (VulkanSwitchOn("HOLO_VULKAN_NO_RAY_TRACING"))
         return "ray tracing switched off by HOLO_VULKAN_NO_RAY_TRACING";
     std::string missing = MissingExtensions(physical_, {VK_KHR_ACCELERATION_STRUCTURE_EXTENSION_NAME,
                                                         VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME,
@@ -365,7 +365,7 @@ std::string VulkanContext::RayTracingMissing() const {
 }
 
 std::string VulkanContext::RayQueryMissing() const {
-    if (const char* off = std::getenv("HOLO_VULKAN_NO_RAY_QUERY"); off && *off && std::string(off) != "0")
+    if (VulkanSwitchOn("HOLO_VULKAN_NO_RAY_QUERY"))
         return "ray queries switched off by HOLO_VULKAN_NO_RAY_QUERY";
     if (!MissingExtensions(physical_, {VK_KHR_RAY_QUERY_EXTENSION_NAME}).empty())
         return fmt::format("{} lacks {}", deviceName_, VK_KHR_RAY_QUERY_EXTENSION_NAME);

@@ -63,13 +63,10 @@ void BarrierToHost(VkCommandBuffer commands) {
                          VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &toHost, 0, nullptr, 0, nullptr);
 }
 
+// Between compute and transfer commands.
 void Barrier(VkCommandBuffer commands) {
-    VkMemoryBarrier barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-    barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
-    barrier.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
-    vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT,
-                         VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &barrier, 0,
-                         nullptr, 0, nullptr);
+    const VkPipelineStageFlags stages = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT;
+    RecordBarrier(commands, stages, stages);
 }
 
 // Push-constant blocks of the propagation's helper shaders.
@@ -772,10 +769,7 @@ class VulkanFrameBackend final : public FrameBackend {
     }
     static void Dispatch(VkCommandBuffer commands, const ComputeKernel& kernel, VkDescriptorSet set, const void* push,
                          uint32_t pushBytes, uint32_t x, uint32_t y, bool barrier = true) {
-        vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.pipeline);
-        vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.layout, 0, 1, &set, 0, nullptr);
-        vkCmdPushConstants(commands, kernel.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, pushBytes, push);
-        vkCmdDispatch(commands, x, y, 1);
+        RecordDispatch(commands, kernel, set, push, pushBytes, x, y);
         if (barrier) Barrier(commands);
     }
 

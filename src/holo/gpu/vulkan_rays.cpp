@@ -211,7 +211,7 @@ class VulkanRays final : public DeviceRays {
     bool PrimaryPoints(const Camera& camera, const PrimaryRays& rays, std::size_t count, ScenePoints& points,
                        Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
-        HOLO_CHECK(!rays.pixelGrid);
+        HOLO_CHECK(!rays.pixelGrid || rays.viewLenses.empty());
         // Beyond 2^31 samples the workgroups' slots could pass 32 bits.
         if (!meshOnDevice_ || VulkanHostSurfacesForced() || count > (std::size_t(1) << 31)) return false;
         points.shaded = false;
@@ -220,7 +220,10 @@ class VulkanRays final : public DeviceRays {
             points.resize(0);
             return true;
         }
-        const uint32_t width = SetUpPrimary(camera, rays, count);
+        // The gbuffer's rays are its view's pixels, which its samples pick from.
+        const std::size_t pixels = rays.pixelGrid ? std::size_t(rays.width) * std::size_t(rays.height) : 0;
+        const std::size_t rayCount = rays.pixelGrid ? pixels : count;
+        const uint32_t width = SetUpPrimary(camera, rays, rayCount);
         const std::size_t groups = (count + HOLO_SURFACE_GROUP - 1) / HOLO_SURFACE_GROUP;
         GrowShade(count, 0);
         GrowSurface(count);
@@ -230,6 +233,8 @@ class VulkanRays final : public DeviceRays {
             frame.cameraForward[k] = camera.forward[k];
         }
         frame.count = uint32_t(count);
+        frame.pixels = uint32_t(pixels);
+        frame.frameKey = rays.frameKey;
         std::memcpy(surfaceFrame_.mapped, &frame, sizeof(frame));
         BindSurfaceSets();
 
@@ -237,7 +242,7 @@ class VulkanRays final : public DeviceRays {
         context_.BeginCommands(slot_);
         VkCommandBuffer commands = slot_.commands;
         if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
-        RecordTrace(*primaryKernel_, primarySet_, width, count);
+        RecordTrace(*primaryKernel_, primarySet_, width, rayCount);
         RecordBarrier(commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
         const uint32_t x = uint32_t(std::min<std::size_t>(groups, kMaxGroupsX));
         const uint32_t y = uint32_t((groups + x - 1) / x);
@@ -488,10 +493,7 @@ class VulkanRays final : public DeviceRays {
     // Where the occlusion rays run: ray queries from a compute kernel (occlude.comp) with
     // HOLO_VULKAN_RAY_QUERY=1 where the device has them, else the ray-tracing pipeline
     // (occlusion.rgen), the path every ray-tracing device runs (docs/gpu.md "Rays").
-    static bool WantsRayQueries() {
-        const char* want = std::getenv("HOLO_VULKAN_RAY_QUERY");
-        return want && *want && std::string(want) != "0";
-    }
+    static bool WantsRayQueries() { return VulkanSwitchOn("HOLO_VULKAN_RAY_QUERY"); }
 
     // The occlusion rays through occlude.comp: one invocation per point, rows of `width`.
     void Query(uint32_t width, std::size_t count, Stats* stats) {
@@ -505,10 +507,7 @@ class VulkanRays final : public DeviceRays {
         context_.BeginCommands(slot_);
         VkCommandBuffer commands = slot_.commands;
         if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
-        vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.pipeline);
-        vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_COMPUTE, kernel.layout, 0, 1, &set, 0,
-                                nullptr);
-        vkCmdDispatch(commands, (width + 63) / 64, uint32_t((count + width - 1) / width), 1);
+        RecordDispatch(commands, kernel, set, nullptr, 0, (width + 63) / 64, uint32_t((count + width - 1) / width));
         Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timer, stats);
     }
 

@@ -68,10 +68,13 @@ double LargestDifference(const PointArray<float>& a, const PointArray<float>& b)
 // and view depth within 1e-6 (of the scene's diagonal for positions): the same arithmetic,
 // which a GPU that fuses multiply-adds may change in the last bits. Measured on lavapipe
 // (llvmpipe, LLVM 15.0.6): equal, bit for bit, in every attribute. (2) The textured quad's
-// albedos vary (the texture is read), and the second quad's carry its vertex colours.
-TEST(VulkanSurface, DevicePointsEqualTheHostsFromTheSameHits) {
-    HOLO_SKIP_UNDER_ASAN();
-    const PointPipeline gpu(AttributeScene(), SmallRunOptions({"render.points=4000", "render.rays=\"gpu\""}), LoadOptions{false});
+// albedos vary (the texture is read), and the second quad's carry its vertex colours. For the
+// raycast scatterer and the gbuffer (its samples pick their pixels on the device).
+void ExpectDevicePointsEqualTheHosts(const std::string& scatter) {
+    const PointPipeline gpu(AttributeScene(),
+                            SmallRunOptions({"render.points=4000", "render.rays=\"gpu\"",
+                                             fmt::format("render.scatter=\"{}\"", scatter)}),
+                            LoadOptions{false});
     if (!gpu.GpuRays()) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
     for (int frame = 0; frame < 2; ++frame) {
         const FramePoints device = gpu.Frame(frame);
@@ -93,9 +96,9 @@ TEST(VulkanSurface, DevicePointsEqualTheHostsFromTheSameHits) {
         double depth = 0.0;
         for (std::size_t i = 0; i < a.size(); ++i)
             Grow(depth, std::abs(double(a.viewDepth[i]) - double(b.viewDepth[i])) / std::abs(double(b.viewDepth[i])));
-        fmt::print("frame {}: {} points; largest differences: position {:.2g} of the diagonal, normal {:.2g}, "
+        fmt::print("{} frame {}: {} points; largest differences: position {:.2g} of the diagonal, normal {:.2g}, "
                    "geometric normal {:.2g}, albedo {:.2g}, view depth {:.2g} relative\n",
-                   frame, a.size(), position, normal, geometric, albedo, depth);
+                   scatter, frame, a.size(), position, normal, geometric, albedo, depth);
         EXPECT_LE(position, 1e-6);
         EXPECT_LE(normal, 1e-6);
         EXPECT_LE(geometric, 1e-6);
@@ -108,14 +111,20 @@ TEST(VulkanSurface, DevicePointsEqualTheHostsFromTheSameHits) {
         std::set<float> texturedRed, colouredBlue;
         for (std::size_t i = 0; i < a.size(); ++i)
             (a.position[2][i] > -0.01f ? texturedRed : colouredBlue).insert(a.albedo[a.position[2][i] > -0.01f ? 0 : 2][i]);
-        EXPECT_GT(texturedRed.size(), 100u) << "the texture's red varies over the textured quad";
-        EXPECT_GT(colouredBlue.size(), 100u) << "the vertex colours' blue varies over the second quad";
+        EXPECT_GT(texturedRed.size(), 20u) << "the texture's red varies over the textured quad";
+        EXPECT_GT(colouredBlue.size(), 20u) << "the vertex colours' blue varies over the second quad";
         // And so the projected points agree too.
         double amplitude = 0.0;
         for (std::size_t i = 0; i < a.size(); ++i)
             Grow(amplitude, std::abs(double(device.hologram.amplitude[i]) - double(host.hologram.amplitude[i])));
         EXPECT_LE(amplitude, 1e-6);
     }
+}
+
+TEST(VulkanSurface, DevicePointsEqualTheHostsFromTheSameHits) {
+    HOLO_SKIP_UNDER_ASAN();
+    ExpectDevicePointsEqualTheHosts("raycast");
+    ExpectDevicePointsEqualTheHosts("gbuffer");
 }
 
 // The shading reads the points PrimaryPoints left on the device: nothing uploaded

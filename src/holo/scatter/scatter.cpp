@@ -291,6 +291,19 @@ void Scatterer::Gbuffer(const FrameRandom& random, int64_t count, ScatterStats& 
                         ScenePoints& points) const {
     // Dense G-buffer first (its cost is the baseline's), then n_p pixels drawn uniformly.
     const std::size_t pixels = std::size_t(viewWidth_) * viewHeight_;
+    if (deviceRays_ && count > 0) {
+        // Both on the device where it makes the surface points itself (docs/gpu.md).
+        PrimaryRays primary;
+        primary.pixelGrid = true;
+        primary.width = viewWidth_, primary.height = viewHeight_;
+        primary.frameKey = RandomFrameKey(random.seed, random.frame);
+        Stats device;
+        if (deviceRays_->PrimaryPoints(camera_, primary, std::size_t(count), points, &device)) {
+            stats.rays += pixels;
+            stats.gpuScatterMs += device.milliseconds["gpu_scatter"];
+            return;
+        }
+    }
     std::lock_guard<std::mutex> lock(viewMutex_);
     ScenePoints& view = views_;
     view.resize(pixels);
@@ -300,8 +313,7 @@ void Scatterer::Gbuffer(const FrameRandom& random, int64_t count, ScatterStats& 
     std::vector<std::size_t> chosen;
     chosen.reserve(std::size_t(count));
     for (int64_t s = 0; s < count; ++s) {
-        std::size_t p = std::min(
-            pixels - 1, std::size_t(random.Uniform(uint64_t(s), RandomPurpose::GbufferPixel) * pixels));
+        const std::size_t p = UniformIndexOf(random.Bits(uint64_t(s), RandomPurpose::GbufferPixel), pixels);
         if (hit[p]) chosen.push_back(p);
     }
     points.resize(chosen.size());

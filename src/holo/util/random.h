@@ -16,7 +16,7 @@ enum class RandomPurpose : uint32_t {
     ImagePosition = HOLO_PURPOSE_IMAGE_POSITION,    // raycast: image sample (x, y)
     ImageRejection = HOLO_PURPOSE_IMAGE_REJECTION,  // foveated sampling: attempts after the first
     Lens = HOLO_PURPOSE_LENS,                       // raycast: point on the circle of confusion
-    GbufferPixel = 4,                               // gbuffer: which pixel a sample takes
+    GbufferPixel = HOLO_PURPOSE_GBUFFER_PIXEL,      // gbuffer: which pixel a sample takes
     ViewportSample,                                 // viewports: the CDF draw
     SurfaceTriangle,                                // surface: triangle by area
     SurfaceBarycentric,                             // surface: position inside the triangle

@@ -33,6 +33,8 @@ HOLO_RANDOM_FN uint64_t MixBits(uint64_t x) {
 #define HOLO_PURPOSE_IMAGE_POSITION 1u
 #define HOLO_PURPOSE_IMAGE_REJECTION 2u
 #define HOLO_PURPOSE_LENS 3u
+// and the gbuffer's choice of pixels (surface.comp picks them on the device).
+#define HOLO_PURPOSE_GBUFFER_PIXEL 4u
 // and the projection's (project/assign_math.h): Eq. 3's xi_i and a diffuse point's phase.
 #define HOLO_PURPOSE_CHANNEL 8u
 #define HOLO_PURPOSE_PHASE 9u
@@ -54,6 +56,13 @@ HOLO_RANDOM_FN uint64_t RandomIndexBits(uint64_t frameKey, uint64_t index, uint6
 // Uniform in [0, 1) from the top 53 bits (2^-53 exactly: the float literal is a power of two).
 HOLO_RANDOM_FN double UnitDoubleOf(uint64_t bits) {
     return double(bits >> 11) * double(1.1102230246251565e-16f);
+}
+
+// A uniform index in [0, n) from 64 random bits (n >= 1): floor(UnitDoubleOf(bits) n), kept
+// below n.
+HOLO_RANDOM_FN uint64_t UniformIndexOf(uint64_t bits, uint64_t n) {
+    const uint64_t i = uint64_t(UnitDoubleOf(bits) * double(n));
+    return i < n - 1 ? i : n - 1;
 }
 
 // Two independent uniforms in [0, 1), 24 bits each, from one 64-bit hash (2^-24 exactly).

@@ -1,6 +1,7 @@
 #version 460
 // The raycast scatterer's primary hits made into surface points on the GPU, kept in sample
-// order with the misses dropped (scatter.cpp Raycast: StoreHit, then Compact), so that they
+// order with the misses dropped (scatter.cpp Raycast: StoreHit, then Compact; the gbuffer's
+// samples each take a pixel of its view first, GpuSurfaceFrame::pixels), so that they
 // need not come back to the host to become points and go up again to be shaded. Two passes
 // of 256 samples a workgroup, scan.comp between them:
 //  0  each workgroup counts its hits into groupCounts[g];
@@ -13,6 +14,7 @@
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 
+#include "holo/util/random_math.h"
 #include "holo/gpu/gpu_rays.h"
 
 layout(local_size_x = HOLO_SURFACE_GROUP) in;
@@ -48,7 +50,13 @@ void main() {
     const uint t = gl_LocalInvocationID.x;
     const uint g = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
     const uint i = g * uint(HOLO_SURFACE_GROUP) + t;
-    const bool hit = i < frame.count && samples[i].hit.primitive != 0xffffffffu;
+    // The gbuffer's samples take their pixels (scatter.cpp Gbuffer); else sample i is ray i.
+    const uint source = i < frame.count && frame.pixels != 0u
+                            ? uint(UniformIndexOf(RandomIndexBits(frame.frameKey, uint64_t(i),
+                                                                  uint64_t(HOLO_PURPOSE_GBUFFER_PIXEL)),
+                                                  uint64_t(frame.pixels)))
+                            : i;
+    const bool hit = i < frame.count && samples[source].hit.primitive != 0xffffffffu;
 
     // Inclusive prefix counts of the workgroup's hits (Hillis-Steele in shared memory).
     hits[t] = hit ? 1u : 0u;
@@ -66,7 +74,7 @@ void main() {
     if (!hit) return;
     const uint slot = groupOffsets[g] + hits[t] - 1u;
 
-    const GpuPrimarySample s = samples[i];
+    const GpuPrimarySample s = samples[source];
     const uint triangle = s.hit.primitive;
     const uvec3 tri = uvec3(triangles[3u * triangle], triangles[3u * triangle + 1u], triangles[3u * triangle + 2u]);
     float v[9], n[9];
