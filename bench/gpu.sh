@@ -111,6 +111,17 @@ run)
                 --points "$n" --set hologram.wrp=2
         done
     done
+    # The raycast scatterer's surface points made on the device and read there by the shading
+    # (the default) against the hits' round trip through the host (HOLO_VULKAN_HOST_SURFACES=1,
+    # docs/gpu.md "Surface points on the device"), the GPU's rays, same frames.
+    for n in 100000 4000000; do
+        for where in device host; do
+            render_case "$n-surfaces-$where" "n_p $n, render.rays gpu, surfaces on the $where" \
+                'scatter|gpu_scatter|shade|gpu_shade|project|total' \
+                "HOLO_VULKAN_HOST_SURFACES=$([[ $where == host ]] && echo 1 || echo 0)" -- \
+                --points "$n" --set render.rays=gpu
+        done
+    done
     # The raycast, shading and occlusion rays (16 per point) on the GPU's ray-tracing pipeline
     # against Embree on the host, on the CPU backend so that nothing else differs (render.rays,
     # docs/gpu.md "Rays").
