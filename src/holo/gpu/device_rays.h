@@ -100,14 +100,18 @@ class DeviceRays {
     // turned to the eye, albedo; misses dropped, the hits in sample order). With
     // rays.pixelGrid (one view: the gbuffer's), the rays are the view's pixels and each of the
     // `count` samples takes pixel UniformIndexOf(its RandomPurpose::GbufferPixel bits under
-    // rays.frameKey, pixels), as Scatterer::Gbuffer draws them on the host. `points` holds
-    // them, unshaded, and points.deviceCopy names the device's copy, which Shade and
-    // ShadeAndProject then read where it is instead of uploading the points. Adds gpu_scatter
-    // (GPU timestamps) to `stats` when given. False, with `points` untouched, where the device
-    // does not make them (the scene's mesh beyond one buffer's range, or
-    // HOLO_VULKAN_HOST_SURFACES=1): the caller takes PrimaryHits and StoreHit then.
+    // rays.frameKey, pixels), as Scatterer::Gbuffer draws them on the host.
+    // points.deviceCopy names the device's copy, which Shade and ShadeAndProject then read
+    // where it is instead of uploading the points; `points` holds them too (unshaded) with
+    // `hostPoints`, or is left empty without it (the device keeps their count, and the
+    // projection's hologram points are as many; HOLO_VULKAN_HOST_POINTS=1 reads them back all
+    // the same, since the occlusion rays then take the host's). Adds gpu_scatter (GPU
+    // timestamps) and surface_points_read_back (the points read back) to `stats` when given.
+    // False, with `points` untouched, where the device does not make them (the scene's mesh
+    // beyond one buffer's range, or HOLO_VULKAN_HOST_SURFACES=1): the caller takes PrimaryHits
+    // and StoreHit then.
     virtual bool PrimaryPoints(const Camera& camera, const PrimaryRays& rays, std::size_t count,
-                               ScenePoints& points, Stats* stats) = 0;
+                               ScenePoints& points, bool hostPoints, Stats* stats) = 0;
     // The scene changed (not the camera): refit or rebuild the acceleration structures.
     virtual void UpdateScene(const Scene& scene) = 0;
     virtual std::string DeviceName() const = 0;

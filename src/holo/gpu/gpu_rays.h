@@ -159,7 +159,8 @@ struct GpuSurfaceFrame {
     HOLO_GPU_UINT normalsAt, uvsAt, colorsAt;
     HOLO_GPU_UINT materialsAt;
     HOLO_GPU_UINT pixels;
-    HOLO_GPU_UINT padding[2];
+    HOLO_GPU_UINT hostCopy;  // 1: also the host's copy (hostPoints, extras); 0: the device's only
+    HOLO_GPU_UINT padding;
 };
 // One material (scene.h Material) with its texture's image where it has one and the scene
 // texture coordinates: texture -1 for none, else the image's first byte in the texel buffer

@@ -74,9 +74,11 @@ class VulkanRays final : public DeviceRays {
     OcclusionStats FrameSegmentMasks(const FramePoints& frame, const OcclusionSettings& settings,
                                      std::vector<uint16_t>& masks, Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
-        const std::size_t n = frame.scene.size();
+        const std::size_t n = PointCount(frame.scene);
         const bool onDevice = frame.deviceCopy != 0 && frame.deviceCopy == deviceCopy_ &&
                               n == deviceCopyCount_ && !VulkanHostPointsForced();
+        // Points kept on the device only (PrimaryPoints without hostPoints) are read there.
+        HOLO_CHECK(onDevice || frame.scene.size() == n);
         if (!onDevice && n > 0) PackOcclusionPoints(frame.scene, frame.hologram.channel.data(), stats);
         if (onDevice) Publish(false);  // the masks' buffer is about to be overwritten
         const OcclusionStats occlusion = CastOcclusion(frame.camera, n, settings, masks, stats);
@@ -93,7 +95,7 @@ class VulkanRays final : public DeviceRays {
                                const ProjectConstants& constants, Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
         ScenePoints& points = frame.scene;
-        const std::size_t n = points.size();
+        const std::size_t n = PointCount(points);
         frame.deviceCopy = 0;
         Unpublish();
         ShadeStats shading;
@@ -209,7 +211,7 @@ class VulkanRays final : public DeviceRays {
     }
 
     bool PrimaryPoints(const Camera& camera, const PrimaryRays& rays, std::size_t count, ScenePoints& points,
-                       Stats* stats) override {
+                       bool hostPoints, Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
         HOLO_CHECK(!rays.pixelGrid || rays.viewLenses.empty());
         // Beyond 2^31 samples the workgroups' slots could pass 32 bits.
@@ -235,6 +237,9 @@ class VulkanRays final : public DeviceRays {
         frame.count = uint32_t(count);
         frame.pixels = uint32_t(pixels);
         frame.frameKey = rays.frameKey;
+        // The occlusion rays forced onto the host's points read them from `points`.
+        const bool hostCopy = hostPoints || VulkanHostPointsForced();
+        frame.hostCopy = hostCopy ? 1u : 0u;
         std::memcpy(surfaceFrame_.mapped, &frame, sizeof(frame));
         BindSurfaceSets();
 
@@ -262,6 +267,13 @@ class VulkanRays final : public DeviceRays {
         // The hits (scan.comp's total after the last workgroup's offset), into the host's points.
         const std::size_t n = static_cast<const uint32_t*>(groupOffsets_.mapped)[groups];
         HOLO_CHECK(n <= count);
+        surfaceCopy_ = points.deviceCopy = NewDeviceCopy();
+        surfaceCount_ = n;
+        if (!hostCopy) {
+            points.resize(0);  // on the device only
+            return true;
+        }
+        if (stats) stats->Count("surface_points_read_back", int64_t(n));
         points.resize(n);
         const auto* shaded = static_cast<const GpuShadePoint*>(shadePointsHost_.mapped);
         const auto* extras = static_cast<const GpuSurfaceExtra*>(surfaceExtras_.mapped);
@@ -281,12 +293,17 @@ class VulkanRays final : public DeviceRays {
                 points.viewDepth[p] = e.viewDepth, points.weight[p] = g.weight;
             }
         });
-        surfaceCopy_ = points.deviceCopy = NewDeviceCopy();
-        surfaceCount_ = n;
         return true;
     }
 
   private:
+    // How many points `points` stands for: its size, or for the device's copy only
+    // (PrimaryPoints without hostPoints: empty on the host) the count the device made.
+    std::size_t PointCount(const ScenePoints& points) const {
+        return points.empty() && points.deviceCopy != 0 && points.deviceCopy == surfaceCopy_ ? surfaceCount_
+                                                                                              : points.size();
+    }
+
     // The primary rays' checks, buffers and constants for `count` rays; returns the launch's
     // row width.
     uint32_t SetUpPrimary(const Camera& camera, const PrimaryRays& rays, std::size_t count) {
@@ -453,11 +470,11 @@ class VulkanRays final : public DeviceRays {
     // Shade under the caller's lock; the points stay in the shading's buffers for the
     // projection.
     ShadeStats ShadeLocked(const Lighting& lighting, ScenePoints& points, Stats* stats) {
-        const std::size_t n = points.size();
+        const std::size_t n = PointCount(points);
         CheckShadeCount(n);
         points.shaded = true;
         if (n == 0) return {};
-        // Points PrimaryPoints made are in the shading's buffer already.
+        // Points PrimaryPoints made are in the shading's buffer already (and maybe only there).
         const bool onDevice = points.deviceCopy != 0 && points.deviceCopy == surfaceCopy_ && n == surfaceCount_;
         GrowShade(n, lighting.lights.size());
         if (!onDevice) PackShadePoints(points, stats);
@@ -483,8 +500,10 @@ class VulkanRays final : public DeviceRays {
         Trace(*shadeKernel_, shadeSet_, frame.launchWidth, n, "gpu_shade", stats);
         const auto* results = static_cast<const GpuShadeResult*>(shadeResults_.mapped);
         uint64_t rays = 0;
+        const bool host = points.size() == n;  // else the points are on the device only
         for (std::size_t p = 0; p < n; ++p) {
-            for (int k = 0; k < 3; ++k) points.radiance[k][p] = results[p].radiance[k];
+            if (host)
+                for (int k = 0; k < 3; ++k) points.radiance[k][p] = results[p].radiance[k];
             rays += results[p].rays;
         }
         return {rays};

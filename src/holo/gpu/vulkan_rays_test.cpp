@@ -477,7 +477,8 @@ TEST(VulkanRays, OcclusionReadsTheProjectedPointsOnTheDevice) {
 // points the device made and the occlusion rays the projected points on the device, against
 // the same run with the host hand-offs (HOLO_VULKAN_HOST_SURFACES=1, HOLO_VULKAN_HOST_POINTS=1):
 // the same phase maps to the byte (the same floats reach the same shaders), no shading or
-// occlusion point uploaded (timings.json's counters), every one uploaded with the switches, and stage_devices naming the GPU for every stage. `prepare`: the splat's
+// occlusion point uploaded and no scene point read back (timings.json's counters; the
+// renderer's source asks for no host copy of the scene points), every one with the switches, and stage_devices naming the GPU for every stage. `prepare`: the splat's
 // preparation (HOLO_VULKAN_PREPARE; "" the default, the host's on lavapipe); with "gpu" it
 // reads the projection's points and the occlusion rays' masks on the device too, so that no
 // point is uploaded for the splat either (splat_points_uploaded), and all 600 are with the
@@ -502,6 +503,7 @@ void RenderWithDevicePoints(const std::string& prepare) {
     EXPECT_EQ(timings.find("occlusion_points_uploaded"), std::string::npos) << timings;
     EXPECT_EQ(timings.find("splat_points_uploaded"), std::string::npos) << timings;
     EXPECT_EQ(timings.find("shade_points_uploaded"), std::string::npos) << timings;
+    EXPECT_EQ(timings.find("surface_points_read_back"), std::string::npos) << timings;
     for (const char* stage : {"scatter", "shade", "project", "occlusion", "splat", "propagate", "encode"}) {
         EXPECT_NE(timings.find(fmt::format("\"{}\": \"", stage)), std::string::npos) << stage << "\n"
                                                                                      << timings;
@@ -511,6 +513,7 @@ void RenderWithDevicePoints(const std::string& prepare) {
     const std::string hostTimings = testing::ReadText((host / "timings.json").string());
     EXPECT_NE(hostTimings.find("occlusion_points_uploaded"), std::string::npos);
     EXPECT_NE(hostTimings.find("\"shade_points_uploaded\": 600"), std::string::npos) << hostTimings;
+    EXPECT_NE(hostTimings.find("\"surface_points_read_back\": 600"), std::string::npos) << hostTimings;
     if (prepare == "gpu") {
         EXPECT_NE(timings.find("\"splat_prepare\": \""), std::string::npos) << timings;
         EXPECT_EQ(timings.find("\"splat_prepare\": \"cpu\""), std::string::npos) << timings;

@@ -15,6 +15,7 @@
 #include "holo/gpu/gpu_test_support.h"
 #include "holo/io/test_support.h"
 #include "holo/project/pipeline.h"
+#include "holo/splat/occlusion.h"
 #include "holo/util/config.h"
 
 namespace holo {
@@ -160,6 +161,49 @@ TEST(VulkanSurface, ShadingReadsThePointsWhereTheyAre) {
     Stats again;
     rays->Shade(gpu.GetLighting(), kept, &again);
     EXPECT_EQ(again.counters["shade_points_uploaded"], int64_t(frame.scene.size()));
+}
+
+// The frame without the host's copy of the scene points (PointPipeline::Frame's scenePoints
+// false, as the renderer's source asks): the scene points stay on the device (empty on the
+// host, deviceCopy set), and the hologram points, disk radii and the occlusion masks of the
+// device's points equal, bit for bit, those of the frame with the copy.
+TEST(VulkanSurface, FrameWithoutHostScenePointsKeepsThemOnTheDevice) {
+    HOLO_SKIP_UNDER_ASAN();
+    const RunOptions o = SmallRunOptions({"render.points=3000", "render.rays=\"gpu\""});
+    const PointPipeline gpu(AttributeScene(), o, LoadOptions{false});
+    DeviceRays* rays = gpu.GpuRays();
+    if (!rays) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
+    OcclusionSettings settings;
+    settings.seed = o.render.seed;
+    settings.bias = gpu.GetLighting().shadowBias;
+    settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
+    for (int f = 0; f < 2; ++f) {
+        settings.frame = uint64_t(f);
+        FramePoints with, without;
+        std::vector<uint16_t> withMasks, withoutMasks;
+        gpu.Frame(f, with);
+        rays->FrameSegmentMasks(with, settings, withMasks, nullptr);
+        PointStats stats;
+        gpu.Frame(f, without, &stats, false);
+        rays->FrameSegmentMasks(without, settings, withoutMasks, nullptr);
+        EXPECT_TRUE(without.scene.empty());
+        EXPECT_NE(without.scene.deviceCopy, 0u);
+        EXPECT_EQ(stats.pointsReadBack, 0u);
+        ASSERT_EQ(with.size(), with.scene.size());
+        ASSERT_EQ(without.size(), with.size());
+        ASSERT_GT(with.size(), 500u);
+        const HologramPoints &a = with.hologram, &b = without.hologram;
+        for (std::size_t i = 0; i < a.size(); ++i) {
+            ASSERT_EQ(a.x[i], b.x[i]) << i;
+            ASSERT_EQ(a.y[i], b.y[i]) << i;
+            ASSERT_EQ(a.depth[i], b.depth[i]) << i;
+            ASSERT_EQ(a.amplitude[i], b.amplitude[i]) << i;
+            ASSERT_EQ(a.phase[i], b.phase[i]) << i;
+            ASSERT_EQ(a.channel[i], b.channel[i]) << i;
+            ASSERT_EQ(with.diskRadius[i], without.diskRadius[i]) << i;
+        }
+        EXPECT_EQ(withMasks, withoutMasks);
+    }
 }
 
 // Against the CPU's Embree on the same scene and seed: the same number of points, position

@@ -43,7 +43,8 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
     auto masks = std::make_shared<std::vector<uint16_t>>();
     return [pipeline, frame, masks](int f, Stats& stats) {
         PointStats pointStats;
-        pipeline->Frame(f, *frame, &pointStats);
+        // Nothing here reads the scene points: the GPU's rays may keep theirs on the device.
+        pipeline->Frame(f, *frame, &pointStats, false);
         stats.AddTime("scatter", pointStats.scatterMs);
         stats.AddTime("shade", pointStats.shadeMs);
         if (pointStats.gpuScatterMs > 0.0) stats.AddTime("gpu_scatter", pointStats.gpuScatterMs);
@@ -64,6 +65,7 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         stats.Count("rays", int64_t(pointStats.rays));
         stats.Count("shadow_rays", int64_t(pointStats.shadowRays));
         if (pointStats.shadePointsUploaded) stats.Count("shade_points_uploaded", int64_t(pointStats.shadePointsUploaded));
+        if (pointStats.pointsReadBack) stats.Count("surface_points_read_back", int64_t(pointStats.pointsReadBack));
         const RunOptions& o = pipeline->Options();
         if (!o.render.occlusion) return SplatInput{&frame->hologram, nullptr, frame->deviceCopy};
         ScopedTimer timer(&stats, "occlusion");

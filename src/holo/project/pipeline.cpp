@@ -61,7 +61,7 @@ FramePoints PointPipeline::Frame(int frame, PointStats* stats) const {
     return out;
 }
 
-void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats) const {
+void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, bool scenePoints) const {
     out.frame = frame;
     out.camera = camera_;
     out.deviceCopy = 0;
@@ -69,13 +69,14 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats) const 
     arena_->execute([&] {
         auto start = std::chrono::steady_clock::now();
         ScatterStats scatterStats;
-        scatterer_->Scatter(frame, options_.render.points, out.scene, &scatterStats);
+        scatterer_->Scatter(frame, options_.render.points, out.scene, &scatterStats, scenePoints);
         local.scatterMs = MillisecondsSince(start);
         local.rays = scatterStats.rays;
         local.shadowRays = scatterStats.shadowRays;
         local.samples = scatterStats.samples;
         local.gpuScatterMs = scatterStats.gpuScatterMs;
         local.gpuShadeMs = scatterStats.gpuShadeMs;  // viewports:K shades its views itself
+        local.pointsReadBack = scatterStats.pointsReadBack;
 
         // With the GPU's rays the shading and the projection run there back to back, the
         // projection on the shading's copy of the points (docs/gpu.md); else on the host.

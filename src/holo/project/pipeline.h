@@ -33,6 +33,7 @@ struct PointStats {
     // Points packed and uploaded for the GPU's shading: 0 where the device made them itself
     // (DeviceRays::PrimaryPoints) or the CPU shaded.
     uint64_t shadePointsUploaded = 0;
+    uint64_t pointsReadBack = 0;  // ScatterStats::pointsReadBack
 };
 
 class DeviceRays;
@@ -49,7 +50,10 @@ class PointPipeline {
     // thread count.
     FramePoints Frame(int frame, PointStats* stats = nullptr) const;
     // The same into `out`, reusing its buffers (use one FramePoints for all frames).
-    void Frame(int frame, FramePoints& out, PointStats* stats = nullptr) const;
+    // scenePoints false: out.scene may stay empty where the GPU's rays made the points and keep
+    // them (Scatterer::Scatter's hostPoints; the hologram points are all there): for callers
+    // that read nothing of the scene points, as the renderer's point source.
+    void Frame(int frame, FramePoints& out, PointStats* stats = nullptr, bool scenePoints = true) const;
 
     const Scene& GetScene() const { return scene_; }
     const Camera& GetCamera() const { return camera_; }

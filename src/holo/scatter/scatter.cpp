@@ -73,7 +73,7 @@ bool StoreDeviceSample(const Scene& scene, const Camera& camera, const PrimarySa
 
 // The device's primary rays into `samples`, reused per calling thread across frames (a
 // thread_local named in the parallel lambdas would be each worker's own); their device time
-// to stats.gpuScatterMs.
+// to stats.gpuScatterMs, their count to stats.pointsReadBack.
 std::vector<PrimarySample>& DevicePrimaryHits(DeviceRays& rays, const Camera& camera,
                                               const PrimaryRays& primary, std::size_t count,
                                               ScatterStats& stats) {
@@ -81,6 +81,7 @@ std::vector<PrimarySample>& DevicePrimaryHits(DeviceRays& rays, const Camera& ca
     Stats device;
     rays.PrimaryHits(camera, primary, count, store, &device);
     stats.gpuScatterMs += device.milliseconds["gpu_scatter"];
+    stats.pointsReadBack += count;  // the hits, to be made into points here
     return store;
 }
 
@@ -154,7 +155,8 @@ ScenePoints Scatterer::Scatter(int frame, int64_t count, ScatterStats* stats) co
     return points;
 }
 
-void Scatterer::Scatter(int frame, int64_t count, ScenePoints& points, ScatterStats* stats) const {
+void Scatterer::Scatter(int frame, int64_t count, ScenePoints& points, ScatterStats* stats,
+                        bool hostPoints) const {
     HOLO_CHECK(count >= 0);
     ScatterStats local;
     FrameRandom random{render_.seed, uint64_t(frame)};
@@ -162,10 +164,10 @@ void Scatterer::Scatter(int frame, int64_t count, ScenePoints& points, ScatterSt
     points.deviceCopy = 0;
     switch (render_.scatterMethod) {
         case ScatterMethod::Raycast:
-            Raycast(random, count, local, points);
+            Raycast(random, count, local, points, hostPoints);
             break;
         case ScatterMethod::Gbuffer:
-            Gbuffer(random, count, local, points);
+            Gbuffer(random, count, local, points, hostPoints);
             break;
         case ScatterMethod::Viewports:
             Viewports(random, count, local, points);
@@ -178,8 +180,8 @@ void Scatterer::Scatter(int frame, int64_t count, ScenePoints& points, ScatterSt
     if (stats) *stats = local;
 }
 
-void Scatterer::Raycast(const FrameRandom& random, int64_t count, ScatterStats& stats,
-                        ScenePoints& points) const {
+void Scatterer::Raycast(const FrameRandom& random, int64_t count, ScatterStats& stats, ScenePoints& points,
+                        bool hostPoints) const {
     ImageSampler sampler = imageSampler_;
     sampler.SetStrata(count);
     const Camera& camera = camera_;
@@ -192,8 +194,9 @@ void Scatterer::Raycast(const FrameRandom& random, int64_t count, ScatterStats& 
         primary.foveaCdf = sampler.FoveaCdf();
         primary.frameKey = RandomFrameKey(random.seed, random.frame);
         Stats device;
-        if (deviceRays_->PrimaryPoints(camera, primary, std::size_t(count), points, &device)) {
+        if (deviceRays_->PrimaryPoints(camera, primary, std::size_t(count), points, hostPoints, &device)) {
             stats.gpuScatterMs += device.milliseconds["gpu_scatter"];
+            stats.pointsReadBack += uint64_t(device.counters["surface_points_read_back"]);
             return;
         }
         points.resize(std::size_t(count));
@@ -287,8 +290,8 @@ void Scatterer::RenderView(double lensX, double lensY, ScenePoints& out, std::si
         });
 }
 
-void Scatterer::Gbuffer(const FrameRandom& random, int64_t count, ScatterStats& stats,
-                        ScenePoints& points) const {
+void Scatterer::Gbuffer(const FrameRandom& random, int64_t count, ScatterStats& stats, ScenePoints& points,
+                        bool hostPoints) const {
     // Dense G-buffer first (its cost is the baseline's), then n_p pixels drawn uniformly.
     const std::size_t pixels = std::size_t(viewWidth_) * viewHeight_;
     if (deviceRays_ && count > 0) {
@@ -298,9 +301,10 @@ void Scatterer::Gbuffer(const FrameRandom& random, int64_t count, ScatterStats& 
         primary.width = viewWidth_, primary.height = viewHeight_;
         primary.frameKey = RandomFrameKey(random.seed, random.frame);
         Stats device;
-        if (deviceRays_->PrimaryPoints(camera_, primary, std::size_t(count), points, &device)) {
+        if (deviceRays_->PrimaryPoints(camera_, primary, std::size_t(count), points, hostPoints, &device)) {
             stats.rays += pixels;
             stats.gpuScatterMs += device.milliseconds["gpu_scatter"];
+            stats.pointsReadBack += uint64_t(device.counters["surface_points_read_back"]);
             return;
         }
     }

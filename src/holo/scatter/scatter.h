@@ -57,6 +57,9 @@ struct ScatterStats {
     // The device's times (render.rays on the GPU, GPU timestamps), else 0: the primary rays,
     // and viewports:K's dense shading.
     double gpuScatterMs = 0, gpuShadeMs = 0;
+    // Points whose surfaces the device made and the host read back into its ScenePoints
+    // (render.rays on the GPU), or whose primary hits it read back to make them.
+    uint64_t pointsReadBack = 0;
 };
 
 class DeviceRays;
@@ -73,7 +76,11 @@ class Scatterer {
     ScenePoints Scatter(int frame, int64_t count, ScatterStats* stats = nullptr) const;
     // The same into `out`, reusing its buffers: from the second frame on nothing is
     // allocated, which matters (fresh pages cost more than the rays on a VM).
-    void Scatter(int frame, int64_t count, ScenePoints& out, ScatterStats* stats = nullptr) const;
+    // hostPoints false: where the device makes the points itself (DeviceRays::PrimaryPoints)
+    // it may keep them there only, `out` then empty but for out.deviceCopy and the device
+    // knowing their count; a caller that reads nothing of them but through the device passes it.
+    void Scatter(int frame, int64_t count, ScenePoints& out, ScatterStats* stats = nullptr,
+                 bool hostPoints = true) const;
 
     // render.rays on the GPU: the primary rays of raycast, gbuffer and viewports:K are made
     // and traced by `rays` (the host stores the surfaces they hit), and viewports:K shades its
@@ -86,8 +93,10 @@ class Scatterer {
     int ViewHeight() const { return viewHeight_; }
 
   private:
-    void Raycast(const FrameRandom& random, int64_t count, ScatterStats& stats, ScenePoints& points) const;
-    void Gbuffer(const FrameRandom& random, int64_t count, ScatterStats& stats, ScenePoints& points) const;
+    void Raycast(const FrameRandom& random, int64_t count, ScatterStats& stats, ScenePoints& points,
+                 bool hostPoints) const;
+    void Gbuffer(const FrameRandom& random, int64_t count, ScatterStats& stats, ScenePoints& points,
+                 bool hostPoints) const;
     void Viewports(const FrameRandom& random, int64_t count, ScatterStats& stats, ScenePoints& points) const;
     void Surface(int64_t count, ScatterStats& stats, ScenePoints& points) const;
     // The device's primary rays of one view or several (lens offsets in pairs; views after

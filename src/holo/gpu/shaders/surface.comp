@@ -114,6 +114,7 @@ void main() {
     point.weight = s.weight;
     point.padding = 0u;
     points[slot] = point;
+    if (frame.hostCopy == 0u) return;
     hostPoints[slot] = point;
     // scatter.cpp StoreSurface: the view depth (position - camera position) . forward in double.
     double depth = 0.0;
