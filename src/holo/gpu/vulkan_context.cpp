@@ -45,9 +45,14 @@ bool VulkanHostPointsForced() { return VulkanSwitchOn("HOLO_VULKAN_HOST_POINTS")
 bool VulkanHostSurfacesForced() { return VulkanSwitchOn("HOLO_VULKAN_HOST_SURFACES"); }
 
 void RecordBarrier(VkCommandBuffer commands, VkPipelineStageFlags from, VkPipelineStageFlags to) {
+    // Only the accesses the stages have (the shader stages' and the transfer's).
+    const VkPipelineStageFlags shaders = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR;
+    const auto has = [](VkPipelineStageFlags stages, VkPipelineStageFlags stage) { return (stages & stage) != 0; };
     VkMemoryBarrier barrier{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
-    barrier.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_WRITE_BIT;
-    barrier.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT | VK_ACCESS_TRANSFER_READ_BIT;
+    barrier.srcAccessMask = (has(from, shaders) ? VK_ACCESS_SHADER_WRITE_BIT : 0) |
+                            (has(from, VK_PIPELINE_STAGE_TRANSFER_BIT) ? VK_ACCESS_TRANSFER_WRITE_BIT : 0);
+    barrier.dstAccessMask = (has(to, shaders) ? VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_SHADER_WRITE_BIT : 0) |
+                            (has(to, VK_PIPELINE_STAGE_TRANSFER_BIT) ? VK_ACCESS_TRANSFER_READ_BIT : 0);
     vkCmdPipelineBarrier(commands, from, to, 0, 1, &barrier, 0, nullptr, 0, nullptr);
 }
 
@@ -385,7 +390,7 @@ const ComputeKernel& VulkanContext::OccludeKernel() {
 
 const ComputeKernel& VulkanContext::ProjectKernel() {
     std::lock_guard<std::mutex> guard(rayKernelMutex_);
-    if (!project_.pipeline) project_ = MakeKernel(kProjectSpirv, sizeof(kProjectSpirv), 5, 0);
+    if (!project_.pipeline) project_ = MakeKernel(kProjectSpirv, sizeof(kProjectSpirv), 6, 0);
     return project_;
 }
 

@@ -99,16 +99,22 @@ class VulkanRays final : public DeviceRays {
         frame.deviceCopy = 0;
         Unpublish();
         ShadeStats shading;
+        // Points on the device only: nothing of the shading comes back, the projection sums
+        // its shadow rays per workgroup.
+        const bool deviceOnly = points.size() != n;
         if (!points.shaded) {
-            shading = ShadeLocked(lighting, points, stats);
+            shading = ShadeLocked(lighting, points, stats, deviceOnly);
         } else if (n > 0) {
             // Shaded already (viewports:K shades its views itself): the radiances go up here.
             CheckShadeCount(n);
             GrowShade(n, lighting.lights.size());
             PackShadePoints(points, stats);
-            auto* radiance = static_cast<GpuShadeResult*>(shadeResults_.mapped);
-            for (std::size_t p = 0; p < n; ++p)
+            auto* radiance = static_cast<GpuShadeResult*>(shadeResultsHost_.mapped);
+            for (std::size_t p = 0; p < n; ++p) {
                 for (int k = 0; k < 3; ++k) radiance[p].radiance[k] = points.radiance[k][p];
+                radiance[p].rays = 0;
+            }
+            uploads_.push_back({shadeResultsHost_.buffer, shadeResults_.buffer, VkDeviceSize(n * sizeof(GpuShadeResult))});
         }
         const auto start = std::chrono::steady_clock::now();
         frame.hologram.resize(n);
@@ -140,6 +146,11 @@ class VulkanRays final : public DeviceRays {
         std::memcpy(projectFrame_.mapped, &g, sizeof(g));
         copies_.push_back({projected_.buffer, projectedHost_.buffer, VkDeviceSize(n * sizeof(GpuProjectedPoint))});
         Dispatch(*projectKernel_, projectSet_, g.launchWidth, n, "gpu_project", stats);
+        if (deviceOnly) {
+            const auto* rays = static_cast<const uint32_t*>(projectRays_.mapped);
+            const std::size_t groups = ProjectGroups(g.launchWidth, n);
+            for (std::size_t w = 0; w < groups; ++w) shading.shadowRays += rays[w];
+        }
         const auto* results = static_cast<const GpuProjectedPoint*>(projectedHost_.mapped);
         HologramPoints& out = frame.hologram;
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
@@ -192,8 +203,9 @@ class VulkanRays final : public DeviceRays {
         samples.resize(count);
         if (count == 0) return;
         const uint32_t width = SetUpPrimary(camera, rays, count);
+        copies_.push_back({primarySamples_.buffer, primarySamplesHost_.buffer, VkDeviceSize(count * sizeof(GpuPrimarySample))});
         Trace(*primaryKernel_, primarySet_, width, count, "gpu_scatter", stats);
-        const auto* results = static_cast<const GpuPrimarySample*>(primarySamples_.mapped);
+        const auto* results = static_cast<const GpuPrimarySample*>(primarySamplesHost_.mapped);
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, count, 4096), [&](const auto& range) {
             for (std::size_t i = range.begin(); i != range.end(); ++i) {
                 const GpuPrimarySample& g = results[i];
@@ -244,9 +256,8 @@ class VulkanRays final : public DeviceRays {
         BindSurfaceSets();
 
         // The rays, the workgroups' hit counts, their scan, the points: one submission.
-        context_.BeginCommands(slot_);
+        Begin();
         VkCommandBuffer commands = slot_.commands;
-        if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
         RecordTrace(*primaryKernel_, primarySet_, width, rayCount);
         RecordBarrier(commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
         const uint32_t x = uint32_t(std::min<std::size_t>(groups, kMaxGroupsX));
@@ -469,7 +480,9 @@ class VulkanRays final : public DeviceRays {
 
     // Shade under the caller's lock; the points stay in the shading's buffers for the
     // projection.
-    ShadeStats ShadeLocked(const Lighting& lighting, ScenePoints& points, Stats* stats) {
+    // countOnDevice: nothing comes back (the points are on the device only); the caller's
+    // projection counts the shadow rays.
+    ShadeStats ShadeLocked(const Lighting& lighting, ScenePoints& points, Stats* stats, bool countOnDevice = false) {
         const std::size_t n = PointCount(points);
         CheckShadeCount(n);
         points.shaded = true;
@@ -497,8 +510,11 @@ class VulkanRays final : public DeviceRays {
         frame.lights = uint32_t(lighting.lights.size());
         frame.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
         std::memcpy(shadeFrame_.mapped, &frame, sizeof(frame));
+        if (!countOnDevice)
+            copies_.push_back({shadeResults_.buffer, shadeResultsHost_.buffer, VkDeviceSize(n * sizeof(GpuShadeResult))});
         Trace(*shadeKernel_, shadeSet_, frame.launchWidth, n, "gpu_shade", stats);
-        const auto* results = static_cast<const GpuShadeResult*>(shadeResults_.mapped);
+        if (countOnDevice) return {};
+        const auto* results = static_cast<const GpuShadeResult*>(shadeResultsHost_.mapped);
         uint64_t rays = 0;
         const bool host = points.size() == n;  // else the points are on the device only
         for (std::size_t p = 0; p < n; ++p) {
@@ -523,11 +539,26 @@ class VulkanRays final : public DeviceRays {
     // of `width`, submitted and waited for; its device time goes to stats[timer].
     void Dispatch(const ComputeKernel& kernel, VkDescriptorSet set, uint32_t width, std::size_t count,
                   const char* timer, Stats* stats) {
+        Begin();
+        VkCommandBuffer commands = slot_.commands;
+        RecordDispatch(commands, kernel, set, nullptr, 0, (width + 63) / 64, uint32_t((count + width - 1) / width));
+        Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timer, stats);
+    }
+
+    // Begins a dispatch's commands: its first timestamp, then the host-to-device copies it
+    // reads (uploads_).
+    void Begin() {
         context_.BeginCommands(slot_);
         VkCommandBuffer commands = slot_.commands;
         if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
-        RecordDispatch(commands, kernel, set, nullptr, 0, (width + 63) / 64, uint32_t((count + width - 1) / width));
-        Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timer, stats);
+        if (uploads_.empty()) return;
+        for (const Copy& c : uploads_) {
+            const VkBufferCopy region{0, 0, c.bytes};
+            vkCmdCopyBuffer(commands, c.from, c.to, 1, &region);
+        }
+        uploads_.clear();
+        RecordBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT,
+                      VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR);
     }
 
     // Ends a dispatch: its second timestamp, the barrier to the host's reads, the submission
@@ -565,8 +596,7 @@ class VulkanRays final : public DeviceRays {
     // for; its device time goes to stats[timer].
     void Trace(const RayKernel& kernel, VkDescriptorSet set, uint32_t width, std::size_t count,
                const char* timer, Stats* stats) {
-        context_.BeginCommands(slot_);
-        if (slot_.queries) vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
+        Begin();
         RecordTrace(kernel, set, width, count);
         Finish(VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, timer, stats);
     }
@@ -601,9 +631,13 @@ class VulkanRays final : public DeviceRays {
             const std::size_t capacity = Doubled(shadeCapacity_, count);
             context_.DestroyBuffer(shadePoints_);
             context_.DestroyBuffer(shadeResults_);
+            context_.DestroyBuffer(shadeResultsHost_);
             shadePoints_ =
                 context_.CreateBuffer(capacity * sizeof(GpuShadePoint), kStorage, MemoryUse::Upload);
+            // The radiances stay in device memory for the projection; the host reads its twin.
             shadeResults_ =
+                context_.CreateBuffer(capacity * sizeof(GpuShadeResult), kStorage, MemoryUse::Device);
+            shadeResultsHost_ =
                 context_.CreateBuffer(capacity * sizeof(GpuShadeResult), kStorage, MemoryUse::Readback);
             shadeCapacity_ = capacity;
             surfaceCopy_ = 0;  // the device's surface points went with the old buffer
@@ -627,6 +661,10 @@ class VulkanRays final : public DeviceRays {
         // Device memory for the splat's preparation, which reads the points there; the host's
         // copy comes through projectedHost_.
         projectedHost_ = context_.CreateBuffer(capacity * sizeof(GpuProjectedPoint), kStorage, MemoryUse::Readback);
+        context_.DestroyBuffer(projectRays_);
+        projectRays_ = context_.CreateBuffer(ProjectGroups(uint32_t(std::min<std::size_t>(capacity, kLaunchWidth)), capacity) *
+                                                 sizeof(uint32_t),
+                                             kStorage, MemoryUse::Readback);
         projected_ =
             context_.CreateBuffer(capacity * sizeof(GpuProjectedPoint), kStorage, MemoryUse::Device);
         projectCapacity_ = capacity;
@@ -637,7 +675,8 @@ class VulkanRays final : public DeviceRays {
     // whenever any of those sets' buffers change.
     void BindProjectSet() {
         if (projectSet_ && projected_.buffer)
-            Write(projectSet_, {&projectFrame_, &shadePoints_, &shadeResults_, &projected_, &points_}, false);
+            Write(projectSet_, {&projectFrame_, &shadePoints_, &shadeResults_, &projected_, &points_, &projectRays_},
+                  false);
     }
 
     // The closest hits' buffers and set, likewise.
@@ -669,7 +708,11 @@ class VulkanRays final : public DeviceRays {
         if (primarySamples_.buffer && primaryCapacity_ >= count) return;
         const std::size_t capacity = Doubled(primaryCapacity_, count);
         context_.DestroyBuffer(primarySamples_);
+        context_.DestroyBuffer(primarySamplesHost_);
+        // In device memory for the surface pass (PrimaryPoints); PrimaryHits reads the twin.
         primarySamples_ =
+            context_.CreateBuffer(capacity * sizeof(GpuPrimarySample), kStorage, MemoryUse::Device);
+        primarySamplesHost_ =
             context_.CreateBuffer(capacity * sizeof(GpuPrimarySample), kStorage, MemoryUse::Readback);
         primaryCapacity_ = capacity;
         BindPrimarySet();
@@ -785,6 +828,11 @@ class VulkanRays final : public DeviceRays {
         return set;
     }
 
+    // The projection's workgroups over `count` points in rows of `width` (Dispatch's grid).
+    static std::size_t ProjectGroups(uint32_t width, std::size_t count) {
+        return std::size_t((width + 63) / 64) * ((count + width - 1) / width);
+    }
+
     // A capacity of at least `count` items, doubling from `have` (at least 1024).
     static std::size_t Doubled(std::size_t have, std::size_t count) {
         std::size_t capacity = std::max<std::size_t>(have, 1024);
@@ -854,7 +902,7 @@ class VulkanRays final : public DeviceRays {
         for (VulkanBuffer* b : {&frame_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_,
                                 &shadeResults_, &intersectFrame_, &hostRays_, &hits_, &primaryFrame_,
                                 &foveaCdf_, &primarySamples_, &projectFrame_, &projected_, &projectedHost_,
-                                &masksHost_, &surfaceFrame_, &scanBlocks_, &shadePointsHost_, &surfaceExtras_,
+                                &masksHost_, &shadeResultsHost_, &primarySamplesHost_, &projectRays_, &surfaceFrame_, &scanBlocks_, &shadePointsHost_, &surfaceExtras_,
                                 &groupCounts_, &groupOffsets_, &groupCursor_, &meshVertices_, &meshTriangles_,
                                 &meshMaterials_, &meshTexels_})
             context_.DestroyBuffer(*b);
@@ -893,6 +941,7 @@ class VulkanRays final : public DeviceRays {
         VkDeviceSize bytes;
     };
     std::vector<Copy> copies_;
+    std::vector<Copy> uploads_;  // host-to-device copies the next Begin records
     std::size_t capacity_ = 0;
     VkDescriptorPool pool_ = VK_NULL_HANDLE;
     VkDescriptorSet set_ = VK_NULL_HANDLE;
@@ -901,7 +950,7 @@ class VulkanRays final : public DeviceRays {
     std::mutex mutex_;  // one caller at a time: the buffers and the command slot are shared
     CommandSlot slot_;
     const RayKernel* shadeKernel_ = nullptr;
-    VulkanBuffer shadeFrame_, lights_, shadePoints_, shadeResults_;
+    VulkanBuffer shadeFrame_, lights_, shadePoints_, shadeResults_, shadeResultsHost_;
     std::size_t shadeCapacity_ = 0;
     VkDescriptorSet shadeSet_ = VK_NULL_HANDLE;
     const RayKernel* intersectKernel_ = nullptr;
@@ -909,11 +958,12 @@ class VulkanRays final : public DeviceRays {
     std::size_t intersectCapacity_ = 0;
     VkDescriptorSet intersectSet_ = VK_NULL_HANDLE;
     const RayKernel* primaryKernel_ = nullptr;
-    VulkanBuffer primaryFrame_, foveaCdf_, primarySamples_;
+    VulkanBuffer primaryFrame_, foveaCdf_, primarySamples_, primarySamplesHost_;
     std::size_t primaryCapacity_ = 0;
     VkDescriptorSet primarySet_ = VK_NULL_HANDLE;
     const ComputeKernel* projectKernel_ = nullptr;
-    VulkanBuffer projectFrame_, projected_, projectedHost_;
+    // projectRays_: the shading's shadow rays summed per workgroup of the projection.
+    VulkanBuffer projectFrame_, projected_, projectedHost_, projectRays_;
     std::size_t projectCapacity_ = 0;
     VkDescriptorSet projectSet_ = VK_NULL_HANDLE;
     const ComputeKernel* surfaceKernel_ = nullptr;

@@ -514,6 +514,15 @@ void RenderWithDevicePoints(const std::string& prepare) {
     EXPECT_NE(hostTimings.find("occlusion_points_uploaded"), std::string::npos);
     EXPECT_NE(hostTimings.find("\"shade_points_uploaded\": 600"), std::string::npos) << hostTimings;
     EXPECT_NE(hostTimings.find("\"surface_points_read_back\": 600"), std::string::npos) << hostTimings;
+    // The same rays cast, counted on the device or on the host.
+    for (const char* counter : {"\"rays\"", "\"shadow_rays\"", "\"occlusion_rays\""}) {
+        const auto value = [&](const std::string& text) {
+            const std::size_t at = text.find(counter);
+            return at == std::string::npos ? std::string() : text.substr(at, text.find_first_of(",}", at) - at);
+        };
+        EXPECT_FALSE(value(timings).empty()) << counter;
+        EXPECT_EQ(value(timings), value(hostTimings)) << counter;
+    }
     if (prepare == "gpu") {
         EXPECT_NE(timings.find("\"splat_prepare\": \""), std::string::npos) << timings;
         EXPECT_EQ(timings.find("\"splat_prepare\": \"cpu\""), std::string::npos) << timings;

@@ -165,8 +165,9 @@ TEST(VulkanSurface, ShadingReadsThePointsWhereTheyAre) {
 
 // The frame without the host's copy of the scene points (PointPipeline::Frame's scenePoints
 // false, as the renderer's source asks): the scene points stay on the device (empty on the
-// host, deviceCopy set), and the hologram points, disk radii and the occlusion masks of the
-// device's points equal, bit for bit, those of the frame with the copy.
+// host, deviceCopy set, nothing read back; the shadow rays counted on the device, the same
+// number), and the hologram points, disk radii and the occlusion masks of the device's points
+// equal, bit for bit, those of the frame with the copy.
 TEST(VulkanSurface, FrameWithoutHostScenePointsKeepsThemOnTheDevice) {
     HOLO_SKIP_UNDER_ASAN();
     const RunOptions o = SmallRunOptions({"render.points=3000", "render.rays=\"gpu\""});
@@ -181,7 +182,8 @@ TEST(VulkanSurface, FrameWithoutHostScenePointsKeepsThemOnTheDevice) {
         settings.frame = uint64_t(f);
         FramePoints with, without;
         std::vector<uint16_t> withMasks, withoutMasks;
-        gpu.Frame(f, with);
+        PointStats withStats;
+        gpu.Frame(f, with, &withStats);
         rays->FrameSegmentMasks(with, settings, withMasks, nullptr);
         PointStats stats;
         gpu.Frame(f, without, &stats, false);
@@ -189,6 +191,10 @@ TEST(VulkanSurface, FrameWithoutHostScenePointsKeepsThemOnTheDevice) {
         EXPECT_TRUE(without.scene.empty());
         EXPECT_NE(without.scene.deviceCopy, 0u);
         EXPECT_EQ(stats.pointsReadBack, 0u);
+        EXPECT_EQ(withStats.pointsReadBack, with.scene.size());
+        // The shadow rays summed on the device (the projection's workgroups) as on the host.
+        EXPECT_EQ(stats.shadowRays, withStats.shadowRays);
+        EXPECT_GT(stats.shadowRays, 0u);
         ASSERT_EQ(with.size(), with.scene.size());
         ASSERT_EQ(without.size(), with.size());
         ASSERT_GT(with.size(), 500u);

@@ -20,12 +20,23 @@ layout(std430, set = 0, binding = 1) readonly buffer Points { GpuShadePoint poin
 layout(std430, set = 0, binding = 2) readonly buffer Radiance { GpuShadeResult radiance[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer Projected { GpuProjectedPoint projected[]; };
 layout(std430, set = 0, binding = 4) writeonly buffer Occlusion { GpuOcclusionPoint occlusion[]; };
+// The shading's shadow rays summed per workgroup, so that the host need not read every point's
+// count where nothing else of the shading comes back.
+layout(std430, set = 0, binding = 5) writeonly buffer ShadowRays { uint shadowRays[]; };
+
+shared uint groupRays;
 
 dvec3 Vector(double v[3]) { return dvec3(v[0], v[1], v[2]); }
 
 void main() {
     const uint p = gl_WorkGroupID.y * frame.launchWidth + gl_GlobalInvocationID.x;
-    if (gl_GlobalInvocationID.x >= frame.launchWidth || p >= frame.count) return;
+    const bool inside = gl_GlobalInvocationID.x < frame.launchWidth && p < frame.count;
+    if (gl_LocalInvocationID.x == 0u) groupRays = 0u;
+    barrier();
+    if (inside) atomicAdd(groupRays, radiance[p].rays);
+    barrier();
+    if (gl_LocalInvocationID.x == 0u) shadowRays[gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x] = groupRays;
+    if (!inside) return;
     const GpuShadePoint point = points[p];
     const float c0 = radiance[p].radiance[0], c1 = radiance[p].radiance[1], c2 = radiance[p].radiance[2];
     const bool even = frame.evenSplit != 0u;
