@@ -11,11 +11,14 @@
 #include <chrono>
 #include <cmath>
 #include <complex>
+#include <cstdlib>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
 #include "holo/encode/lut.h"
+#include "holo/gpu/vulkan_cache_root.h"
 #include "holo/holo.h"
 #include "holo/io/npy.h"
 #include "holo/io/png.h"
@@ -638,15 +641,15 @@ int64_t TimingsCounter(const std::filesystem::path& out, const std::string& name
 constexpr const char* kCachesOn = "";
 constexpr const char* kCachesOff = "HOLO_VULKAN_NO_DISK_CACHE=1";
 
-// Renders into `out` with `cacheDir` as HOLO_CACHE_DIR and `environment` (kCachesOn,
-// kCachesOff, HOLO_VULKAN_CACHE_BYTES=N); the phase PNGs and saved fields, byte for byte, in
-// one string.
+// Renders into `out` with `cacheDir` as HOLO_CACHE_DIR, `environment` (kCachesOn, kCachesOff,
+// HOLO_VULKAN_CACHE_BYTES=N) and more `arguments`; the phase PNGs and saved fields, byte for
+// byte, in one string.
 std::string RenderWithCache(const std::filesystem::path& cacheDir, const std::filesystem::path& out,
-                            const std::string& environment) {
+                            const std::string& environment, const std::string& arguments = "") {
     const testing::CommandRun run = testing::RunCommand(fmt::format(
         "HOLO_CACHE_DIR={} {} {} render --backend vulkan --set slm.width=64 --set slm.height=36 --points 300 "
-        "--save-field --out {}",
-        cacheDir.string(), environment, HOLO_BINARY, out.string()));
+        "--save-field --out {} {}",
+        cacheDir.string(), environment, HOLO_BINARY, out.string(), arguments));
     EXPECT_EQ(run.status, 0) << run.out;
     std::string bytes;
     for (const char* channel : {"r", "g", "b"})
@@ -668,6 +671,32 @@ std::vector<std::filesystem::path> CacheFiles(const std::filesystem::path& cache
     return files;
 }
 
+// Writes a 1 MiB file `name` into <cacheDir>/vulkan, last used an hour ago.
+void WriteStaleFile(const std::filesystem::path& cacheDir, const std::string& name) {
+    std::filesystem::create_directories(cacheDir / "vulkan");
+    testing::WriteText((cacheDir / "vulkan" / name).string(), std::string(std::size_t(1) << 20, 'x'));
+    std::filesystem::last_write_time(cacheDir / "vulkan" / name,
+                                     std::filesystem::file_time_type::clock::now() - std::chrono::hours(1));
+}
+
+std::string CacheDirKey(const std::filesystem::path& cacheDir) {
+    return "--set propagate.cache_dir=" + cacheDir.string();
+}
+
+// The run into `first` found `cacheDir`'s Vulkan folder empty, compiled its plans and wrote
+// the pipeline cache and the plans' kernels there; the run into `second` loaded both.
+void ExpectWrittenThenLoaded(const std::filesystem::path& cacheDir, const std::filesystem::path& first,
+                             const std::filesystem::path& second) {
+    EXPECT_EQ(CacheFiles(cacheDir, "pipelines").size(), 1u);
+    EXPECT_GE(CacheFiles(cacheDir, "vkfft").size(), 1u);
+    EXPECT_EQ(TimingsCounter(first, "vkfft_plans_loaded"), 0);
+    EXPECT_GE(TimingsCounter(first, "vkfft_plans_compiled"), 1);
+    EXPECT_EQ(TimingsCounter(first, "vulkan_pipeline_cache_loaded_bytes"), 0);
+    EXPECT_GE(TimingsCounter(second, "vkfft_plans_loaded"), 1);
+    EXPECT_EQ(TimingsCounter(second, "vkfft_plans_compiled"), 0);
+    EXPECT_GT(TimingsCounter(second, "vulkan_pipeline_cache_loaded_bytes"), 0);
+}
+
 // Two runs on an empty cache folder and one with the caches off: the same phase maps and
 // fields to the byte; the first run compiles its VkFFT plans and writes the pipeline cache and
 // the plans' kernels, the second loads both, the run with the caches off writes nothing.
@@ -682,16 +711,9 @@ TEST(VulkanCache, SecondRunLoadsFromTheDiskCache) {
     EXPECT_TRUE(second == off) << "run from the cache differs from the run without";
     EXPECT_TRUE(CacheFiles(offCache, "pipelines").empty());
     EXPECT_TRUE(CacheFiles(offCache, "vkfft").empty());
-    EXPECT_EQ(CacheFiles(cache, "pipelines").size(), 1u);
-    EXPECT_GE(CacheFiles(cache, "vkfft").size(), 1u);
     EXPECT_EQ(TimingsCounter(dir.Path() / "off", "vkfft_plans_loaded"), 0);
     EXPECT_EQ(TimingsCounter(dir.Path() / "off", "vulkan_pipeline_cache_loaded_bytes"), 0);
-    EXPECT_EQ(TimingsCounter(dir.Path() / "first", "vkfft_plans_loaded"), 0);
-    EXPECT_GE(TimingsCounter(dir.Path() / "first", "vkfft_plans_compiled"), 1);
-    EXPECT_EQ(TimingsCounter(dir.Path() / "first", "vulkan_pipeline_cache_loaded_bytes"), 0);
-    EXPECT_GE(TimingsCounter(dir.Path() / "second", "vkfft_plans_loaded"), 1);
-    EXPECT_EQ(TimingsCounter(dir.Path() / "second", "vkfft_plans_compiled"), 0);
-    EXPECT_GT(TimingsCounter(dir.Path() / "second", "vulkan_pipeline_cache_loaded_bytes"), 0);
+    ExpectWrittenThenLoaded(cache, dir.Path() / "first", dir.Path() / "second");
 }
 
 // Damaged cache files (a byte flipped in a VkFFT plan's kernels, the pipeline cache cut short,
@@ -743,12 +765,8 @@ TEST(VulkanCache, RunTrimsTheFolderToTheBudget) {
     HOLO_REQUIRE_VULKAN();
     const testing::ScopedTempDir dir;
     const std::filesystem::path cache = dir.Path() / "cache", folder = cache / "vulkan";
-    std::filesystem::create_directories(folder);
-    for (const char* name : {"stale-0.hvc", "stale-1.hvc", "stale-2.hvc", "notes.txt"}) {
-        testing::WriteText((folder / name).string(), std::string(std::size_t(1) << 20, 'x'));
-        std::filesystem::last_write_time(folder / name,
-                                         std::filesystem::file_time_type::clock::now() - std::chrono::hours(1));
-    }
+    for (const char* name : {"stale-0.hvc", "stale-1.hvc", "stale-2.hvc", "notes.txt"})
+        WriteStaleFile(cache, name);
     RenderWithCache(cache, dir.Path() / "trimmed", "HOLO_VULKAN_CACHE_BYTES=1000000");
     std::vector<std::string> left;
     std::uintmax_t bytes = 0;
@@ -766,6 +784,102 @@ TEST(VulkanCache, RunTrimsTheFolderToTheBudget) {
         EXPECT_EQ(std::find(left.begin(), left.end(), name), left.end()) << name;
     EXPECT_LE(bytes, 1000000u);
     fmt::print("left in the folder: {} ({} bytes of .hvc files)\n", fmt::join(left, " "), bytes);
+}
+
+// propagate.cache_dir moves both caches, HOLO_CACHE_DIR naming the default root: the first run
+// with the key writes the pipeline cache and the plans' kernels to <key>/vulkan and none to the
+// default's, trims <key>/vulkan to HOLO_VULKAN_CACHE_BYTES (its stale 1 MiB file goes, the
+// default folder's stays), and the run after it loads both from there; the same bytes as a run
+// without the key.
+TEST(VulkanCache, CacheDirKeyMovesTheFiles) {
+    HOLO_REQUIRE_VULKAN();
+    const testing::ScopedTempDir dir;
+    const std::filesystem::path defaultRoot = dir.Path() / "default", chosen = dir.Path() / "chosen";
+    const std::string plain = RenderWithCache(dir.Path() / "plain", dir.Path() / "plain-out", kCachesOn);
+    WriteStaleFile(defaultRoot, "stale.hvc");
+    WriteStaleFile(chosen, "stale.hvc");
+    const std::string first = RenderWithCache(defaultRoot, dir.Path() / "first",
+                                              "HOLO_VULKAN_CACHE_BYTES=1000000", CacheDirKey(chosen));
+    const std::string second =
+        RenderWithCache(defaultRoot, dir.Path() / "second", kCachesOn, CacheDirKey(chosen));
+    EXPECT_TRUE(first == plain) << "first run with propagate.cache_dir differs from the run without";
+    EXPECT_TRUE(second == plain) << "run from propagate.cache_dir's cache differs from the run without";
+    ExpectWrittenThenLoaded(chosen, dir.Path() / "first", dir.Path() / "second");
+    EXPECT_TRUE(CacheFiles(defaultRoot, "pipelines").empty());
+    EXPECT_TRUE(CacheFiles(defaultRoot, "vkfft").empty());
+    EXPECT_FALSE(std::filesystem::exists(chosen / "vulkan" / "stale.hvc"));
+    EXPECT_TRUE(std::filesystem::exists(defaultRoot / "vulkan" / "stale.hvc"));
+}
+
+// With the key, HOLO_VULKAN_NO_DISK_CACHE=1 still writes no Vulkan file; a key under which no
+// folder can be made (a regular file) is, as for the transfer cache, a run without the disk
+// caches: exit status 0, the same bytes, nothing in the default root either.
+TEST(VulkanCache, CacheDirKeyOffOrUnwritable) {
+    HOLO_REQUIRE_VULKAN();
+    const testing::ScopedTempDir dir;
+    const std::filesystem::path defaultRoot = dir.Path() / "default", chosen = dir.Path() / "chosen";
+    const std::filesystem::path file = dir.Path() / "a-file";
+    testing::WriteText(file.string(), "not a folder");
+    const std::string plain = RenderWithCache(dir.Path() / "plain", dir.Path() / "plain-out", kCachesOff);
+    const std::string off = RenderWithCache(defaultRoot, dir.Path() / "off", kCachesOff, CacheDirKey(chosen));
+    const std::string unwritable =
+        RenderWithCache(defaultRoot, dir.Path() / "file", kCachesOn, CacheDirKey(file));
+    EXPECT_TRUE(off == plain)
+        << "run with the caches off and propagate.cache_dir differs from the run without";
+    EXPECT_TRUE(unwritable == plain)
+        << "run with propagate.cache_dir naming a file differs from the run without";
+    EXPECT_FALSE(std::filesystem::exists(chosen / "vulkan"));
+    EXPECT_FALSE(std::filesystem::exists(defaultRoot / "vulkan"));
+}
+
+// One frame at 64 x 36 on the Vulkan backend in this process, `cacheDir` its
+// propagate.cache_dir; the frame's counters.
+std::map<std::string, int64_t> RenderInProcess(const std::filesystem::path& cacheDir) {
+    RunOptions options = Options(64, 36,
+                                 {"render.points=300", "hologram.wrp=\"paper\"", "render.rays=\"cpu\"",
+                                  fmt::format("propagate.cache_dir=\"{}\"", cacheDir.string())});
+    options.render.backend = RenderBackend::Vulkan;
+    FrameRenderer renderer(options, MakePointSource(options, ""));
+    return renderer.Render(0, false).stats.counters;
+}
+
+// Two frame renderers in one process with two values of the key: each keeps VkFFT's kernels in
+// its own folder; the pipeline cache, one per process, stays where the first value that reached
+// the device put it (here the default root's, set first), so neither folder gets it.
+TEST(VulkanCache, ThePipelineCacheStaysWithTheFirstCacheDir) {
+    HOLO_REQUIRE_VULKAN();
+    const testing::ScopedEnvironment cachesOn("HOLO_VULKAN_NO_DISK_CACHE", nullptr);
+    SetVulkanCacheRoot("");  // what a run without the key does, if no earlier test's run did
+    const testing::ScopedTempDir dir;
+    for (const char* name : {"first", "second"}) {
+        RenderInProcess(dir.Path() / name);
+        EXPECT_GE(CacheFiles(dir.Path() / name, "vkfft").size(), 1u) << name;
+        EXPECT_TRUE(CacheFiles(dir.Path() / name, "pipelines").empty()) << name;
+    }
+}
+
+// A context made before any run's options (VulkanProblem(), as a program that checks for a
+// device first does): the first renderer's propagate.cache_dir loads its folder's pipeline file
+// into it, and nothing goes to HOLO_CACHE_DIR's folder. In a process of
+// its own (a death test's child runs this test alone), so that no earlier test has pointed the
+// context anywhere: there HOLO_REQUIRE_VULKAN makes the context, with the parent's HOLO_CACHE_DIR.
+TEST(VulkanCache, AContextMadeBeforeTheOptionsLoadsTheFirstCacheDir) {
+    HOLO_REQUIRE_VULKAN();
+    const testing::ScopedTempDir dir;
+    const std::filesystem::path defaultRoot = dir.Path() / "default", chosen = dir.Path() / "chosen";
+    RenderWithCache(defaultRoot, dir.Path() / "out", kCachesOn, CacheDirKey(chosen));
+    ASSERT_EQ(CacheFiles(chosen, "pipelines").size(), 1u);
+    const testing::ScopedEnvironment defaultFolder("HOLO_CACHE_DIR", defaultRoot.c_str());
+    const testing::ScopedEnvironment cachesOn("HOLO_VULKAN_NO_DISK_CACHE", nullptr);
+    GTEST_FLAG_SET(death_test_style, "threadsafe");
+    EXPECT_EXIT(
+        {
+            const int64_t loaded = RenderInProcess(chosen)["vulkan_pipeline_cache_loaded_bytes"];
+            std::filesystem::remove_all(dir.Path());  // the child's own folder: _Exit runs no destructor
+            std::_Exit(loaded > 0 ? 0 : 1);
+        },
+        ::testing::ExitedWithCode(0), "");
+    EXPECT_FALSE(std::filesystem::exists(defaultRoot / "vulkan"));
 }
 
 // HOLO_VULKAN_CACHE_BYTES that is not a non-negative integer: exit status 2 and one line

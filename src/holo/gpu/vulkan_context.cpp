@@ -6,11 +6,13 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <type_traits>
 #include <vector>
 
 #include "holo/gpu/gpu_disk.h"
+#include "holo/gpu/vulkan_cache_root.h"
 #include "holo/gpu/vulkan_disk_cache.h"
 #include "holo/gpu/shaders/accumulate.spv.h"
 #include "holo/gpu/shaders/embed.spv.h"
@@ -70,6 +72,8 @@ struct SharedState {
     std::mutex mutex;
     std::unique_ptr<VulkanContext> context;
     std::string failure;
+    // The propagate.cache_dir of the first run that reached the Vulkan side (SetVulkanCacheRoot).
+    std::optional<std::string> cacheRoot;
 };
 SharedState& State() {
     static SharedState state;
@@ -98,7 +102,9 @@ VulkanContext& VulkanContext::Shared() {
     if (state.context) return *state.context;
     if (!state.failure.empty()) NoDevice(state.failure);
     try {
-        state.context.reset(new VulkanContext());
+        std::optional<std::string> cacheFolder;
+        if (state.cacheRoot) cacheFolder = VulkanCacheFolder(*state.cacheRoot);
+        state.context.reset(new VulkanContext(cacheFolder));
     } catch (const InputError& e) {
         state.failure = e.what();
         const std::string prefix = "render.backend = \"vulkan\": ";
@@ -111,7 +117,15 @@ VulkanContext& VulkanContext::Shared() {
     return *state.context;
 }
 
-VulkanContext::VulkanContext() {
+void SetVulkanCacheRoot(const std::string& cacheDir) {
+    SharedState& state = State();
+    std::lock_guard<std::mutex> guard(state.mutex);
+    if (state.cacheRoot) return;  // the pipeline cache stays in the first run's folder
+    state.cacheRoot = cacheDir;
+    if (state.context) state.context->LoadPipelineCache(VulkanCacheFolder(cacheDir));
+}
+
+VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder) {
     // ---- Instance: Vulkan 1.3; validation comes from VK_INSTANCE_LAYERS when asked for.
     VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
     app.pApplicationName = "holo";
@@ -271,7 +285,7 @@ VulkanContext::VulkanContext() {
         poolInfo.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
         poolInfo.queueFamilyIndex = queueFamily_;
         CheckVulkan(vkCreateCommandPool(device_, &poolInfo, nullptr, &commandPool_), "vkCreateCommandPool");
-        CreatePipelineCache();
+        CreatePipelineCache(cacheFolder);
 
         // ---- The compute kernels; push-constant sizes match the shaders' blocks.
         splat_ = MakeKernel(kSplatSpirv, sizeof(kSplatSpirv), 5, 48);
@@ -616,13 +630,23 @@ ComputeKernel VulkanContext::MakeKernel(const uint32_t* code, std::size_t bytes,
     return kernel;
 }
 
-// The file's blob is handed to the driver only when holo's own header checks pass and the
-// driver's header (VkPipelineCacheHeaderVersionOne) names this device; else the cache starts
-// empty. The driver checks the blob again and may ignore it; neither ever fails the run.
-void VulkanContext::CreatePipelineCache() {
-    cacheFolder_ = VulkanCacheFolder();
+// An empty cache, then the folder's file when the folder is known (else when SetVulkanCacheRoot
+// gives it): every pipeline is made with this one handle, so a file read later is merged into it.
+void VulkanContext::CreatePipelineCache(const std::optional<std::string>& cacheFolder) {
     cacheBudgetBytes_ = VulkanCacheBudget();  // a bad value is an error even with the caches off
-    pipelineCachePath_ = VulkanCachePath(cacheFolder_, "pipelines", "pipelines " + deviceTag_);
+    VkPipelineCacheCreateInfo info{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
+    CheckVulkan(vkCreatePipelineCache(device_, &info, nullptr, &pipelineCache_), "vkCreatePipelineCache");
+    if (cacheFolder) LoadPipelineCache(*cacheFolder);
+}
+
+// Points the saves at the folder's file and merges its pipelines into the cache. The file's blob
+// is handed to the driver only when holo's own header checks pass and the driver's header
+// (VkPipelineCacheHeaderVersionOne) names this device; the driver checks the blob again and may
+// refuse it; neither ever fails the run. vkMergePipelineCaches needs the cache to itself: this
+// runs while the context is made or before the first run's backend or rays make pipelines.
+void VulkanContext::LoadPipelineCache(const std::string& cacheFolder) {
+    std::lock_guard<std::mutex> guard(pipelineCacheMutex_);
+    pipelineCachePath_ = VulkanCachePath(cacheFolder, "pipelines", "pipelines " + deviceTag_);
     std::vector<uint8_t> blob;
     if (ReadVulkanCacheFile(pipelineCachePath_, "pipelines " + deviceTag_, blob)) {
         VkPipelineCacheHeaderVersionOne header{};
@@ -634,17 +658,23 @@ void VulkanContext::CreatePipelineCache() {
                              std::memcmp(header.pipelineCacheUUID, pipelineCacheUuid_, VK_UUID_SIZE) == 0;
         if (!matches) blob.clear();
     }
-    VkPipelineCacheCreateInfo info{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
-    info.initialDataSize = blob.size();
-    info.pInitialData = blob.empty() ? nullptr : blob.data();
-    if (vkCreatePipelineCache(device_, &info, nullptr, &pipelineCache_) != VK_SUCCESS) {
-        info.initialDataSize = 0;  // the driver refused the data: start empty
-        info.pInitialData = nullptr;
-        blob.clear();
-        CheckVulkan(vkCreatePipelineCache(device_, &info, nullptr, &pipelineCache_), "vkCreatePipelineCache");
+    if (!blob.empty()) {
+        VkPipelineCacheCreateInfo info{VK_STRUCTURE_TYPE_PIPELINE_CACHE_CREATE_INFO};
+        info.initialDataSize = blob.size();
+        info.pInitialData = blob.data();
+        VkPipelineCache loaded = VK_NULL_HANDLE;
+        const bool created = vkCreatePipelineCache(device_, &info, nullptr, &loaded) == VK_SUCCESS;
+        if (!created || vkMergePipelineCaches(device_, pipelineCache_, 1, &loaded) != VK_SUCCESS)
+            blob.clear();  // the driver refused the data: the cache keeps what it had
+        if (created) vkDestroyPipelineCache(device_, loaded, nullptr);
     }
     pipelineCacheLoadedBytes_ = blob.size();
     pipelineCacheSavedBytes_ = blob.size();
+}
+
+std::size_t VulkanContext::PipelineCacheLoadedBytes() const {
+    std::lock_guard<std::mutex> guard(pipelineCacheMutex_);
+    return pipelineCacheLoadedBytes_;
 }
 
 void VulkanContext::SavePipelineCache() {

@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -125,16 +126,16 @@ class VulkanContext {
     float TimestampPeriodNs() const { return timestampPeriod_; }
     bool HasTimestamps() const { return timestampBits_ > 0; }
     // Disk caches (docs/gpu.md "Caches on disk"): the pipeline cache every pipeline is made
-    // with, loaded from <holo cache>/vulkan at start and saved by SavePipelineCache (after a
-    // frame backend's first frame, and when the context goes); the folder for VkFFT's kernels
-    // ("" when the caches are off: HOLO_VULKAN_NO_DISK_CACHE=1, or no cache folder) and its
-    // byte budget (VulkanCacheBudget); the device's identity for cache keys (DeviceCacheTag).
+    // with, loaded from the VulkanCacheFolder of the first run's propagate.cache_dir
+    // (SetVulkanCacheRoot: when the context is made, or when that run's options come, if the
+    // context was made before) and saved by SavePipelineCache (after a frame backend's first
+    // frame, and when the context goes) to the same folder; the byte budget of every cache file
+    // (VulkanCacheBudget); the device's identity for cache keys (DeviceCacheTag).
     VkPipelineCache PipelineCache() const { return pipelineCache_; }
-    const std::string& DiskCacheFolder() const { return cacheFolder_; }
     std::size_t DiskCacheBudget() const { return cacheBudgetBytes_; }
     const std::string& DeviceTag() const { return deviceTag_; }
-    // The bytes handed to the pipeline cache from disk at start (0: it started empty).
-    std::size_t PipelineCacheLoadedBytes() const { return pipelineCacheLoadedBytes_; }
+    // The bytes handed to the pipeline cache from disk (0: none, or no run's options yet).
+    std::size_t PipelineCacheLoadedBytes() const;
     // Writes the pipeline cache's data to its file when it grew since the load or the last
     // save; a failed write leaves the earlier file. Thread-safe.
     void SavePipelineCache();
@@ -243,9 +244,13 @@ class VulkanContext {
     void SubmitAndWait(Record&& record);
 
   private:
-    VulkanContext();
+    friend void SetVulkanCacheRoot(const std::string& cacheDir);
+    // `cacheFolder`: the pipeline cache's folder ("" for none), or nullopt before any run's
+    // options reached the Vulkan side (SetVulkanCacheRoot).
+    explicit VulkanContext(const std::optional<std::string>& cacheFolder);
     void Release();
-    void CreatePipelineCache();
+    void CreatePipelineCache(const std::optional<std::string>& cacheFolder);
+    void LoadPipelineCache(const std::string& cacheFolder);
     // Binding 0 an acceleration structure when `sceneBinding`, the rest storage buffers; no
     // push constants when pushBytes is 0.
     ComputeKernel MakeKernel(const uint32_t* code, std::size_t bytes, int bindings, uint32_t pushBytes,
@@ -275,8 +280,8 @@ class VulkanContext {
     uint32_t vendorId_ = 0, deviceId_ = 0;
     uint8_t pipelineCacheUuid_[VK_UUID_SIZE] = {};
     VkPipelineCache pipelineCache_ = VK_NULL_HANDLE;
-    std::mutex pipelineCacheMutex_;
-    std::string cacheFolder_, pipelineCachePath_;
+    mutable std::mutex pipelineCacheMutex_;  // the path and the byte counts below
+    std::string pipelineCachePath_;          // "": not saved
     std::size_t cacheBudgetBytes_ = 0;
     std::size_t pipelineCacheLoadedBytes_ = 0, pipelineCacheSavedBytes_ = 0;
     float timestampPeriod_ = 1.0f;

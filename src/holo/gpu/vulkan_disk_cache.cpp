@@ -36,10 +36,10 @@ constexpr std::size_t kMaxFileBytes = std::size_t(1) << 30;
 
 }  // namespace
 
-std::string VulkanCacheFolder() {
+std::string VulkanCacheFolder(const std::string& cacheDir) {
     if (const char* off = std::getenv("HOLO_VULKAN_NO_DISK_CACHE"); off && *off && std::strcmp(off, "0") != 0)
         return {};
-    const std::string root = ResolveCacheDirectory("");
+    const std::string root = ResolveCacheDirectory(cacheDir);
     if (root.empty()) return {};
     return (std::filesystem::path(root) / "vulkan").string();
 }

@@ -1,7 +1,7 @@
 // What the Vulkan backend keeps on disk between processes (docs/gpu.md "Caches on disk"): the
 // driver's pipeline cache and VkFFT's compiled kernels, in <holo cache>/vulkan/ (the folder of
-// ResolveCacheDirectory: $HOLO_CACHE_DIR, else $HOME/.cache/holo). HOLO_VULKAN_NO_DISK_CACHE=1
-// switches both off. One file per blob:
+// ResolveCacheDirectory: propagate.cache_dir, else $HOLO_CACHE_DIR, else $HOME/.cache/holo).
+// HOLO_VULKAN_NO_DISK_CACHE=1 switches both off. One file per blob:
 //   "HOLO-VC1", the key's length, the payload's length, a checksum of the payload (zero-padded
 //   to 8 bytes), the key's text, zeros to 8 bytes, the payload, zeros to 8 bytes.
 // The key is the text of everything the payload depends on, the device's identity included
@@ -20,8 +20,9 @@
 
 namespace holo {
 
-// <holo cache>/vulkan, or "" when there is no cache folder or HOLO_VULKAN_NO_DISK_CACHE=1.
-std::string VulkanCacheFolder();
+// <ResolveCacheDirectory(cacheDir)>/vulkan for a run's propagate.cache_dir (`cacheDir`, "" for
+// the default root), or "" when there is no cache folder or HOLO_VULKAN_NO_DISK_CACHE=1.
+std::string VulkanCacheFolder(const std::string& cacheDir);
 
 // The folder's byte budget when HOLO_VULKAN_CACHE_BYTES is unset: some 650 VkFFT plans' kernels
 // at 320 x 180 (about 400 KiB each), fewer of bigger grids'.

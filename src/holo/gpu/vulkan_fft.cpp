@@ -55,7 +55,8 @@ bool WholeKernelString(const std::vector<uint8_t>& kernels) {
 
 }  // namespace
 
-VulkanFft::VulkanFft(VulkanContext& context, int nx, int ny, int batches, VkBuffer* buffer, VkDeviceSize bytes)
+VulkanFft::VulkanFft(VulkanContext& context, const std::string& cacheFolder, int nx, int ny, int batches,
+                     VkBuffer* buffer, VkDeviceSize bytes)
     : impl_(std::make_unique<Impl>()) {
     Impl& m = *impl_;
     m.device = context.Device();
@@ -82,7 +83,7 @@ VulkanFft::VulkanFft(VulkanContext& context, int nx, int ny, int batches, VkBuff
     // The kernels compiled by an earlier process (docs/gpu.md "Caches on disk"): a plan made
     // from them skips the GLSL generation and compilation; one that fails is planned anew.
     const std::string key = PlanKey(context, nx, ny, batches, bytes);
-    const std::string path = VulkanCachePath(context.DiskCacheFolder(), "vkfft", key);
+    const std::string path = VulkanCachePath(cacheFolder, "vkfft", key);
     // Planning submits to the shared queue and pool.
     std::lock_guard<std::mutex> guard(context.QueueMutex());
     VkFFTResult result = VKFFT_ERROR_EMPTY_applicationString;

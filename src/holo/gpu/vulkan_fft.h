@@ -7,6 +7,7 @@
 #include <vulkan/vulkan.h>
 
 #include <memory>
+#include <string>
 
 namespace holo {
 
@@ -15,8 +16,10 @@ class VulkanContext;
 class VulkanFft {
   public:
     // Plans (VkFFT generates and compiles its shaders here: slow on lavapipe, once; or loads
-    // them from the disk cache).
-    VulkanFft(VulkanContext& context, int nx, int ny, int batches, VkBuffer* buffer, VkDeviceSize bytes);
+    // them from the disk cache in `cacheFolder`, VulkanCacheFolder of the run's
+    // propagate.cache_dir, "" for none).
+    VulkanFft(VulkanContext& context, const std::string& cacheFolder, int nx, int ny, int batches,
+              VkBuffer* buffer, VkDeviceSize bytes);
     ~VulkanFft();
     VulkanFft(const VulkanFft&) = delete;
     VulkanFft& operator=(const VulkanFft&) = delete;

@@ -15,7 +15,9 @@
 #include "holo/encode/phase.h"
 #include "holo/gpu/gpu_disk.h"
 #include "holo/gpu/gpu_rays.h"
+#include "holo/gpu/vulkan_cache_root.h"
 #include "holo/gpu/vulkan_context.h"
+#include "holo/gpu/vulkan_disk_cache.h"
 #include "holo/gpu/vulkan_fft.h"
 #include "holo/gpu/vulkan_mesh_splat.h"
 #include "holo/pipeline/recording_planes.h"
@@ -106,7 +108,8 @@ uint32_t Groups(std::size_t count, uint32_t cap) {
 class VulkanFrameBackend final : public FrameBackend {
   public:
     VulkanFrameBackend(const RunOptions& options, const WrpLayout& layout, const std::array<Lut, kChannels>& luts)
-        : options_(options), wrpLayout_(layout), luts_(luts), context_(VulkanContext::Shared()) {
+        : options_(options), wrpLayout_(layout), luts_(luts), context_(VulkanContext::Shared()),
+          fftCacheFolder_(VulkanCacheFolder(options.propagate.cacheDir)) {
         for (int c = 0; c < kChannels; ++c) optics_[c] = MakeDiskOptics(FieldSettings(options, c));
         Configure(PaperPlanes());  // until the frame renderer chooses
         if (options.render.splat == SplatPath::Mesh) RequireMeshSplat(context_);
@@ -715,13 +718,15 @@ class VulkanFrameBackend final : public FrameBackend {
         if (options_.render.splat == SplatPath::Mesh)
             mesh_ = std::make_unique<MeshSplat>(context_, width_, height_, planeSlots_);
         if (linear_) {
-            forward_ = std::make_unique<VulkanFft>(context_, fftLayout_.gridWidth, fftLayout_.gridHeight, kChannels,
-                                                   &work_.buffer, work_.size);
+            forward_ =
+                std::make_unique<VulkanFft>(context_, fftCacheFolder_, fftLayout_.gridWidth,
+                                            fftLayout_.gridHeight, kChannels, &work_.buffer, work_.size);
         } else if (!planes_.onSlm) {
-            forward_ = std::make_unique<VulkanFft>(context_, width_, height_, int(planeSlots_), &wrp_.buffer,
-                                                   wrp_.size);
+            forward_ = std::make_unique<VulkanFft>(context_, fftCacheFolder_, width_, height_,
+                                                   int(planeSlots_), &wrp_.buffer, wrp_.size);
             if (planeCount > 1)
-                inverse_ = std::make_unique<VulkanFft>(context_, width_, height_, kChannels, &wrp_.buffer,
+                inverse_ = std::make_unique<VulkanFft>(context_, fftCacheFolder_, width_, height_, kChannels,
+                                                       &wrp_.buffer,
                                                        VkDeviceSize(kChannels * planePixels_) * complexBytes);
         }
     }
@@ -890,6 +895,7 @@ class VulkanFrameBackend final : public FrameBackend {
                     encodePaddedSet_ = VK_NULL_HANDLE;
     CommandSlot slot_;
     std::unique_ptr<VulkanFft> forward_, inverse_;
+    std::string fftCacheFolder_;  // VkFFT's kernels on disk: this run's propagate.cache_dir
     bool diskCacheReported_ = false;
     std::unique_ptr<MeshSplat> mesh_;  // render.splat = "mesh"
     bool recording_ = false, propagated_ = false, splatMarked_ = false, submitted_ = false, readFields_ = false;
@@ -929,6 +935,7 @@ bool VulkanDeviceIsCpu() { return VulkanProblem().empty() && VulkanContext::Shar
 
 std::unique_ptr<FrameBackend> MakeVulkanFrameBackend(const RunOptions& options, const WrpLayout& layout,
                                                      const std::array<Lut, kChannels>& luts) {
+    SetVulkanCacheRoot(options.propagate.cacheDir);  // before the context is made or used
     return std::make_unique<VulkanFrameBackend>(options, layout, luts);
 }
 

@@ -9,6 +9,7 @@
 
 #include "holo/core/builtin_points.h"
 #include "holo/gpu/device_rays.h"
+#include "holo/gpu/vulkan_cache_root.h"
 #include "holo/io/hologram_ply.h"
 #include "holo/pipeline/hologram.h"
 #include "holo/project/pipeline.h"
@@ -36,6 +37,8 @@ std::unique_ptr<DeviceRays> MakeDeviceRays(const Scene&, std::string& why) {
     why = "this holo was built without the Vulkan backend (HOLO_VULKAN=OFF)";
     return nullptr;
 }
+
+void SetVulkanCacheRoot(const std::string&) {}
 #endif
 
 PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {

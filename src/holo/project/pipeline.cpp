@@ -7,6 +7,7 @@
 #include <cstdio>
 
 #include "holo/gpu/device_rays.h"
+#include "holo/gpu/vulkan_cache_root.h"
 
 namespace holo {
 namespace {
@@ -22,6 +23,7 @@ std::shared_ptr<DeviceRays> ChooseGpuRays(const RunOptions& o, const Scene& scen
     if (want == RayDevice::Cpu || (want == RayDevice::Auto && o.render.backend != RenderBackend::Vulkan))
         return nullptr;
     std::string why;
+    SetVulkanCacheRoot(o.propagate.cacheDir);  // the rays' pipelines may be the device's first
     std::shared_ptr<DeviceRays> rays = MakeDeviceRays(scene, why);
     if (!rays)
         fmt::print(stderr, "holo: render.rays = \"{}\": {}; the rays run on the CPU (Embree)\n",
