@@ -43,7 +43,7 @@ void StoreMiss(ScenePoints& out, std::size_t q) {
 
 // Stores a surface point seen along `view` (from the eye towards the point): position,
 // shading normal turned to the side the eye sees, albedo, view depth.
-void StoreSurface(const SurfaceSample& s, Vec3 view, const Camera& camera, ScenePoints& points,
+void StoreSurface(const SurfaceSample& s, const Vec3& view, const Camera& camera, ScenePoints& points,
                   std::size_t i) {
     double facing[3] = {s.geometricNormal.x, s.geometricNormal.y, s.geometricNormal.z};
     double normal[3] = {s.shadingNormal.x, s.shadingNormal.y, s.shadingNormal.z};

@@ -18,7 +18,13 @@
 #ifdef __cplusplus
 #include <cmath>
 #include <cstdint>
+// Forced inline: each is a few dozen operations on small arrays, which then stay in registers
+// (out of line, StoreSurface's facing test went through memory: 2% of the CPU's raycast).
+#if defined(__GNUC__)
+#define HOLO_SURFACE_FN inline __attribute__((always_inline))
+#else
 #define HOLO_SURFACE_FN inline
+#endif
 #define HOLO_SURFACE_OUT(type, name, n) type (&name)[n]
 #define HOLO_SURFACE_INOUT(type, name, n) type (&name)[n]
 #define HOLO_SURFACE_IN(type, name, n) const type (&name)[n]
@@ -66,12 +72,20 @@ HOLO_SURFACE_FN void SurfaceGeometry(HOLO_SURFACE_IN(float, v, 9), HOLO_SURFACE_
     g[1] = e1[2] * e2[0] - e1[0] * e2[2];
     g[2] = e1[0] * e2[1] - e1[1] * e2[0];
     const double lengthG = HOLO_SURFACE_SQRT(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-    for (int k = 0; k < 3; ++k) geometric[k] = lengthG > 0.0 ? g[k] / lengthG : (k == 2 ? 1.0 : 0.0);
+    if (lengthG > 0.0) {
+        for (int k = 0; k < 3; ++k) geometric[k] = g[k] / lengthG;
+    } else {
+        geometric[0] = 0.0, geometric[1] = 0.0, geometric[2] = 1.0;
+    }
     double s[3];
     // b1 n and b2 n are float products, as the CPU's `b1 * n[...]` has always been.
     for (int k = 0; k < 3; ++k) s[k] = b0 * double(n[k]) + double(b1 * n[3 + k]) + double(b2 * n[6 + k]);
     const double lengthS = HOLO_SURFACE_SQRT(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]);
-    for (int k = 0; k < 3; ++k) shading[k] = lengthS > HOLO_SURFACE_TINY ? s[k] / lengthS : geometric[k];
+    if (lengthS > HOLO_SURFACE_TINY) {
+        for (int k = 0; k < 3; ++k) shading[k] = s[k] / lengthS;
+    } else {
+        for (int k = 0; k < 3; ++k) shading[k] = geometric[k];
+    }
 }
 
 // Both normals turned to the side seen along `view` (from the eye towards the point): the
