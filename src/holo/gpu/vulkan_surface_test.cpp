@@ -15,6 +15,9 @@
 #include "holo/gpu/gpu_test_support.h"
 #include "holo/io/test_support.h"
 #include "holo/project/pipeline.h"
+#include "holo/scatter/scatter.h"
+#include "holo/scene/ray_tracer.h"
+#include "holo/shade/shade.h"
 #include "holo/splat/occlusion.h"
 #include "holo/util/config.h"
 
@@ -210,6 +213,55 @@ TEST(VulkanSurface, FrameWithoutHostScenePointsKeepsThemOnTheDevice) {
         }
         EXPECT_EQ(withMasks, withoutMasks);
     }
+}
+
+// The mesh follows DeviceRays::UpdateScene: after the quads move (a refit) and their colours
+// and the texture change, the device's surface points are the host's StoreHit of the new
+// scene from the same hits, bit for bit, and Embree's of the new scene for >= 99.9%.
+TEST(VulkanSurface, PointsFollowTheSceneAfterUpdateScene) {
+    HOLO_SKIP_UNDER_ASAN();
+    const Scene before = AttributeScene();
+    std::string why;
+    std::unique_ptr<DeviceRays> rays = MakeDeviceRays(before, why);
+    if (!rays) GTEST_SKIP() << "no GPU rays: " << why;
+    Scene after = before;
+    for (std::size_t i = 0; i < after.positions.size(); i += 3) after.positions[i] += 0.05f;  // x (the padding float too)
+    for (float& c : after.colors) c = 1.0f - 0.5f * c;
+    for (uint8_t& b : after.textures[0].srgb) b = uint8_t(255 - b);
+    rays->UpdateScene(after);
+    const RunOptions o = SmallRunOptions({"render.points=3000"});
+    const Camera camera = ResolveCamera(after, o.scene, o.slm);
+    const Lighting lighting = MakeLighting(after, o.scene, camera);
+    const RayTracer tracer(after);
+    Scatterer scatterer(after, tracer, camera, lighting, o.render, o.slm), cpuScatterer(after, tracer, camera, lighting, o.render, o.slm);
+    scatterer.UseDeviceRays(rays.get());
+    const ScenePoints device = scatterer.Scatter(0, 3000);
+    ScenePoints host;
+    {
+        testing::ScopedEnvironment hostSurfaces("HOLO_VULKAN_HOST_SURFACES", "1");
+        host = scatterer.Scatter(0, 3000);
+    }
+    ASSERT_EQ(device.size(), host.size());
+    ASSERT_GT(device.size(), 500u);
+    EXPECT_NE(device.deviceCopy, 0u);
+    EXPECT_EQ(LargestDifference(device.position, host.position), 0.0);
+    EXPECT_EQ(LargestDifference(device.albedo, host.albedo), 0.0);
+    EXPECT_EQ(LargestDifference(device.normal, host.normal), 0.0);
+    // And they are the new scene's as Embree finds them (the old mesh's would be 0.05 off in x,
+    // their colours inverted), for at least 99.9% of them.
+    const ScenePoints cpu = cpuScatterer.Scatter(0, 3000);
+    ASSERT_EQ(cpu.size(), device.size());
+    const double diagonal = after.ComputeBounds().Diagonal();
+    std::size_t close = 0;
+    for (std::size_t i = 0; i < cpu.size(); ++i) {
+        double d = 0.0, e = 0.0;
+        for (int k = 0; k < 3; ++k) {
+            Grow(d, std::abs(double(device.position[k][i]) - double(cpu.position[k][i])));
+            Grow(e, std::abs(double(device.albedo[k][i]) - double(cpu.albedo[k][i])));
+        }
+        close += d <= 1e-5 * diagonal && e <= 1e-5;
+    }
+    EXPECT_GE(double(close) / double(cpu.size()), 0.999);
 }
 
 // Against the CPU's Embree on the same scene and seed: the same number of points, position
