@@ -100,7 +100,9 @@ class DeviceRays {
     // turned to the eye, albedo; misses dropped, the hits in sample order). With
     // rays.pixelGrid (one view: the gbuffer's), the rays are the view's pixels and each of the
     // `count` samples takes pixel UniformIndexOf(its RandomPurpose::GbufferPixel bits under
-    // rays.frameKey, pixels), as Scatterer::Gbuffer draws them on the host.
+    // rays.frameKey, pixels), as Scatterer::Gbuffer draws them on the host. With
+    // rays.viewLenses (viewports:K's views), every ray is a point at its own index (`count`
+    // rays), a miss one with zero position, normals and albedo, as the host stores it.
     // points.deviceCopy names the device's copy, which Shade and ShadeAndProject then read
     // where it is instead of uploading the points; `points` holds them too (unshaded) with
     // `hostPoints`, or is left empty without it (the device keeps their count, and the

@@ -149,7 +149,8 @@ struct GpuPrimaryFrame {
 #define HOLO_SURFACE_GROUP 256
 // With `pixels` (the gbuffer's view, a pixel grid), each of the `count` samples takes the
 // primary sample of pixel UniformIndexOf(its GbufferPixel bits under frameKey, pixels), as the
-// CPU's gbuffer draws them; with 0, sample i is primary sample i.
+// CPU's gbuffer draws them; with 0, sample i is primary sample i. `dense` (viewports:K's
+// views): every sample is a point at its own slot, a miss a zero point (no scan).
 struct GpuSurfaceFrame {
     double cameraPosition[3];
     double cameraForward[3];
@@ -160,7 +161,7 @@ struct GpuSurfaceFrame {
     HOLO_GPU_UINT materialsAt;
     HOLO_GPU_UINT pixels;
     HOLO_GPU_UINT hostCopy;  // 1: also the host's copy (hostPoints, extras); 0: the device's only
-    HOLO_GPU_UINT padding;
+    HOLO_GPU_UINT dense;
 };
 // One material (scene.h Material) with its texture's image where it has one and the scene
 // texture coordinates: texture -1 for none, else the image's first byte in the texel buffer

@@ -225,7 +225,8 @@ class VulkanRays final : public DeviceRays {
     bool PrimaryPoints(const Camera& camera, const PrimaryRays& rays, std::size_t count, ScenePoints& points,
                        bool hostPoints, Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
-        HOLO_CHECK(!rays.pixelGrid || rays.viewLenses.empty());
+        // viewports:K's views (a pixel grid with its lenses): every pixel a point (dense).
+        const bool dense = rays.pixelGrid && !rays.viewLenses.empty();
         // Beyond 2^31 samples the workgroups' slots could pass 32 bits.
         if (!meshOnDevice_ || VulkanHostSurfacesForced() || count > (std::size_t(1) << 31)) return false;
         points.shaded = false;
@@ -234,9 +235,11 @@ class VulkanRays final : public DeviceRays {
             points.resize(0);
             return true;
         }
-        // The gbuffer's rays are its view's pixels, which its samples pick from.
-        const std::size_t pixels = rays.pixelGrid ? std::size_t(rays.width) * std::size_t(rays.height) : 0;
-        const std::size_t rayCount = rays.pixelGrid ? pixels : count;
+        // The gbuffer's rays are its view's pixels, which its samples pick from; viewports:K's
+        // are every view's pixels, each its own point.
+        const std::size_t pixels =
+            rays.pixelGrid && !dense ? std::size_t(rays.width) * std::size_t(rays.height) : 0;
+        const std::size_t rayCount = rays.pixelGrid && !dense ? pixels : count;
         const uint32_t width = SetUpPrimary(camera, rays, rayCount);
         const std::size_t groups = (count + HOLO_SURFACE_GROUP - 1) / HOLO_SURFACE_GROUP;
         GrowShade(count, 0);
@@ -252,6 +255,7 @@ class VulkanRays final : public DeviceRays {
         // The occlusion rays forced onto the host's points read them from `points`.
         const bool hostCopy = hostPoints || VulkanHostPointsForced();
         frame.hostCopy = hostCopy ? 1u : 0u;
+        frame.dense = dense ? 1u : 0u;
         std::memcpy(surfaceFrame_.mapped, &frame, sizeof(frame));
         BindSurfaceSets();
 
@@ -265,18 +269,22 @@ class VulkanRays final : public DeviceRays {
         const uint32_t blocks = uint32_t((groups + kScanBlock - 1) / kScanBlock);
         const auto compute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
         const uint32_t countPass = 0, pointPass = 1;
-        RecordDispatch(commands, *surfaceKernel_, surfaceSet_, &countPass, sizeof(countPass), x, y);
-        for (uint32_t pass = 0; pass < 3; ++pass) {
+        if (!dense) {
+            RecordDispatch(commands, *surfaceKernel_, surfaceSet_, &countPass, sizeof(countPass), x, y);
+            for (uint32_t pass = 0; pass < 3; ++pass) {
+                RecordBarrier(commands, compute, compute);
+                const uint32_t push[2] = {uint32_t(groups), pass};
+                RecordDispatch(commands, context_.ScanKernel(), scanSet_, push, sizeof(push), pass == 1 ? 1u : blocks,
+                               1);
+            }
             RecordBarrier(commands, compute, compute);
-            const uint32_t push[2] = {uint32_t(groups), pass};
-            RecordDispatch(commands, context_.ScanKernel(), scanSet_, push, sizeof(push), pass == 1 ? 1u : blocks, 1);
         }
-        RecordBarrier(commands, compute, compute);
         RecordDispatch(commands, *surfaceKernel_, surfaceSet_, &pointPass, sizeof(pointPass), x, y);
         Finish(compute, "gpu_scatter", stats);
 
-        // The hits (scan.comp's total after the last workgroup's offset), into the host's points.
-        const std::size_t n = static_cast<const uint32_t*>(groupOffsets_.mapped)[groups];
+        // The hits (scan.comp's total after the last workgroup's offset; dense: every sample),
+        // into the host's points.
+        const std::size_t n = dense ? count : static_cast<const uint32_t*>(groupOffsets_.mapped)[groups];
         HOLO_CHECK(n <= count);
         surfaceCopy_ = points.deviceCopy = NewDeviceCopy();
         surfaceCount_ = n;

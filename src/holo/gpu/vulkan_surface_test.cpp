@@ -73,7 +73,9 @@ double LargestDifference(const PointArray<float>& a, const PointArray<float>& b)
 // which a GPU that fuses multiply-adds may change in the last bits. Measured on lavapipe
 // (llvmpipe, LLVM 15.0.6): equal, bit for bit, in every attribute. (2) The textured quad's
 // albedos vary (the texture is read), and the second quad's carry its vertex colours. For the
-// raycast scatterer and the gbuffer (its samples pick their pixels on the device).
+// raycast scatterer, the gbuffer (its samples pick their pixels on the device) and viewports:2
+// (its dense views made on the device, a miss a zero point; the points drawn from them by
+// their luminance on the host, so from the same radiances the same points).
 void ExpectDevicePointsEqualTheHosts(const std::string& scatter) {
     const PointPipeline gpu(AttributeScene(),
                             SmallRunOptions({"render.points=4000", "render.rays=\"gpu\"",
@@ -81,16 +83,23 @@ void ExpectDevicePointsEqualTheHosts(const std::string& scatter) {
                             LoadOptions{false});
     if (!gpu.GpuRays()) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
     for (int frame = 0; frame < 2; ++frame) {
-        const FramePoints device = gpu.Frame(frame);
+        PointStats deviceStats, hostStats;
+        const FramePoints device = gpu.Frame(frame, &deviceStats);
         FramePoints host;
         {
             testing::ScopedEnvironment hostSurfaces("HOLO_VULKAN_HOST_SURFACES", "1");
-            host = gpu.Frame(frame);
+            host = gpu.Frame(frame, &hostStats);
         }
+        // Nothing of the device's points went up to be shaded, all of the host's did (viewports:
+        // its drawn points go up shaded either way, its views only on the host's path).
+        const uint64_t drawn = scatter.rfind("viewports", 0) == 0 ? device.scene.size() : 0;
+        EXPECT_EQ(deviceStats.shadePointsUploaded, drawn);
+        EXPECT_GT(hostStats.shadePointsUploaded, drawn);
         const ScenePoints &a = device.scene, &b = host.scene;
         ASSERT_EQ(a.size(), b.size());
         ASSERT_GT(a.size(), 500u);  // 888 of 4000 samples hit on frame 0
-        EXPECT_NE(a.deviceCopy, 0u) << "the device made these points";
+        // viewports:K's points are drawn from its views on the host (the views the device made).
+        if (scatter.rfind("viewports", 0) != 0) EXPECT_NE(a.deviceCopy, 0u) << "the device made these points";
         EXPECT_EQ(b.deviceCopy, 0u) << "the host made these points";
         const double diagonal = gpu.GetScene().ComputeBounds().Diagonal();
         const double position = LargestDifference(a.position, b.position) / diagonal;
@@ -129,6 +138,7 @@ TEST(VulkanSurface, DevicePointsEqualTheHostsFromTheSameHits) {
     HOLO_SKIP_UNDER_ASAN();
     ExpectDevicePointsEqualTheHosts("raycast");
     ExpectDevicePointsEqualTheHosts("gbuffer");
+    ExpectDevicePointsEqualTheHosts("viewports:2");
 }
 
 // The shading reads the points PrimaryPoints left on the device: nothing uploaded

@@ -79,6 +79,7 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, bool s
         local.gpuScatterMs = scatterStats.gpuScatterMs;
         local.gpuShadeMs = scatterStats.gpuShadeMs;  // viewports:K shades its views itself
         local.pointsReadBack = scatterStats.pointsReadBack;
+        local.shadePointsUploaded = scatterStats.shadePointsUploaded;
 
         // With the GPU's rays the shading and the projection run there back to back, the
         // projection on the shading's copy of the points (docs/gpu.md); else on the host.
@@ -90,7 +91,7 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, bool s
             local.shadowRays += shading.shadowRays;
             local.gpuShadeMs += device.milliseconds["gpu_shade"];
             local.gpuProjectMs = device.milliseconds["gpu_project"];
-            local.shadePointsUploaded = uint64_t(device.counters["shade_points_uploaded"]);
+            local.shadePointsUploaded += uint64_t(device.counters["shade_points_uploaded"]);
             // One host interval: the projection's part (its dispatch and read-back) as the call
             // timed it, the rest the shading's.
             const double both = MillisecondsSince(start);

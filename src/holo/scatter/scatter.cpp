@@ -337,14 +337,31 @@ void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats
     std::vector<uint8_t>& hit = viewHits_;
     hit.resize(total);
     if (deviceRays_) {
-        // Every view's rays in one launch on the device, view v's pixels after view v - 1's.
+        // Every view's rays in one launch on the device, view v's pixels after view v - 1's,
+        // made into points there where the device can (then they need not go up to be shaded).
         std::vector<double> lenses;
         for (int view = 0; view < grid * grid; ++view) {
             const ViewportLens lens = ViewportLensPosition(view, grid * grid, camera_.lensRadius);
             lenses.push_back(lens.x);
             lenses.push_back(lens.y);
         }
-        RenderViews(lenses, views, hit, stats);
+        PrimaryRays primary;
+        primary.pixelGrid = true;
+        primary.width = viewWidth_, primary.height = viewHeight_;
+        primary.viewLenses = lenses;
+        Stats device;
+        if (deviceRays_->PrimaryPoints(camera_, primary, total, views, true, &device)) {
+            stats.rays += total;
+            stats.gpuScatterMs += device.milliseconds["gpu_scatter"];
+            stats.pointsReadBack += uint64_t(device.counters["surface_points_read_back"]);
+            // A miss is a point with no normal (StoreMiss); a hit's is a unit vector.
+            tbb::parallel_for(tbb::blocked_range<std::size_t>(0, total, 65536), [&](const auto& range) {
+                for (std::size_t q = range.begin(); q != range.end(); ++q)
+                    hit[q] = views.normal[0][q] != 0.0f || views.normal[1][q] != 0.0f || views.normal[2][q] != 0.0f;
+            });
+        } else {
+            RenderViews(lenses, views, hit, stats);
+        }
     } else {
         for (int view = 0; view < grid * grid; ++view) {
             const ViewportLens lens = ViewportLensPosition(view, grid * grid, camera_.lensRadius);
@@ -356,6 +373,7 @@ void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats
         Stats device;
         stats.shadowRays += deviceRays_->Shade(lighting_, views, &device).shadowRays;
         stats.gpuShadeMs += device.milliseconds["gpu_shade"];
+        stats.shadePointsUploaded += uint64_t(device.counters["shade_points_uploaded"]);
     } else {
         stats.shadowRays += Shade(tracer_, lighting_, views).shadowRays;
     }

@@ -60,6 +60,9 @@ struct ScatterStats {
     // Points whose surfaces the device made and the host read back into its ScenePoints
     // (render.rays on the GPU), or whose primary hits it read back to make them.
     uint64_t pointsReadBack = 0;
+    // Points uploaded for the device's shading inside the scatterer (viewports:K's views where
+    // the device did not make them).
+    uint64_t shadePointsUploaded = 0;
 };
 
 class DeviceRays;

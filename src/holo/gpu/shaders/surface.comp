@@ -1,7 +1,8 @@
 #version 460
 // The raycast scatterer's primary hits made into surface points on the GPU, kept in sample
 // order with the misses dropped (scatter.cpp Raycast: StoreHit, then Compact; the gbuffer's
-// samples each take a pixel of its view first, GpuSurfaceFrame::pixels), so that they
+// samples each take a pixel of its view first, GpuSurfaceFrame::pixels; viewports:K's views
+// keep every pixel, a miss as a zero point, GpuSurfaceFrame::dense), so that they
 // need not come back to the host to become points and go up again to be shaded. Two passes
 // of 256 samples a workgroup, scan.comp between them:
 //  0  each workgroup counts its hits into groupCounts[g];
@@ -71,8 +72,32 @@ void main() {
         if (t == 0u) groupCounts[g] = hits[HOLO_SURFACE_GROUP - 1];
         return;
     }
+    if (frame.dense != 0u && i < frame.count && !hit) {
+        // viewports:K's view pixel that missed: a point with no surface (scatter.cpp StoreMiss).
+        const GpuPrimarySample s = samples[i];
+        GpuShadePoint point;
+        for (int k = 0; k < 3; ++k) {
+            point.position[k] = 0.0;
+            point.normal[k] = 0.0;
+            point.albedo[k] = 0.0;
+            point.geometricNormal[k] = 0.0;
+        }
+        point.weight = s.weight;
+        point.padding = 0u;
+        points[i] = point;
+        if (frame.hostCopy == 0u) return;
+        hostPoints[i] = point;
+        GpuSurfaceExtra extra;
+        extra.ndcX = s.ndcX;
+        extra.ndcY = s.ndcY;
+        extra.lensX = s.lensX;
+        extra.lensY = s.lensY;
+        extra.viewDepth = 0.0;
+        extras[i] = extra;
+        return;
+    }
     if (!hit) return;
-    const uint slot = groupOffsets[g] + hits[t] - 1u;
+    const uint slot = frame.dense != 0u ? i : groupOffsets[g] + hits[t] - 1u;
 
     const GpuPrimarySample s = samples[source];
     const uint triangle = s.hit.primitive;
