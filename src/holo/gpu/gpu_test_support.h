@@ -7,6 +7,8 @@
 #include <vector>
 
 #include "holo/core/options.h"
+#include "holo/project/pipeline.h"
+#include "holo/splat/occlusion.h"
 #include "holo/util/config.h"
 
 // Under AddressSanitizer (scripts/sanitize.sh) the driver's own allocations (lavapipe, LLVM,
@@ -33,6 +35,16 @@ inline RunOptions SmallRunOptions(const std::vector<std::string>& sets) {
     RunOptions options = ParseRunOptions(config);
     config.CheckAllRead();
     return options;
+}
+
+// The occlusion rays' settings of `pipeline`'s frame `frame`, as the point source makes them.
+inline OcclusionSettings OcclusionSettingsFor(const RunOptions& o, const PointPipeline& pipeline, uint64_t frame) {
+    OcclusionSettings settings;
+    settings.seed = o.render.seed;
+    settings.frame = frame;
+    settings.bias = pipeline.GetLighting().shadowBias;
+    settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
+    return settings;
 }
 
 }  // namespace holo::testing

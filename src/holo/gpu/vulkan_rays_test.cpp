@@ -23,6 +23,7 @@
 namespace holo {
 namespace {
 
+using testing::OcclusionSettingsFor;
 using testing::SmallRunOptions;
 
 
@@ -40,14 +41,6 @@ double SegmentAgreement(const std::vector<uint16_t>& a, const std::vector<uint16
     return 1.0 - double(differ) / double(16 * a.size());
 }
 
-OcclusionSettings Settings(const RunOptions& o, const PointPipeline& pipeline, uint64_t frame) {
-    OcclusionSettings settings;
-    settings.seed = o.render.seed;
-    settings.frame = frame;
-    settings.bias = pipeline.GetLighting().shadowBias;
-    settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
-    return settings;
-}
 
 // The demo scene's points and those of the Figure 6 rectangles (raycast, 4000 samples: 64000
 // rays a frame), two frames each: the same segments culled by both for at least 99.9% of
@@ -59,7 +52,7 @@ void ExpectMasksMatchTheCpu(const PointPipeline& pipeline, const RunOptions& o, 
     FramePoints frame;
     for (int f = 0; f < 2; ++f) {
         pipeline.Frame(f, frame);
-        const OcclusionSettings settings = Settings(o, pipeline, uint64_t(f));
+        const OcclusionSettings settings = OcclusionSettingsFor(o, pipeline, uint64_t(f));
         std::vector<uint16_t> cpu, gpu;
         const OcclusionStats reference = ComputeSegmentMasks(pipeline.Tracer(), frame.camera, frame.scene,
                                                              frame.hologram.channel.data(), settings, cpu);
@@ -110,7 +103,7 @@ TEST(VulkanRays, RayQueriesCastTheSameOcclusionRays) {
     FramePoints frame;
     for (int f = 0; f < 2; ++f) {
         pipeline.Frame(f, frame);
-        const OcclusionSettings settings = Settings(o, pipeline, uint64_t(f));
+        const OcclusionSettings settings = OcclusionSettingsFor(o, pipeline, uint64_t(f));
         std::vector<uint16_t> cpu, pipelineMasks, queryMasks;
         ComputeSegmentMasks(pipeline.Tracer(), frame.camera, frame.scene, frame.hologram.channel.data(), settings, cpu);
         Stats pipelineStats, queryStats;
@@ -441,7 +434,7 @@ TEST(VulkanRays, OcclusionReadsTheProjectedPointsOnTheDevice) {
         pipeline.Frame(f, frame);
         ASSERT_GT(frame.size(), 1000u);
         EXPECT_NE(frame.deviceCopy, 0u);
-        const OcclusionSettings settings = Settings(o, pipeline, uint64_t(f));
+        const OcclusionSettings settings = OcclusionSettingsFor(o, pipeline, uint64_t(f));
         std::vector<uint16_t> onDevice, uploaded, again, embree;
         Stats deviceStats, hostStats, againStats;
         rays->FrameSegmentMasks(frame, settings, onDevice, &deviceStats);
@@ -468,7 +461,7 @@ TEST(VulkanRays, OcclusionReadsTheProjectedPointsOnTheDevice) {
     pipeline.Frame(0, frame);
     std::vector<uint16_t> forced;
     Stats forcedStats;
-    rays->FrameSegmentMasks(frame, Settings(o, pipeline, 0), forced, &forcedStats);
+    rays->FrameSegmentMasks(frame, OcclusionSettingsFor(o, pipeline, 0), forced, &forcedStats);
     unsetenv("HOLO_VULKAN_HOST_POINTS");
     EXPECT_EQ(forcedStats.counters["occlusion_points_uploaded"], int64_t(frame.size()));
 }

@@ -187,12 +187,8 @@ TEST(VulkanSurface, FrameWithoutHostScenePointsKeepsThemOnTheDevice) {
     const PointPipeline gpu(AttributeScene(), o, LoadOptions{false});
     DeviceRays* rays = gpu.GpuRays();
     if (!rays) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
-    OcclusionSettings settings;
-    settings.seed = o.render.seed;
-    settings.bias = gpu.GetLighting().shadowBias;
-    settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
     for (int f = 0; f < 2; ++f) {
-        settings.frame = uint64_t(f);
+        const OcclusionSettings settings = testing::OcclusionSettingsFor(o, gpu, uint64_t(f));
         FramePoints with, without;
         std::vector<uint16_t> withMasks, withoutMasks;
         PointStats withStats;

@@ -85,6 +85,17 @@ std::vector<PrimarySample>& DevicePrimaryHits(DeviceRays& rays, const Camera& ca
     return store;
 }
 
+// DeviceRays::PrimaryPoints, its device time to stats.gpuScatterMs and the points it read back
+// to stats.pointsReadBack; whether the device made the points.
+bool DevicePrimaryPoints(DeviceRays& rays, const Camera& camera, const PrimaryRays& primary, std::size_t count,
+                         ScenePoints& points, bool hostPoints, ScatterStats& stats) {
+    Stats device;
+    if (!rays.PrimaryPoints(camera, primary, count, points, hostPoints, &device)) return false;
+    stats.gpuScatterMs += device.milliseconds["gpu_scatter"];
+    stats.pointsReadBack += uint64_t(device.counters["surface_points_read_back"]);
+    return true;
+}
+
 }  // namespace
 
 ViewportLens ViewportLensPosition(int view, int views, double lensRadius) {
@@ -193,12 +204,8 @@ void Scatterer::Raycast(const FrameRandom& random, int64_t count, ScatterStats& 
         primary.sampling = sampler.Parameters();
         primary.foveaCdf = sampler.FoveaCdf();
         primary.frameKey = RandomFrameKey(random.seed, random.frame);
-        Stats device;
-        if (deviceRays_->PrimaryPoints(camera, primary, std::size_t(count), points, hostPoints, &device)) {
-            stats.gpuScatterMs += device.milliseconds["gpu_scatter"];
-            stats.pointsReadBack += uint64_t(device.counters["surface_points_read_back"]);
+        if (DevicePrimaryPoints(*deviceRays_, camera, primary, std::size_t(count), points, hostPoints, stats))
             return;
-        }
         points.resize(std::size_t(count));
         std::vector<uint8_t> hit(std::size_t(count), 0);
         const std::vector<PrimarySample>& samples =
@@ -300,11 +307,8 @@ void Scatterer::Gbuffer(const FrameRandom& random, int64_t count, ScatterStats& 
         primary.pixelGrid = true;
         primary.width = viewWidth_, primary.height = viewHeight_;
         primary.frameKey = RandomFrameKey(random.seed, random.frame);
-        Stats device;
-        if (deviceRays_->PrimaryPoints(camera_, primary, std::size_t(count), points, hostPoints, &device)) {
+        if (DevicePrimaryPoints(*deviceRays_, camera_, primary, std::size_t(count), points, hostPoints, stats)) {
             stats.rays += pixels;
-            stats.gpuScatterMs += device.milliseconds["gpu_scatter"];
-            stats.pointsReadBack += uint64_t(device.counters["surface_points_read_back"]);
             return;
         }
     }
@@ -349,11 +353,8 @@ void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats
         primary.pixelGrid = true;
         primary.width = viewWidth_, primary.height = viewHeight_;
         primary.viewLenses = lenses;
-        Stats device;
-        if (deviceRays_->PrimaryPoints(camera_, primary, total, views, true, &device)) {
+        if (DevicePrimaryPoints(*deviceRays_, camera_, primary, total, views, true, stats)) {
             stats.rays += total;
-            stats.gpuScatterMs += device.milliseconds["gpu_scatter"];
-            stats.pointsReadBack += uint64_t(device.counters["surface_points_read_back"]);
             // A miss is a point with no normal (StoreMiss); a hit's is a unit vector.
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, total, 65536), [&](const auto& range) {
                 for (std::size_t q = range.begin(); q != range.end(); ++q)

@@ -47,59 +47,9 @@ float Interpolated(uint at, uint width, uint k, uvec3 tri, float b1, float b2) {
                             vertices[at + width * tri.z + k]);
 }
 
-void main() {
-    const uint t = gl_LocalInvocationID.x;
-    const uint g = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
-    const uint i = g * uint(HOLO_SURFACE_GROUP) + t;
-    // The gbuffer's samples take their pixels (scatter.cpp Gbuffer); else sample i is ray i.
-    const uint source = i < frame.count && frame.pixels != 0u
-                            ? uint(UniformIndexOf(RandomIndexBits(frame.frameKey, uint64_t(i),
-                                                                  uint64_t(HOLO_PURPOSE_GBUFFER_PIXEL)),
-                                                  uint64_t(frame.pixels)))
-                            : i;
-    const bool hit = i < frame.count && samples[source].hit.primitive != 0xffffffffu;
-
-    // Inclusive prefix counts of the workgroup's hits (Hillis-Steele in shared memory).
-    hits[t] = hit ? 1u : 0u;
-    barrier();
-    for (uint step = 1u; step < uint(HOLO_SURFACE_GROUP); step <<= 1u) {
-        const uint add = t >= step ? hits[t - step] : 0u;
-        barrier();
-        hits[t] += add;
-        barrier();
-    }
-    if (pc.pass == 0u) {
-        if (t == 0u) groupCounts[g] = hits[HOLO_SURFACE_GROUP - 1];
-        return;
-    }
-    if (frame.dense != 0u && i < frame.count && !hit) {
-        // viewports:K's view pixel that missed: a point with no surface (scatter.cpp StoreMiss).
-        const GpuPrimarySample s = samples[i];
-        GpuShadePoint point;
-        for (int k = 0; k < 3; ++k) {
-            point.position[k] = 0.0;
-            point.normal[k] = 0.0;
-            point.albedo[k] = 0.0;
-            point.geometricNormal[k] = 0.0;
-        }
-        point.weight = s.weight;
-        point.padding = 0u;
-        points[i] = point;
-        if (frame.hostCopy == 0u) return;
-        hostPoints[i] = point;
-        GpuSurfaceExtra extra;
-        extra.ndcX = s.ndcX;
-        extra.ndcY = s.ndcY;
-        extra.lensX = s.lensX;
-        extra.lensY = s.lensY;
-        extra.viewDepth = 0.0;
-        extras[i] = extra;
-        return;
-    }
-    if (!hit) return;
-    const uint slot = frame.dense != 0u ? i : groupOffsets[g] + hits[t] - 1u;
-
-    const GpuPrimarySample s = samples[source];
+// The hit `s` as the host's StoreHit makes it: position, normals turned to the eye, albedo
+// (scene.cpp SurfaceAt, AlbedoAt, scatter.cpp StoreSurface), and its view depth.
+void SurfacePointOf(GpuPrimarySample s, inout GpuShadePoint point, out float viewDepth) {
     const uint triangle = s.hit.primitive;
     const uvec3 tri = uvec3(triangles[3u * triangle], triangles[3u * triangle + 1u], triangles[3u * triangle + 2u]);
     float v[9], n[9];
@@ -129,26 +79,66 @@ void main() {
     if (frame.colorsAt != HOLO_SURFACE_NONE)
         for (uint c = 0u; c < 3u; ++c) albedo[c] *= Interpolated(frame.colorsAt, 3u, c, tri, b1, b2);
 
-    GpuShadePoint point;
     for (int k = 0; k < 3; ++k) {
         point.position[k] = float(position[k]);
         point.normal[k] = float(shading[k]);
         point.albedo[k] = albedo[k];
         point.geometricNormal[k] = float(geometric[k]);
     }
+    // The view depth (position - camera position) . forward in double.
+    double depth = 0.0;
+    for (int k = 0; k < 3; ++k) depth += (position[k] - frame.cameraPosition[k]) * frame.cameraForward[k];
+    viewDepth = float(depth);
+}
+
+void main() {
+    const uint t = gl_LocalInvocationID.x;
+    const uint g = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
+    const uint i = g * uint(HOLO_SURFACE_GROUP) + t;
+    // The gbuffer's samples take their pixels (scatter.cpp Gbuffer); else sample i is ray i.
+    const uint source = i < frame.count && frame.pixels != 0u
+                            ? uint(UniformIndexOf(RandomIndexBits(frame.frameKey, uint64_t(i),
+                                                                  uint64_t(HOLO_PURPOSE_GBUFFER_PIXEL)),
+                                                  uint64_t(frame.pixels)))
+                            : i;
+    const bool hit = i < frame.count && samples[source].hit.primitive != 0xffffffffu;
+
+    // Inclusive prefix counts of the workgroup's hits (Hillis-Steele in shared memory).
+    hits[t] = hit ? 1u : 0u;
+    barrier();
+    for (uint step = 1u; step < uint(HOLO_SURFACE_GROUP); step <<= 1u) {
+        const uint add = t >= step ? hits[t - step] : 0u;
+        barrier();
+        hits[t] += add;
+        barrier();
+    }
+    if (pc.pass == 0u) {
+        if (t == 0u) groupCounts[g] = hits[HOLO_SURFACE_GROUP - 1];
+        return;
+    }
+    // viewports:K keeps its misses, as points with no surface (scatter.cpp StoreMiss).
+    if (i >= frame.count || (!hit && frame.dense == 0u)) return;
+    const uint slot = frame.dense != 0u ? i : groupOffsets[g] + hits[t] - 1u;
+    const GpuPrimarySample s = samples[source];
+    GpuShadePoint point;
+    for (int k = 0; k < 3; ++k) {
+        point.position[k] = 0.0;
+        point.normal[k] = 0.0;
+        point.albedo[k] = 0.0;
+        point.geometricNormal[k] = 0.0;
+    }
     point.weight = s.weight;
     point.padding = 0u;
+    float depth = 0.0;
+    if (hit) SurfacePointOf(s, point, depth);
     points[slot] = point;
     if (frame.hostCopy == 0u) return;
     hostPoints[slot] = point;
-    // scatter.cpp StoreSurface: the view depth (position - camera position) . forward in double.
-    double depth = 0.0;
-    for (int k = 0; k < 3; ++k) depth += (position[k] - frame.cameraPosition[k]) * frame.cameraForward[k];
     GpuSurfaceExtra extra;
     extra.ndcX = s.ndcX;
     extra.ndcY = s.ndcY;
     extra.lensX = s.lensX;
     extra.lensY = s.lensY;
-    extra.viewDepth = float(depth);
+    extra.viewDepth = depth;
     extras[slot] = extra;
 }
