@@ -111,6 +111,17 @@ run)
                 --points "$n" --set hologram.wrp=2
         done
     done
+    # The hologram points and masks left on the device after the first frame (the default with
+    # the preparation on the device) against their read-back every frame with the projection
+    # (HOLO_VULKAN_HOST_POINTS=1, docs/gpu.md "Hologram points on the device"), same frames.
+    for n in 100000 4000000; do
+        for where in device host; do
+            render_case "$n-points-$where" "n_p $n, hologram points on the $where" \
+                'hologram_points_read_back|download|project|occlusion|splat|gpu_total|total' \
+                "HOLO_VULKAN_HOST_POINTS=$([[ $where == host ]] && echo 1 || echo 0)" -- \
+                --points "$n" --set hologram.wrp=2
+        done
+    done
     # The raycast scatterer's surface points made on the device and read there by the shading
     # (the default) against the hits' round trip through the host (HOLO_VULKAN_HOST_SURFACES=1,
     # docs/gpu.md "Surface points on the device"), the GPU's rays, same frames.

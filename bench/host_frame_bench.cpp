@@ -21,18 +21,18 @@
 namespace holo {
 namespace {
 
-struct HostPoints {
+struct BenchPoints {
     HologramPoints points;
     std::vector<uint16_t> masks;
 };
 
-const HostPoints& MakeHostPoints(int count) {
-    static std::vector<std::pair<int, HostPoints>> cache;
+const BenchPoints& MakeHostPoints(int count) {
+    static std::vector<std::pair<int, BenchPoints>> cache;
     for (auto& [n, points] : cache)
         if (n == count) return points;
     std::mt19937 rng(2026);
     std::uniform_real_distribution<double> unit(0.0, 1.0);
-    HostPoints h;
+    BenchPoints h;
     h.points.reserve(std::size_t(count));
     for (int i = 0; i < count; ++i) {
         const double x = (unit(rng) - 0.5) * 1920 * 4.5e-6, y = (unit(rng) - 0.5) * 1080 * 4.5e-6;
@@ -50,7 +50,7 @@ RunOptions BenchOptions(bool paperAmplitude) {
 }
 
 void BM_HostEstimateWrpEnergy(benchmark::State& state) {
-    const HostPoints& h = MakeHostPoints(int(state.range(0)));
+    const BenchPoints& h = MakeHostPoints(int(state.range(0)));
     const RunOptions options = BenchOptions(state.range(1) != 0);
     for (auto _ : state) benchmark::DoNotOptimize(EstimateWrpEnergy(h.points, h.masks.data(), options));
     state.SetItemsProcessed(state.iterations() * state.range(0));
@@ -62,14 +62,14 @@ BENCHMARK(BM_HostEstimateWrpEnergy)
     ->UseRealTime();
 
 void BM_HostCheckHologramPoints(benchmark::State& state) {
-    const HostPoints& h = MakeHostPoints(int(state.range(0)));
+    const BenchPoints& h = MakeHostPoints(int(state.range(0)));
     for (auto _ : state) CheckHologramPoints(h.points);
     state.SetItemsProcessed(state.iterations() * state.range(0));
 }
 BENCHMARK(BM_HostCheckHologramPoints)->Arg(100000)->Arg(4000000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_HostCountOcclusion(benchmark::State& state) {
-    const HostPoints& h = MakeHostPoints(int(state.range(0)));
+    const BenchPoints& h = MakeHostPoints(int(state.range(0)));
     for (auto _ : state) benchmark::DoNotOptimize(CountOcclusion(h.masks));
     state.SetItemsProcessed(state.iterations() * state.range(0));
 }

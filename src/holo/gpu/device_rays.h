@@ -72,8 +72,10 @@ class DeviceRays {
     // SegmentMasks of `frame`'s points (frame.scene, frame.hologram.channel, frame.camera):
     // where frame.deviceCopy names this device's last projection, the rays read the points
     // it wrote on the device (no upload); else, or with HOLO_VULKAN_HOST_POINTS=1, they are
-    // packed and uploaded as SegmentMasks does. Counts the points uploaded in `stats` as
-    // occlusion_points_uploaded when given.
+    // packed and uploaded as SegmentMasks does. Where the frame's hologram points are on the
+    // device only (frame.deviceOnly), so are the masks: `masks` is left empty (DownloadFrame
+    // brings them); the culled segments are counted on the device either way. Counts the
+    // points uploaded in `stats` as occlusion_points_uploaded when given.
     virtual OcclusionStats FrameSegmentMasks(const FramePoints& frame, const OcclusionSettings& settings,
                                              std::vector<uint16_t>& masks, Stats* stats) = 0;
     // Shade (where frame.scene is not shaded yet; else its radiances go up) and then
@@ -83,9 +85,18 @@ class DeviceRays {
     // and frame.camera with `constants` (ProjectConstantsOf(options, frame.frame)). Adds
     // gpu_shade and gpu_project (GPU timestamps), and the host's wall time of the projection's
     // part (dispatch and read-back) as `project`, to `stats` when given. Also writes the
-    // points as the occlusion rays read them, and sets frame.deviceCopy.
+    // points as the occlusion rays read them, and sets frame.deviceCopy. Without `hostPoints`
+    // the hologram points stay on the device: frame.hologram and frame.diskRadius are left
+    // empty and frame.deviceOnly is their count (DownloadFrame brings them), unless a point
+    // fails the splat's checks (CheckHologramPoints) or none has light, which the projection
+    // flags: then, or with HOLO_VULKAN_HOST_POINTS=1, they come back as with `hostPoints`.
     virtual ShadeStats ShadeAndProject(const Lighting& lighting, FramePoints& frame,
-                                       const ProjectConstants& constants, Stats* stats) = 0;
+                                       const ProjectConstants& constants, Stats* stats, bool hostPoints) = 0;
+    // The hologram points of frame.deviceCopy, this device's last projection, into
+    // frame.hologram and frame.diskRadius (frame.deviceOnly 0 after), and with `masks` the
+    // occlusion rays' masks of them (FrameSegmentMasks cast on them). Adds gpu_download (GPU
+    // timestamps) and hologram_points_read_back to `stats` when given.
+    virtual void DownloadFrame(FramePoints& frame, std::vector<uint16_t>* masks, Stats* stats) = 0;
     // Closest hits, as RayTracer::Intersect: hits[i] for rays[i] (t, the barycentrics u, v,
     // primId; primId Hit::kNone for a miss; the geometric normal is not filled). Adds
     // gpu_intersect (GPU timestamps) to `stats` when given.

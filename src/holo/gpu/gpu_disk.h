@@ -62,6 +62,9 @@ struct GpuPrepareFrame {
     // (render.visibility_weight on the device's own points; the host's come weighted).
     HOLO_GPU_UINT visibilityWeight;
     HOLO_GPU_UINT padding;
+    // The colour balance's tan(theta_max) per channel (SlmOptions::TanThetaMax, as
+    // EstimateWrpEnergy takes it), for each workgroup's sum of PointWrpEnergy (assign_math.h).
+    double energyTanThetaMax[3];
 };
 
 // The GpuDisk of a prepared disk, where disk_math.h is included (C++: vulkan_frame.cpp; GLSL:
@@ -94,7 +97,7 @@ static_assert(sizeof(GpuDisk) == 128, "GpuDisk must match the std430 layout of s
 #endif
 #ifdef __cplusplus
 static_assert(sizeof(GpuDiskOptics) == 48, "GpuDiskOptics must match the std430 layout of prepare.comp");
-static_assert(sizeof(GpuPrepareFrame) == 320, "GpuPrepareFrame must match the std430 layout of prepare.comp");
+static_assert(sizeof(GpuPrepareFrame) == 344, "GpuPrepareFrame must match the std430 layout of prepare.comp");
 }  // namespace holo
 #endif
 #undef HOLO_GPU_UINT

@@ -29,6 +29,11 @@ struct GpuOcclusionFrame {
     HOLO_GPU_UINT padding;
 };
 
+// The occlusion rays' culled segments are counted into this many words (point p's into word
+// p mod HOLO_CULLED_WORDS, so that few invocations add to one word), which the host sums:
+// OcclusionStats::segmentsCulled without the masks.
+#define HOLO_CULLED_WORDS 1024
+
 // One point: its position, the normal that culls its segments (OcclusionNormal) and its
 // channel (the cone).
 struct GpuOcclusionPoint {
@@ -90,6 +95,11 @@ struct GpuProjectFrame {
     HOLO_GPU_UINT count, launchWidth;
     HOLO_GPU_UINT randomPhase, evenSplit;  // render.point_phase = "random", render.channel_select = "even"
 };
+// project.comp's flags per workgroup: some point has light (amplitude > 0); some point fails
+// the splat's checks (CheckHologramPoints: a non-finite value, a negative depth).
+#define HOLO_PROJECT_LIT 1u
+#define HOLO_PROJECT_INVALID 2u
+
 // One projected point: the hologram point (x, y, d', amplitude, phase, channel) and its
 // disk radius.
 struct GpuProjectedPoint {

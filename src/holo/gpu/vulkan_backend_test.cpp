@@ -109,11 +109,13 @@ struct Frame {
     std::array<ComplexPlane, kChannels> fields;
     Stats stats;
     KernelStats kernel;
+    std::array<double, kChannels> energy{};  // WrpEnergy, where RunBackend had the options
 };
 
-Frame RunBackend(FrameBackend& backend, const TestPoints& t, bool propagate) {
+Frame RunBackend(FrameBackend& backend, const TestPoints& t, bool propagate, const RunOptions* options = nullptr) {
     Frame f;
     backend.Splat(t.points, t.masks.data(), f.kernel);
+    if (options) f.energy = backend.WrpEnergy(t.points, t.masks.data(), *options);
     if (propagate) backend.Propagate();
     backend.Encode(f.levels, &f.fields, f.stats);
     return f;
@@ -437,11 +439,22 @@ std::unique_ptr<FrameBackend> VulkanBackendPreparedOn(const char* where, RunOpti
 // for 99% (a GPU may contract a double multiply-add into an FMA). On a device that runs on
 // the host's cores (lavapipe) the arithmetic is the same IEEE operations and each bin is back
 // in point order, so the fields are the same bits: there the test asks for relative L2 0,
-// which a bin left in the atomics' order fails.
-void ComparePreparations(FrameBackend& host, FrameBackend& device, const TestPoints& t, const std::string& name) {
+// which a bin left in the atomics' order fails. The colour balance the device's preparation
+// sums (WrpEnergy) against the host's EstimateWrpEnergy: the same bits on lavapipe, within
+// 1e-12 relative anywhere.
+void ComparePreparations(FrameBackend& host, FrameBackend& device, const TestPoints& t, const std::string& name,
+                         const RunOptions& options) {
+    const std::array<double, kChannels> energy = EstimateWrpEnergy(t.points, t.masks.data(), options);
     for (bool propagate : {false, true}) {
-        const Frame expected = RunBackend(host, t, propagate);
-        const Frame test = RunBackend(device, t, propagate);
+        const Frame expected = RunBackend(host, t, propagate, &options);
+        const Frame test = RunBackend(device, t, propagate, &options);
+        for (int c = 0; c < kChannels; ++c) {
+            EXPECT_EQ(expected.energy[c], energy[c]) << name << " channel " << c;
+            EXPECT_NEAR(test.energy[c], energy[c], 1e-12 * energy[c]) << name << " channel " << c;
+            if (VulkanDeviceIsCpu()) {
+                EXPECT_EQ(test.energy[c], energy[c]) << name << " channel " << c;
+            }
+        }
         EXPECT_EQ(test.kernel.points, expected.kernel.points);
         EXPECT_EQ(test.kernel.diskTiles, expected.kernel.diskTiles);
         EXPECT_EQ(test.kernel.fragments, expected.kernel.fragments);
@@ -479,7 +492,7 @@ TEST_P(VulkanPrepareOnDevice, SameDisksBinsAndFields) {
     const RecordingPlanes planes = PlanesFor(setup.options, GetParam().planes);
     host->UsePlanes(planes);
     device->UsePlanes(planes);
-    ComparePreparations(*host, *device, setup.points, GetParam().name);
+    ComparePreparations(*host, *device, setup.points, GetParam().name, setup.options);
 }
 
 INSTANTIATE_TEST_SUITE_P(Vulkan, VulkanPrepareOnDevice,
@@ -518,9 +531,9 @@ TEST(VulkanPrepareOnDevice, LongBinsSortInTheBuffer) {
     // Every disk reaches at least the 3 x 3 tiles around the centre's (48 x 48 pixels, all within
     // 24 + 7 pixels of any centre).
     EXPECT_GE(RunBackend(*device, t, false).kernel.diskTiles, 9u * 5000u);
-    ComparePreparations(*host, *device, t, "long_bins");
+    ComparePreparations(*host, *device, t, "long_bins", options);
     for (std::size_t i = 0; i < t.points.size(); ++i) t.points.channel[i] = uint8_t(i % kChannels);
-    ComparePreparations(*host, *device, t, "long_bins_rgb");
+    ComparePreparations(*host, *device, t, "long_bins_rgb", options);
 }
 
 // `holo render --backend vulkan` with HOLO_VULKAN_PREPARE=gpu and =host: the same phase maps

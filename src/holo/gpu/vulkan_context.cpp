@@ -299,7 +299,7 @@ VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder) {
         spectrumSum_ = MakeKernel(kSumSpirv, sizeof(kSumSpirv), 3, 20);
         embed_ = MakeKernel(kEmbedSpirv, sizeof(kEmbedSpirv), 2, 32);
         accumulate_ = MakeKernel(kAccumulateSpirv, sizeof(kAccumulateSpirv), 2, 8);
-        if (hasInt64_) prepare_ = MakeKernel(kPrepareSpirv, sizeof(kPrepareSpirv), 7, 4);
+        if (hasInt64_) prepare_ = MakeKernel(kPrepareSpirv, sizeof(kPrepareSpirv), 8, 4);
         if (hasInt64_) {
             scan_ = MakeKernel(kScanSpirv, sizeof(kScanSpirv), 4, 8);
             sort_ = MakeKernel(kSortSpirv, sizeof(kSortSpirv), 2, 4);
@@ -398,7 +398,7 @@ std::string VulkanContext::RayQueryMissing() const {
 const ComputeKernel& VulkanContext::OccludeKernel() {
     HOLO_CHECK(HasRayQuery());
     std::lock_guard<std::mutex> guard(rayKernelMutex_);
-    if (!occlude_.pipeline) occlude_ = MakeKernel(kOccludeSpirv, sizeof(kOccludeSpirv), 4, 0, true);
+    if (!occlude_.pipeline) occlude_ = MakeKernel(kOccludeSpirv, sizeof(kOccludeSpirv), 5, 0, true);
     return occlude_;
 }
 
@@ -419,7 +419,7 @@ const RayKernel& VulkanContext::OcclusionKernel() {
     std::lock_guard<std::mutex> guard(rayKernelMutex_);
     if (!occlusion_.pipeline)
         occlusion_ = MakeRayKernel(kOcclusionRgenSpirv, sizeof(kOcclusionRgenSpirv), kOcclusionRmissSpirv,
-                                   sizeof(kOcclusionRmissSpirv), 4);
+                                   sizeof(kOcclusionRmissSpirv), 5);
     return occlusion_;
 }
 

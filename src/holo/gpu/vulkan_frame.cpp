@@ -46,6 +46,8 @@ struct EncodePush {
     float binsPerRadian;
 };
 static_assert(sizeof(EncodePush) == 32);
+// prepare.comp's workgroups are EstimateWrpEnergy's blocks.
+static_assert(HOLO_PREPARE_GROUP == kWrpEnergyBlock);
 
 // Timestamps: before the splat, after it, after propagation, after encoding.
 enum Timestamp : uint32_t { kStart, kSplatDone, kPropagateDone, kEncodeDone, kTimestamps };
@@ -121,19 +123,36 @@ class VulkanFrameBackend final : public FrameBackend {
         Configure(planes);
     }
 
-    void UseDevicePoints(uint64_t copy, bool visibilityWeighted) override {
-        deviceCopy_ = copy;
-        deviceWeighted_ = visibilityWeighted;
+    std::array<double, kChannels> WrpEnergy(const HologramPoints& points, const uint16_t* masks,
+                                            const RunOptions& options) override {
+        // Prepared on the device: the preparation summed it there, in the host's order.
+        if (energyOnDevice_) return deviceEnergy_;
+        return FrameBackend::WrpEnergy(points, masks, options);
+    }
+
+    void UseDevicePoints(const DevicePoints& points) override { devicePoints_ = points; }
+
+    bool TakesDevicePoints(const DevicePoints& points) override {
+        if (!devicePrepare_ || VulkanHostPointsForced() || points.copy == 0) return false;
+        bool held = false;
+        context_.WithFramePoints([&](const DeviceFramePoints& onDevice) {
+            held = onDevice.copy == points.copy && onDevice.count == points.deviceOnly &&
+                   (!points.masks || onDevice.masks);
+        });
+        return held;
     }
 
     void Splat(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) override {
         HOLO_CHECK(!submitted_);  // the frame in flight is collected (Encode) first
         EnsureCreated();
-        CheckHologramPoints(points);
+        // Points on the device only were checked there (the projection's flags).
+        HOLO_CHECK(!devicePoints_.deviceOnly || (devicePrepare_ && points.empty() && !masks));
+        if (!devicePoints_.deviceOnly) CheckHologramPoints(points);
         if (devicePrepare_)
             PrepareDevice(points, masks, kernel);
         else
             PrepareHost(points, masks, kernel);
+        devicePoints_ = DevicePoints{};
         pendingKernel_ = &kernel;  // its fragments arrive with the frame, in Encode()
         RecordSplat();
     }
@@ -144,10 +163,12 @@ class VulkanFrameBackend final : public FrameBackend {
     // the number of disk-tile pairs (the bins' buffer is grown to it), then the binning and
     // the sort back into point order are recorded into the frame's command buffer before the
     // splat (RecordSplat).
-    void PrepareDevice(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) {
-        const std::size_t n = points.size();
-        const uint64_t copy = std::exchange(deviceCopy_, 0);
-        const bool weighted = std::exchange(deviceWeighted_, false);
+    void PrepareDevice(const HologramPoints& points, const uint16_t* hostMasks, KernelStats& kernel) {
+        const DevicePoints device = std::exchange(devicePoints_, DevicePoints{});
+        const std::size_t n = device.deviceOnly ? device.deviceOnly : points.size();
+        const bool masks = device.deviceOnly ? device.masks : hostMasks != nullptr;
+        const uint64_t copy = device.copy;
+        const bool weighted = device.visibilityWeighted;
         HOLO_CHECK(!weighted || masks);  // the weights are the masks'
         EnsureDisks(n);
         EnsurePoints(n);
@@ -157,15 +178,17 @@ class VulkanFrameBackend final : public FrameBackend {
         context_.WithFramePoints([&](const DeviceFramePoints& onDevice) {
             const bool read = copy != 0 && onDevice.copy == copy && onDevice.count == n && n > 0 &&
                               (!masks || onDevice.masks) && !VulkanHostPointsForced();
+            // Nothing on the host to upload: TakesDevicePoints said the device holds them.
+            HOLO_CHECK(read || !device.deviceOnly);
             if (read) {
                 BindBuffers(prepareDeviceSet_,
                             {prepareFrame_.buffer, onDevice.points, masks ? onDevice.masks : masks_.buffer,
-                             disks_.buffer, binCounts_.buffer, binCursor_.buffer, tileDisks_.buffer});
+                             disks_.buffer, binCounts_.buffer, binCursor_.buffer, tileDisks_.buffer, energy_.buffer});
                 uploadedPoints_ = 0;
             } else {
-                UploadPoints(points, masks);
+                UploadPoints(points, hostMasks);
             }
-            RunPreparation(points, masks ? (read ? kMasksWords : kMasksHalves) : kNoMasks, read && weighted,
+            RunPreparation(n, masks ? (read ? kMasksWords : kMasksHalves) : kNoMasks, read && weighted,
                            read ? prepareDeviceSet_ : prepareSet_, kernel);
         });
     }
@@ -185,9 +208,8 @@ class VulkanFrameBackend final : public FrameBackend {
 
     // prepare.comp pass 0 and the scan on `set`'s points, then the wait for the totals.
     // visibilityWeight: the shader weights the amplitudes (GpuPrepareFrame::visibilityWeight).
-    void RunPreparation(const HologramPoints& points, uint32_t maskLayout, bool visibilityWeight,
-                        VkDescriptorSet set, KernelStats& kernel) {
-        const std::size_t n = points.size();
+    void RunPreparation(std::size_t n, uint32_t maskLayout, bool visibilityWeight, VkDescriptorSet set,
+                        KernelStats& kernel) {
         GpuPrepareFrame frame{};
         for (int c = 0; c < kChannels; ++c) {
             const DiskOptics& o = optics_[std::size_t(c)];
@@ -207,10 +229,12 @@ class VulkanFrameBackend final : public FrameBackend {
         frame.planeCount = uint32_t(planeCount);
         frame.hasMasks = maskLayout;
         frame.visibilityWeight = uint32_t(visibilityWeight);
-        frame.launchWidth = uint32_t(std::min<std::size_t>(std::max<std::size_t>(n, 1), 65535u * HOLO_PREPARE_GROUP));
+        for (int c = 0; c < kChannels; ++c) frame.energyTanThetaMax[c] = options_.slm.TanThetaMax(c);
+        frame.launchWidth = PrepareLaunchWidth(n);
         std::memcpy(prepareFrame_.mapped, &frame, sizeof(frame));
         prepareGroups_[0] = (frame.launchWidth + HOLO_PREPARE_GROUP - 1) / HOLO_PREPARE_GROUP;
         prepareGroups_[1] = uint32_t((n + frame.launchWidth - 1) / frame.launchWidth);
+        const std::size_t groups = n ? PrepareGroupCount(n) : 0;
 
         // Prepare, count and scan, then wait for the total.
         const std::size_t bins = planeSlots_ * std::size_t(tileCount_);
@@ -234,6 +258,9 @@ class VulkanFrameBackend final : public FrameBackend {
                                         {bins * sizeof(uint32_t), sizeof(uint64_t), sizeof(uint32_t)}};
         vkCmdCopyBuffer(commands, scanBlocks_.buffer, prepareTotals_.buffer, 1, &totals[0]);
         vkCmdCopyBuffer(commands, binCounts_.buffer, prepareTotals_.buffer, 1, &totals[1]);
+        // Each workgroup's energy per channel, for the colour balance (WrpEnergy).
+        const VkBufferCopy energies{0, 0, std::max<VkDeviceSize>(groups * kChannels * sizeof(double), 8)};
+        if (groups) vkCmdCopyBuffer(commands, energy_.buffer, energyHost_.buffer, 1, &energies);
         if (prepareSlot_.queries)
             vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, prepareSlot_.queries, 1);
         BarrierToHost(commands);
@@ -244,6 +271,8 @@ class VulkanFrameBackend final : public FrameBackend {
         std::memcpy(&binnedPoints, static_cast<const uint8_t*>(prepareTotals_.mapped) + sizeof(diskTiles),
                     sizeof(binnedPoints));
         prepareMs_ = prepareSlot_.queries ? context_.TimestampMs(prepareSlot_, 0, 1) : 0.0;
+        deviceEnergy_ = SumWrpEnergyBlocks(static_cast<const double*>(energyHost_.mapped), groups);
+        energyOnDevice_ = true;
         CheckDiskTiles(n, diskTiles);
         EnsureTileDisks(std::size_t(diskTiles));
         kernel.points += binnedPoints;
@@ -263,6 +292,7 @@ class VulkanFrameBackend final : public FrameBackend {
     // The preparation on the host: the CPU's own PrepareDisk and a counting sort into the bins.
     void PrepareHost(const HologramPoints& points, const uint16_t* masks, KernelStats& kernel) {
         const std::size_t n = points.size();
+        energyOnDevice_ = false;
         // Prepare on the host, the CPU's own PrepareDisk on the point's own plane (signed depth,
         // pipeline/hologram.cpp SplatPlanes): whatever it computes reaches the shader unchanged.
         prepared_.resize(n);
@@ -740,7 +770,7 @@ class VulkanFrameBackend final : public FrameBackend {
         if (descriptorPool_) vkDestroyDescriptorPool(device, descriptorPool_, nullptr);
         for (VulkanBuffer* b : {&wrp_, &work_, &sum_, &total_, &transfer_, &lut_, &levels_, &offsets_, &fragments_,
                                 &disks_, &tileDisks_, &fieldReadback_, &points_, &masks_, &binCounts_, &binCursor_,
-                                &scanBlocks_, &prepareFrame_, &prepareTotals_})
+                                &scanBlocks_, &prepareFrame_, &prepareTotals_, &energy_, &energyHost_})
             context_.DestroyBuffer(*b);
         descriptorPool_ = VK_NULL_HANDLE;
         created_ = recording_ = false;
@@ -808,8 +838,9 @@ class VulkanFrameBackend final : public FrameBackend {
         context_.DestroyBuffer(buffer);  // no frame in flight: Encode() waited for it
         buffer = context_.CreateBuffer(VkDeviceSize(capacity * itemBytes), kStorage, use);
         if (disks_.buffer && tileDisks_.buffer) Bind(splatSet_, {&disks_, &offsets_, &tileDisks_, &wrp_, &fragments_});
-        if (devicePrepare_ && disks_.buffer && tileDisks_.buffer && points_.buffer && masks_.buffer) {
-            Bind(prepareSet_, {&prepareFrame_, &points_, &masks_, &disks_, &binCounts_, &binCursor_, &tileDisks_});
+        if (devicePrepare_ && disks_.buffer && tileDisks_.buffer && points_.buffer && masks_.buffer && energy_.buffer) {
+            Bind(prepareSet_,
+                 {&prepareFrame_, &points_, &masks_, &disks_, &binCounts_, &binCursor_, &tileDisks_, &energy_});
             Bind(sortSet_, {&offsets_, &tileDisks_});
         }
     }
@@ -821,8 +852,20 @@ class VulkanFrameBackend final : public FrameBackend {
         Grow(tileDisks_, std::max<std::size_t>(count, 1), sizeof(uint32_t), DiskMemory(), "tile bins");
     }
     void EnsurePoints(std::size_t count) {
+        const std::size_t energies = PrepareGroupCount(std::max<std::size_t>(count, 1)) * kChannels;
+        Grow(energyHost_, energies, sizeof(double), MemoryUse::Readback, "workgroups' energies");
+        Grow(energy_, energies, sizeof(double), MemoryUse::Device, "workgroups' energies");
         Grow(points_, std::max<std::size_t>(count, 1), sizeof(GpuProjectedPoint), MemoryUse::Upload, "points");
         Grow(masks_, std::max<std::size_t>((count + 1) / 2, 1), sizeof(uint32_t), MemoryUse::Upload, "masks");
+    }
+    // prepare.comp's launch over n points: rows of launchWidth points, a workgroup of
+    // HOLO_PREPARE_GROUP points each (launchWidth is a multiple of it wherever there are rows).
+    static uint32_t PrepareLaunchWidth(std::size_t n) {
+        return uint32_t(std::min<std::size_t>(std::max<std::size_t>(n, 1), 65535u * HOLO_PREPARE_GROUP));
+    }
+    static std::size_t PrepareGroupCount(std::size_t n) {
+        const std::size_t width = PrepareLaunchWidth(n);
+        return (width + HOLO_PREPARE_GROUP - 1) / HOLO_PREPARE_GROUP * ((n + width - 1) / width);
     }
 
     void EnsureFieldReadback() {
@@ -872,11 +915,15 @@ class VulkanFrameBackend final : public FrameBackend {
     // counts, cursors and the scan's block sums, the frame's constants, the two totals read back.
     bool devicePrepare_ = false, binOnDevice_ = false;
     VulkanBuffer points_, masks_, binCounts_, binCursor_, scanBlocks_, prepareFrame_, prepareTotals_;
+    // The preparation's energies per workgroup and channel (prepare.comp), and their host twin;
+    // their sum, the colour balance of the last Splat prepared on the device (WrpEnergy).
+    VulkanBuffer energy_, energyHost_;
+    std::array<double, kChannels> deviceEnergy_{};
+    bool energyOnDevice_ = false;
     // prepareDeviceSet_: pass 0 on the points the device's projection left (UseDevicePoints).
     VkDescriptorSet prepareSet_ = VK_NULL_HANDLE, scanSet_ = VK_NULL_HANDLE, sortSet_ = VK_NULL_HANDLE,
                     prepareDeviceSet_ = VK_NULL_HANDLE;
-    uint64_t deviceCopy_ = 0;       // UseDevicePoints, for the next Splat
-    bool deviceWeighted_ = false;   // UseDevicePoints' visibilityWeighted, likewise
+    DevicePoints devicePoints_;  // UseDevicePoints, for the next Splat
     std::size_t uploadedPoints_ = 0;  // by the last Splat (timings.json splat_points_uploaded)
     // GpuPrepareFrame::hasMasks.
     static constexpr uint32_t kNoMasks = 0, kMasksHalves = 1, kMasksWords = 2;

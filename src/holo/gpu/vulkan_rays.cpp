@@ -67,6 +67,7 @@ class VulkanRays final : public DeviceRays {
                                 const OcclusionSettings& settings, std::vector<uint16_t>& masks,
                                 Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
+        masksCopy_ = 0;
         if (!points.empty()) PackOcclusionPoints(points, channels, stats);
         return CastOcclusion(camera, points.size(), settings, masks, stats);
     }
@@ -81,7 +82,10 @@ class VulkanRays final : public DeviceRays {
         HOLO_CHECK(onDevice || frame.scene.size() == n);
         if (!onDevice && n > 0) PackOcclusionPoints(frame.scene, frame.hologram.channel.data(), stats);
         if (onDevice) Publish(false);  // the masks' buffer is about to be overwritten
-        const OcclusionStats occlusion = CastOcclusion(frame.camera, n, settings, masks, stats);
+        // Hologram points on the device only: so are their masks (DownloadFrame brings both).
+        const bool readMasks = !(onDevice && frame.hologram.empty());
+        const OcclusionStats occlusion = CastOcclusion(frame.camera, n, settings, masks, stats, readMasks);
+        masksCopy_ = onDevice ? deviceCopy_ : 0;
         if (onDevice) Publish(true);
         return occlusion;
     }
@@ -91,12 +95,15 @@ class VulkanRays final : public DeviceRays {
         return ShadeLocked(lighting, points, stats);
     }
 
-    ShadeStats ShadeAndProject(const Lighting& lighting, FramePoints& frame,
-                               const ProjectConstants& constants, Stats* stats) override {
+    ShadeStats ShadeAndProject(const Lighting& lighting, FramePoints& frame, const ProjectConstants& constants,
+                               Stats* stats, bool hostPoints) override {
         std::lock_guard<std::mutex> guard(mutex_);
         ScenePoints& points = frame.scene;
         const std::size_t n = PointCount(points);
         frame.deviceCopy = 0;
+        frame.deviceOnly = 0;
+        masksCopy_ = 0;
+        hostPoints = hostPoints || VulkanHostPointsForced();
         Unpublish();
         ShadeStats shading;
         // Points on the device only: nothing of the shading comes back, the projection sums
@@ -117,8 +124,8 @@ class VulkanRays final : public DeviceRays {
             uploads_.push_back({shadeResultsHost_.buffer, shadeResults_.buffer, VkDeviceSize(n * sizeof(GpuShadeResult))});
         }
         const auto start = std::chrono::steady_clock::now();
-        frame.hologram.resize(n);
-        frame.diskRadius.resize(n);
+        frame.hologram.resize(0);
+        frame.diskRadius.resize(0);
         if (n == 0) return shading;
         Grow(n);  // the occlusion rays' points, which the projection writes too
         GrowProject(n);
@@ -144,32 +151,42 @@ class VulkanRays final : public DeviceRays {
         g.randomPhase = constants.randomPhase ? 1u : 0u;
         g.evenSplit = constants.evenSplit ? 1u : 0u;
         std::memcpy(projectFrame_.mapped, &g, sizeof(g));
-        copies_.push_back({projected_.buffer, projectedHost_.buffer, VkDeviceSize(n * sizeof(GpuProjectedPoint))});
+        if (hostPoints)
+            copies_.push_back({projected_.buffer, projectedHost_.buffer, VkDeviceSize(n * sizeof(GpuProjectedPoint))});
         Dispatch(*projectKernel_, projectSet_, g.launchWidth, n, "gpu_project", stats);
-        if (deviceOnly) {
-            const auto* rays = static_cast<const uint32_t*>(projectRays_.mapped);
-            const std::size_t groups = ProjectGroups(g.launchWidth, n);
-            for (std::size_t w = 0; w < groups; ++w) shading.shadowRays += rays[w];
+        // Two words a workgroup (project.comp): the shadow rays and the flags.
+        const auto* groupWords = static_cast<const uint32_t*>(projectRays_.mapped);
+        const std::size_t groups = ProjectGroups(g.launchWidth, n);
+        uint32_t flags = 0;
+        for (std::size_t w = 0; w < groups; ++w) {
+            if (deviceOnly) shading.shadowRays += groupWords[2 * w];
+            flags |= groupWords[2 * w + 1];
         }
-        const auto* results = static_cast<const GpuProjectedPoint*>(projectedHost_.mapped);
-        HologramPoints& out = frame.hologram;
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
-            for (std::size_t p = range.begin(); p != range.end(); ++p) {
-                const GpuProjectedPoint& r = results[p];
-                out.x[p] = r.x, out.y[p] = r.y, out.depth[p] = r.depth;
-                out.amplitude[p] = r.amplitude, out.phase[p] = r.phase;
-                out.channel[p] = uint8_t(r.channel);
-                frame.diskRadius[p] = r.diskRadius;
-            }
-        });
         deviceCopy_ = frame.deviceCopy = NewDeviceCopy();
         deviceCopyCount_ = n;
+        // Points that fail the splat's checks, or a frame without light, come back all the
+        // same: the host's checks and warnings then speak as they do for the host's points.
+        if (hostPoints || (flags & HOLO_PROJECT_INVALID) || !(flags & HOLO_PROJECT_LIT)) {
+            if (hostPoints) {
+                UnpackProjected(frame, n);
+                if (stats) stats->Count("hologram_points_read_back", int64_t(n));
+            } else {
+                DownloadLocked(frame, nullptr, stats);
+            }
+        } else {
+            frame.deviceOnly = n;
+        }
         Publish(false);
         if (stats)
             stats->AddTime(
                 "project",
                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
         return shading;
+    }
+
+    void DownloadFrame(FramePoints& frame, std::vector<uint16_t>* masks, Stats* stats) override {
+        std::lock_guard<std::mutex> guard(mutex_);
+        DownloadLocked(frame, masks, stats);
     }
 
     void Intersect(std::span<const Ray> rays, std::span<Hit> hits, Stats* stats) override {
@@ -323,6 +340,53 @@ class VulkanRays final : public DeviceRays {
                                                                                               : points.size();
     }
 
+    // The projection's points of frame.deviceCopy (and the masks of them, where `masks` is
+    // given) copied to the host in one submission and unpacked (DownloadFrame).
+    void DownloadLocked(FramePoints& frame, std::vector<uint16_t>* masks, Stats* stats) {
+        const std::size_t n = deviceCopyCount_;
+        HOLO_CHECK(frame.deviceCopy != 0 && frame.deviceCopy == deviceCopy_);
+        HOLO_CHECK(!masks || masksCopy_ == deviceCopy_);
+        if (n) {
+            Begin();
+            // The projection's and the occlusion rays' writes, earlier submissions, to the copies.
+            RecordBarrier(slot_.commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR,
+                          VK_PIPELINE_STAGE_TRANSFER_BIT);
+            copies_.push_back({projected_.buffer, projectedHost_.buffer, VkDeviceSize(n * sizeof(GpuProjectedPoint))});
+            if (masks) copies_.push_back({masks_.buffer, masksHost_.buffer, VkDeviceSize(n * sizeof(uint32_t))});
+            Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, "gpu_download", stats);
+        }
+        UnpackProjected(frame, n);
+        if (masks) UnpackMasks(n, *masks);
+        frame.deviceOnly = 0;
+        if (stats) stats->Count("hologram_points_read_back", int64_t(n));
+    }
+
+    // projectedHost_'s first n points into frame.hologram and frame.diskRadius.
+    void UnpackProjected(FramePoints& frame, std::size_t n) {
+        frame.hologram.resize(n);
+        frame.diskRadius.resize(n);
+        const auto* results = static_cast<const GpuProjectedPoint*>(projectedHost_.mapped);
+        HologramPoints& out = frame.hologram;
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const auto& range) {
+            for (std::size_t p = range.begin(); p != range.end(); ++p) {
+                const GpuProjectedPoint& r = results[p];
+                out.x[p] = r.x, out.y[p] = r.y, out.depth[p] = r.depth;
+                out.amplitude[p] = r.amplitude, out.phase[p] = r.phase;
+                out.channel[p] = uint8_t(r.channel);
+                frame.diskRadius[p] = r.diskRadius;
+            }
+        });
+    }
+
+    // masksHost_'s first n words into `masks`.
+    void UnpackMasks(std::size_t n, std::vector<uint16_t>& masks) const {
+        masks.resize(n);
+        const auto* words = static_cast<const uint32_t*>(masksHost_.mapped);
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 65536), [&](const auto& range) {
+            for (std::size_t p = range.begin(); p != range.end(); ++p) masks[p] = uint16_t(words[p]);
+        });
+    }
+
     // The primary rays' checks, buffers and constants for `count` rays; returns the launch's
     // row width.
     uint32_t SetUpPrimary(const Camera& camera, const PrimaryRays& rays, std::size_t count) {
@@ -423,10 +487,13 @@ class VulkanRays final : public DeviceRays {
         if (stats) stats->Count("occlusion_points_uploaded", int64_t(n));
     }
 
-    // The occlusion rays of the `n` points in the occlusion buffer, and their masks read back.
+    // The occlusion rays of the n points in points_ (one invocation each, through the ray-query
+    // kernel occlude.comp where it is chosen, else occlusion.rgen); the masks read back into `masks` with
+    // readMasks (else left empty, on the device only). The culled segments are counted on the
+    // device (occlusion_mask.glsl StoreMask).
     OcclusionStats CastOcclusion(const Camera& camera, std::size_t n, const OcclusionSettings& settings,
-                                 std::vector<uint16_t>& masks, Stats* stats) {
-        masks.assign(n, kAllSegments);
+                                 std::vector<uint16_t>& masks, Stats* stats, bool readMasks = true) {
+        masks.clear();
         if (n == 0) return {};
         CheckOcclusionCount(n);
         GpuOcclusionFrame frame{};
@@ -445,17 +512,27 @@ class VulkanRays final : public DeviceRays {
         frame.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
         std::memcpy(frame_.mapped, &frame, sizeof(frame));
 
-        copies_.push_back({masks_.buffer, masksHost_.buffer, VkDeviceSize(n * sizeof(uint32_t))});
+        if (readMasks) copies_.push_back({masks_.buffer, masksHost_.buffer, VkDeviceSize(n * sizeof(uint32_t))});
+        copies_.push_back({culled_.buffer, culledHost_.buffer, VkDeviceSize(HOLO_CULLED_WORDS * sizeof(uint32_t))});
+        Begin();
+        VkCommandBuffer commands = slot_.commands;
+        vkCmdFillBuffer(commands, culled_.buffer, 0, VK_WHOLE_SIZE, 0u);
+        const VkPipelineStageFlags stage =
+            queryKernel_ ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR;
+        RecordBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT, stage);
         if (queryKernel_)
-            Query(frame.launchWidth, n, stats);
+            RecordDispatch(commands, *queryKernel_, querySet_, nullptr, 0, (frame.launchWidth + 63) / 64,
+                           uint32_t((n + frame.launchWidth - 1) / frame.launchWidth));
         else
-            Trace(kernel_, set_, frame.launchWidth, n, "gpu_occlusion", stats);
+            RecordTrace(kernel_, set_, frame.launchWidth, n);
+        Finish(stage, "gpu_occlusion", stats);
 
-        const auto* words = static_cast<const uint32_t*>(masksHost_.mapped);
-        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 65536), [&](const auto& range) {
-            for (std::size_t p = range.begin(); p != range.end(); ++p) masks[p] = uint16_t(words[p]);
-        });
-        return CountOcclusion(masks);
+        if (readMasks) UnpackMasks(n, masks);
+        OcclusionStats occlusion;
+        occlusion.rays = uint64_t(n) * kDiskSegments;
+        const auto* culled = static_cast<const uint32_t*>(culledHost_.mapped);
+        for (std::size_t w = 0; w < HOLO_CULLED_WORDS; ++w) occlusion.segmentsCulled += culled[w];
+        return occlusion;
     }
 
     static void CheckShadeCount(std::size_t n) {
@@ -537,11 +614,6 @@ class VulkanRays final : public DeviceRays {
     // HOLO_VULKAN_RAY_QUERY=1 where the device has them, else the ray-tracing pipeline
     // (occlusion.rgen), the path every ray-tracing device runs (docs/gpu.md "Rays").
     static bool WantsRayQueries() { return VulkanSwitchOn("HOLO_VULKAN_RAY_QUERY"); }
-
-    // The occlusion rays through occlude.comp: one invocation per point, rows of `width`.
-    void Query(uint32_t width, std::size_t count, Stats* stats) {
-        Dispatch(*queryKernel_, querySet_, width, count, "gpu_occlusion", stats);
-    }
 
     // One dispatch of the compute `kernel` (64 invocations a group) over `count` points in rows
     // of `width`, submitted and waited for; its device time goes to stats[timer].
@@ -670,9 +742,10 @@ class VulkanRays final : public DeviceRays {
         // copy comes through projectedHost_.
         projectedHost_ = context_.CreateBuffer(capacity * sizeof(GpuProjectedPoint), kStorage, MemoryUse::Readback);
         context_.DestroyBuffer(projectRays_);
-        projectRays_ = context_.CreateBuffer(ProjectGroups(uint32_t(std::min<std::size_t>(capacity, kLaunchWidth)), capacity) *
-                                                 sizeof(uint32_t),
-                                             kStorage, MemoryUse::Readback);
+        // Two words a workgroup: its shadow rays and its flags (project.comp).
+        projectRays_ = context_.CreateBuffer(
+            2 * ProjectGroups(uint32_t(std::min<std::size_t>(capacity, kLaunchWidth)), capacity) * sizeof(uint32_t),
+            kStorage, MemoryUse::Readback);
         projected_ =
             context_.CreateBuffer(capacity * sizeof(GpuProjectedPoint), kStorage, MemoryUse::Device);
         projectCapacity_ = capacity;
@@ -883,6 +956,8 @@ class VulkanRays final : public DeviceRays {
     void Create() {
         VkDevice device = context_.Device();
         frame_ = context_.CreateBuffer(sizeof(GpuOcclusionFrame), kStorage, MemoryUse::Upload);
+        culled_ = context_.CreateBuffer(HOLO_CULLED_WORDS * sizeof(uint32_t), kStorage, MemoryUse::Device);
+        culledHost_ = context_.CreateBuffer(HOLO_CULLED_WORDS * sizeof(uint32_t), kStorage, MemoryUse::Readback);
         // Six sets: the occlusion's (the pipeline's and the ray queries'), the shading's, the
         // closest hits', the primary rays' and the projection's (no top level).
         // Two more without it: the surface pass's and its scan's.
@@ -907,7 +982,7 @@ class VulkanRays final : public DeviceRays {
         if (deviceCopy_) Unpublish();
         context_.DestroyCommandSlot(slot_);
         if (pool_) vkDestroyDescriptorPool(device, pool_, nullptr);
-        for (VulkanBuffer* b : {&frame_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_,
+        for (VulkanBuffer* b : {&frame_, &culled_, &culledHost_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_,
                                 &shadeResults_, &intersectFrame_, &hostRays_, &hits_, &primaryFrame_,
                                 &foveaCdf_, &primarySamples_, &projectFrame_, &projected_, &projectedHost_,
                                 &masksHost_, &shadeResultsHost_, &primarySamplesHost_, &projectRays_, &surfaceFrame_, &scanBlocks_, &shadePointsHost_, &surfaceExtras_,
@@ -934,8 +1009,8 @@ class VulkanRays final : public DeviceRays {
     }
 
     void BindSet() {
-        Write(set_, {&frame_, &points_, &masks_});
-        if (querySet_) Write(querySet_, {&frame_, &points_, &masks_});
+        Write(set_, {&frame_, &points_, &masks_, &culled_});
+        if (querySet_) Write(querySet_, {&frame_, &points_, &masks_, &culled_});
         BindProjectSet();
     }
 
@@ -943,6 +1018,7 @@ class VulkanRays final : public DeviceRays {
     const RayKernel& kernel_;
     VulkanAccel accel_;
     VulkanBuffer frame_, points_, masks_, masksHost_;
+    VulkanBuffer culled_, culledHost_;  // the occlusion rays' culled segments (HOLO_CULLED_WORDS words)
     // Device-to-host copies the next Finish records (device results the host reads too).
     struct Copy {
         VkBuffer from, to;
@@ -993,6 +1069,9 @@ class VulkanRays final : public DeviceRays {
     // none, and their count.
     uint64_t deviceCopy_ = 0;
     std::size_t deviceCopyCount_ = 0;
+    // The projection whose points' masks the masks' buffer holds (FrameSegmentMasks on the
+    // device's points), 0 for none.
+    uint64_t masksCopy_ = 0;
 };
 
 }  // namespace

@@ -236,7 +236,7 @@ TEST(VulkanRays, ProjectionMatchesTheCpuOnTheDemo) {
                 gpu.hologram = {};
                 gpu.diskRadius.clear();
                 Stats stats;
-                rays->ShadeAndProject(pipeline.GetLighting(), gpu, constants, &stats);
+                rays->ShadeAndProject(pipeline.GetLighting(), gpu, constants, &stats, true);
                 EXPECT_TRUE(gpu.scene.shaded);
                 FramePoints sameInputs = gpu;
                 AssignAndProject(sameInputs, o);
@@ -253,7 +253,7 @@ TEST(VulkanRays, ProjectionMatchesTheCpuOnTheDemo) {
                 uploaded.hologram = {};
                 uploaded.diskRadius.clear();
                 Stats uploadStats;
-                rays->ShadeAndProject(pipeline.GetLighting(), uploaded, constants, &uploadStats);
+                rays->ShadeAndProject(pipeline.GetLighting(), uploaded, constants, &uploadStats, true);
                 const ProjectionAgreement host = CompareProjections(uploaded, cpu, slmWidth);
                 fmt::print(
                     "channel_select {} point_phase {} frame {}: {} points; shaded on the GPU {:.6f} agree "
@@ -390,7 +390,20 @@ TEST(VulkanRays, PointSourceChoosesTheDevice) {
     auto pipeline = std::make_shared<PointPipeline>(o);
     HOLO_REQUIRE_GPU_RAYS(pipeline->GetScene(), occlusion);
     Stats gpuStats;
-    const SplatInput gpu = ScenePointSource(pipeline)(0, gpuStats);
+    // The sources own the buffers their inputs point into: kept while the inputs are read.
+    const PointSource gpuSource = ScenePointSource(pipeline);
+    SplatInput gpu = gpuSource(0, gpuStats);
+    // The points and masks stay on the device until asked for (SplatInput::download).
+    ASSERT_TRUE(gpu.download);
+    EXPECT_TRUE(gpu.points->empty());
+    EXPECT_EQ(gpu.segmentMasks, nullptr);
+    EXPECT_TRUE(gpu.deviceMasks);
+    const std::size_t onDevice = gpu.deviceOnly;
+    EXPECT_EQ(gpuStats.counters.count("hologram_points_read_back"), 0u);
+    gpu = gpu.download(gpuStats);
+    EXPECT_FALSE(gpu.download);
+    EXPECT_EQ(gpu.points->size(), onDevice);
+    EXPECT_EQ(gpuStats.counters["hologram_points_read_back"], int64_t(onDevice));
     EXPECT_EQ(gpuStats.labels["rays_device"], occlusion->DeviceName());
     EXPECT_EQ(gpuStats.milliseconds.count("gpu_scatter"), 1u);
     EXPECT_EQ(gpuStats.milliseconds.count("gpu_occlusion"), 1u);
@@ -400,7 +413,8 @@ TEST(VulkanRays, PointSourceChoosesTheDevice) {
     RunOptions cpuOptions = o;
     cpuOptions.render.rays = RayDevice::Cpu;
     Stats cpuStats;
-    const SplatInput cpu = ScenePointSource(std::make_shared<PointPipeline>(cpuOptions))(0, cpuStats);
+    const PointSource cpuSource = ScenePointSource(std::make_shared<PointPipeline>(cpuOptions));
+    const SplatInput cpu = cpuSource(0, cpuStats);
     EXPECT_EQ(cpuStats.labels["rays_device"], "cpu");
     ASSERT_EQ(gpu.points->size(), cpu.points->size());
     std::size_t sameAmplitude = 0;
@@ -412,6 +426,9 @@ TEST(VulkanRays, PointSourceChoosesTheDevice) {
     std::vector<uint16_t> a(gpu.segmentMasks, gpu.segmentMasks + gpu.points->size()),
         b(cpu.segmentMasks, cpu.segmentMasks + cpu.points->size());
     EXPECT_GE(SegmentAgreement(a, b), 0.999);
+    // The culled segments the device counted (occlusion_mask.glsl StoreMask) are its masks'.
+    EXPECT_EQ(gpuStats.counters["segments_culled"], int64_t(CountOcclusion(a).segmentsCulled));
+    EXPECT_GT(gpuStats.counters["segments_culled"], 0);
 }
 
 // The occlusion rays of the points the projection left on the device
@@ -516,11 +533,30 @@ void RenderWithDevicePoints(const std::string& prepare) {
         EXPECT_FALSE(value(timings).empty()) << counter;
         EXPECT_EQ(value(timings), value(hostTimings)) << counter;
     }
+    // The hologram points come back for the first frame (its points choose the recording
+    // planes) and, where the host prepares the splat, for every frame; with the switches every
+    // frame's come back with the projection.
+    const auto counter = [](const std::string& text, const char* name) {
+        const std::size_t at = text.find(fmt::format("\"{}\": ", name));
+        return at == std::string::npos ? int64_t(-1) : std::stoll(text.substr(text.find(':', at) + 1));
+    };
+    const int64_t points = counter(timings, "points");
+    EXPECT_GT(points, 0);
+    EXPECT_EQ(counter(hostTimings, "points"), points);
+    EXPECT_EQ(counter(hostTimings, "hologram_points_read_back"), points) << hostTimings;
     if (prepare == "gpu") {
         EXPECT_NE(timings.find("\"splat_prepare\": \""), std::string::npos) << timings;
         EXPECT_EQ(timings.find("\"splat_prepare\": \"cpu\""), std::string::npos) << timings;
         EXPECT_NE(hostTimings.find("\"splat_points_uploaded\": 600"), std::string::npos) << hostTimings;
+        const int64_t first = counter(timings, "hologram_points_read_back");
+        EXPECT_GT(first, 0) << timings;
+        EXPECT_LT(first, points) << "the second frame's points stay on the device\n" << timings;
+    } else {
+        EXPECT_EQ(counter(timings, "hologram_points_read_back"), points) << timings;
     }
+    // The colour balance: the device's sums are the host's bits.
+    EXPECT_EQ(testing::ReadText((device / "channel_power.json").string()),
+              testing::ReadText((host / "channel_power.json").string()));
     for (const char* channel : {"r", "g", "b"})
         for (const char* f : {"000", "001"}) {
             const std::string name = fmt::format("phase_{}_{}.png", channel, f);
@@ -533,6 +569,37 @@ TEST(VulkanRays, RenderWithDevicePointsEqualsTheHostHandOff) {
     HOLO_SKIP_UNDER_ASAN();
     if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
     RenderWithDevicePoints("");
+}
+
+// A frame without light (scene.ambient 0, the one light at intensity 0) warns once, on the
+// CPU's rays as on the GPU's. There the projection flags that no point has light
+// (project.comp's HOLO_PROJECT_LIT) and the points come back for the host's warning: every
+// frame's points are read back, where a lit run reads back only the first frame's
+// (RenderWithDevicePoints).
+TEST(VulkanRays, BlackFrameWarnsWithThePointsOnTheDevice) {
+    HOLO_SKIP_UNDER_ASAN();
+    if (!VulkanDevicePrepareProblem().empty())
+        GTEST_SKIP() << "no preparation on the device: " << VulkanDevicePrepareProblem();
+    const testing::ScopedTempDir dir;
+    const std::string args =
+        "render --set slm.width=64 --set slm.height=36 --points 300 --frames 2 --set 'scene.ambient=[0,0,0]' "
+        "--set 'scene.lights=[{type=\"directional\", direction=[0,0,-1], intensity=0.0}]'";
+    for (const char* rays : {"cpu", "gpu"}) {
+        const std::filesystem::path out = dir.Path() / rays;
+        const testing::CommandRun run = testing::RunCommand(
+            fmt::format("HOLO_VULKAN_PREPARE=gpu {} {} --backend vulkan --set render.rays={} --out {}", HOLO_BINARY,
+                        args, rays, out.string()));
+        ASSERT_EQ(run.status, 0) << run.out;
+        const std::string warning = "every point of frame 0 is black";
+        ASSERT_NE(run.out.find(warning), std::string::npos) << run.out;
+        EXPECT_EQ(run.out.find(warning, run.out.find(warning) + 1), std::string::npos) << "warned once\n" << run.out;
+        if (std::string(rays) == "cpu") continue;
+        const std::string timings = testing::ReadText((out / "timings.json").string());
+        if (timings.find("\"rays_device\": \"cpu\"") != std::string::npos)
+            GTEST_SKIP() << "the Vulkan device has no ray tracing: " << run.out;
+        EXPECT_NE(timings.find("\"points\": 600"), std::string::npos) << timings;
+        EXPECT_NE(timings.find("\"hologram_points_read_back\": 600"), std::string::npos) << timings;
+    }
 }
 
 TEST(VulkanRays, SplatPreparationReadsTheDevicesPoints) {

@@ -99,7 +99,9 @@ void ExpectDevicePointsEqualTheHosts(const std::string& scatter) {
         ASSERT_EQ(a.size(), b.size());
         ASSERT_GT(a.size(), 500u);  // 888 of 4000 samples hit on frame 0
         // viewports:K's points are drawn from its views on the host (the views the device made).
-        if (scatter.rfind("viewports", 0) != 0) EXPECT_NE(a.deviceCopy, 0u) << "the device made these points";
+        if (scatter.rfind("viewports", 0) != 0) {
+            EXPECT_NE(a.deviceCopy, 0u) << "the device made these points";
+        }
         EXPECT_EQ(b.deviceCopy, 0u) << "the host made these points";
         const double diagonal = gpu.GetScene().ComputeBounds().Diagonal();
         const double position = LargestDifference(a.position, b.position) / diagonal;
@@ -176,8 +178,8 @@ TEST(VulkanSurface, ShadingReadsThePointsWhereTheyAre) {
     EXPECT_EQ(again.counters["shade_points_uploaded"], int64_t(frame.scene.size()));
 }
 
-// The frame without the host's copy of the scene points (PointPipeline::Frame's scenePoints
-// false, as the renderer's source asks): the scene points stay on the device (empty on the
+// The frame without the host's copy of the scene points (PointPipeline::Frame with
+// HostPoints::Hologram): the scene points stay on the device (empty on the
 // host, deviceCopy set, nothing read back; the shadow rays counted on the device, the same
 // number), and the hologram points, disk radii and the occlusion masks of the device's points
 // equal, bit for bit, those of the frame with the copy.
@@ -195,7 +197,7 @@ TEST(VulkanSurface, FrameWithoutHostScenePointsKeepsThemOnTheDevice) {
         gpu.Frame(f, with, &withStats);
         rays->FrameSegmentMasks(with, settings, withMasks, nullptr);
         PointStats stats;
-        gpu.Frame(f, without, &stats, false);
+        gpu.Frame(f, without, &stats, HostPoints::Hologram);
         rays->FrameSegmentMasks(without, settings, withoutMasks, nullptr);
         EXPECT_TRUE(without.scene.empty());
         EXPECT_NE(without.scene.deviceCopy, 0u);

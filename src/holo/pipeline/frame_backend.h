@@ -19,6 +19,17 @@
 
 namespace holo {
 
+// The device's copy of the next Splat's points (SplatInput): which projection left them
+// (FramePoints::deviceCopy), whether the host's amplitudes carry the visibility weights the
+// device's do not, and, where the host has none of them (SplatInput::download), how many there
+// are and whether their occlusion masks are on the device too.
+struct DevicePoints {
+    uint64_t copy = 0;
+    bool visibilityWeighted = false;
+    std::size_t deviceOnly = 0;  // > 0: the Splat's host arrays are empty
+    bool masks = false;          // with deviceOnly: the masks are on the device (render.occlusion)
+};
+
 class FrameBackend {
   public:
     virtual ~FrameBackend() = default;
@@ -30,8 +41,13 @@ class FrameBackend {
     // may read them there instead of the host's arrays. `visibilityWeighted`
     // (SplatInput::visibilityWeighted): the host's amplitudes are the device's times
     // VisibilityWeight of the point's mask, which a backend reading the device's points then
-    // applies itself. The default ignores both.
-    virtual void UseDevicePoints(uint64_t copy, bool visibilityWeighted) {}
+    // applies itself. The default ignores both. With points.deviceOnly, the next Splat's points
+    // and masks are empty and null on the host: only after TakesDevicePoints said yes.
+    virtual void UseDevicePoints(const DevicePoints& points) {}
+    // Whether the next Splat can read `points` on the device with nothing of them on the host
+    // (the backend prepares there and the device still holds that copy). The default: no, the
+    // frame renderer downloads them first (SplatInput::download).
+    virtual bool TakesDevicePoints(const DevicePoints& points) { return false; }
     // Each WRP propagated by -z_w to the SLM plane (band-limited ASM, DESIGN.md "Propagation").
     virtual void Propagate() = 0;
     // Starts the frame's remaining work where it runs asynchronously (a GPU backend records
@@ -62,8 +78,15 @@ class FrameBackend {
 // "energy" (a^2 N pi rho_max^2 / p^2 pixels, over R^2 with 1/R, under "paper"), times the
 // share of its 16 segments left visible. The expected WRP energy (random phases make the cross
 // terms average out), without the plane's edges; within about 1% of PlaneEnergy on the demo.
+// Summed as a device sums it (the splat's preparation, docs/gpu.md): each block of
+// kWrpEnergyBlock points in point order (PointWrpEnergy, assign_math.h), then the blocks' sums
+// in block order (SumWrpEnergyBlocks), so that the host and the device give the same bits.
 std::array<double, kChannels> EstimateWrpEnergy(const HologramPoints& points, const uint16_t* segmentMasks,
                                                 const RunOptions& options);
+inline constexpr std::size_t kWrpEnergyBlock = 64;
+// Blocks' energies, kChannels doubles a block (block b's channel c at blocks[b kChannels + c]),
+// summed per channel in block order.
+std::array<double, kChannels> SumWrpEnergyBlocks(const double* blocks, std::size_t count);
 
 // The backend that options.render.backend names. Throws InputError naming render.backend when
 // it cannot run here (a build without HOLO_VULKAN, no Vulkan device).

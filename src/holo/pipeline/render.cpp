@@ -80,9 +80,18 @@ void FrameRenderer::RenderSequence(int first, int count, bool keepFields,
     }
 }
 
-void FrameRenderer::Start(const SplatInput& input, bool keepFields, bool accumulate, FrameResult& result) {
+void FrameRenderer::Start(const SplatInput& given, bool keepFields, bool accumulate, FrameResult& result) {
     Stats& stats = result.stats;
-    HOLO_CHECK(input.points != nullptr);
+    HOLO_CHECK(given.points != nullptr);
+    // Points on the device only stay there where the backend takes them so; the first frame
+    // (the planes are chosen from its points) and every other backend download them.
+    SplatInput input = given;
+    const DevicePoints device{input.deviceCopy, input.visibilityWeighted, input.deviceOnly, input.deviceMasks};
+    if (input.download && !(planes_ && backend_->TakesDevicePoints(device))) {
+        ScopedTimer timer(&stats, "download");
+        input = input.download(stats);
+        HOLO_CHECK(!input.download && input.points != nullptr);
+    }
     const HologramPoints& points = *input.points;
     const uint16_t* masks = input.segmentMasks;
 
@@ -99,7 +108,9 @@ void FrameRenderer::Start(const SplatInput& input, bool keepFields, bool accumul
     kernel_ = KernelStats{};
     {
         ScopedTimer timer(&stats, "splat");
-        if (input.deviceCopy) backend_->UseDevicePoints(input.deviceCopy, input.visibilityWeighted);
+        if (input.deviceCopy)
+            backend_->UseDevicePoints(input.download ? device
+                                                     : DevicePoints{input.deviceCopy, input.visibilityWeighted});
         backend_->Splat(points, masks, kernel_);
     }
     if (accumulate) {
@@ -115,7 +126,7 @@ void FrameRenderer::Start(const SplatInput& input, bool keepFields, bool accumul
         ScopedTimer timer(&stats, "encode");
         backend_->Submit(keepFields);
     }
-    stats.Count("points", int64_t(points.size()));
+    stats.Count("points", int64_t(input.Count()));
 }
 
 void FrameRenderer::Finish(bool keepFields, FrameResult& result) {
@@ -273,34 +284,35 @@ std::array<double, kChannels> EstimateWrpEnergy(const HologramPoints& points, co
                                                 const RunOptions& options) {
     const HologramOptions& h = options.hologram;
     const double p = options.slm.pitch;
+    const bool paper = h.amplitude == AmplitudeRule::Paper;
     std::array<double, kChannels> tanThetaMax{};
     for (int c = 0; c < kChannels; ++c) tanThetaMax[c] = options.slm.TanThetaMax(c);
-    // Fixed blocks on all cores, summed in block order: the same bytes for any thread count.
-    constexpr std::size_t kBlock = std::size_t(1) << 16;
-    const std::size_t blocks = (points.size() + kBlock - 1) / kBlock;
-    std::vector<std::array<double, kChannels>> partial(blocks);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks), [&](const auto& r) {
+    // The blocks' sums on all cores, then summed in block order: the same bytes for any thread
+    // count, and the device's (SumWrpEnergyBlocks).
+    const std::size_t blocks = (points.size() + kWrpEnergyBlock - 1) / kWrpEnergyBlock;
+    std::vector<double> partial(blocks * kChannels);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 1024), [&](const auto& r) {
         for (std::size_t b = r.begin(); b < r.end(); ++b) {
             std::array<double, kChannels> sum{};
-            const std::size_t end = std::min(points.size(), (b + 1) * kBlock);
-            for (std::size_t i = b * kBlock; i < end; ++i) {
+            const std::size_t end = std::min(points.size(), (b + 1) * kWrpEnergyBlock);
+            for (std::size_t i = b * kWrpEnergyBlock; i < end; ++i) {
                 const int c = points.channel[i];
                 if (c < 0 || c >= kChannels) continue;
-                double e = double(points.amplitude[i]) * double(points.amplitude[i]);
-                if (h.amplitude == AmplitudeRule::Paper) {
-                    const double rho = DiskRadius(h.radiusScale, points.depth[i], tanThetaMax[c]) / p;
-                    e *= kPi * rho * rho;
-                    if (h.inverseR) e /= std::max(points.depth[i] * points.depth[i], 0.25 * p * p);
-                }
+                double e = PointWrpEnergy(points.amplitude[i], points.depth[i], paper, h.inverseR, h.radiusScale,
+                                          tanThetaMax[c], p);
                 if (segmentMasks) e *= double(std::popcount(segmentMasks[i])) / kDiskSegments;
                 sum[c] += e;
             }
-            partial[b] = sum;
+            for (int c = 0; c < kChannels; ++c) partial[b * kChannels + std::size_t(c)] = sum[c];
         }
     });
+    return SumWrpEnergyBlocks(partial.data(), blocks);
+}
+
+std::array<double, kChannels> SumWrpEnergyBlocks(const double* blocks, std::size_t count) {
     std::array<double, kChannels> energy{};
-    for (const auto& sum : partial)
-        for (int c = 0; c < kChannels; ++c) energy[c] += sum[c];
+    for (std::size_t b = 0; b < count; ++b)
+        for (int c = 0; c < kChannels; ++c) energy[c] += blocks[b * kChannels + std::size_t(c)];
     return energy;
 }
 

@@ -31,6 +31,16 @@ struct SplatInput {
     // The host's amplitudes are multiplied by VisibilityWeight of their masks
     // (render.visibility_weight, ApplyVisibilityWeights), the device copy's are not.
     bool visibilityWeighted = false;
+    // Where the points are on the device only (deviceCopy set, FramePoints::deviceOnly): *points
+    // is empty and segmentMasks null, deviceOnly is their count and deviceMasks whether their
+    // masks are there too (render.occlusion); `download` brings both to the host (the weights
+    // applied as above) and returns the input as it then is. Empty where the host has them.
+    std::size_t deviceOnly = 0;
+    bool deviceMasks = false;
+    // The download adds its counts and device time to the frame's stats.
+    std::function<SplatInput(Stats& stats)> download;
+
+    std::size_t Count() const { return download ? deviceOnly : points->size(); }
 };
 
 // Produces frame f's points, adding its stage times (scatter, shade, ...) to stats.

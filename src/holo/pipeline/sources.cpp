@@ -46,8 +46,9 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
     auto masks = std::make_shared<std::vector<uint16_t>>();
     return [pipeline, frame, masks](int f, Stats& stats) {
         PointStats pointStats;
-        // Nothing here reads the scene points: the GPU's rays may keep theirs on the device.
-        pipeline->Frame(f, *frame, &pointStats, false);
+        // Nothing here reads the points: the GPU's rays may keep them on the device, for the
+        // splat to read them there or to download them (SplatInput::download).
+        pipeline->Frame(f, *frame, &pointStats, HostPoints::None);
         stats.AddTime("scatter", pointStats.scatterMs);
         stats.AddTime("shade", pointStats.shadeMs);
         if (pointStats.gpuScatterMs > 0.0) stats.AddTime("gpu_scatter", pointStats.gpuScatterMs);
@@ -69,8 +70,29 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         stats.Count("shadow_rays", int64_t(pointStats.shadowRays));
         if (pointStats.shadePointsUploaded) stats.Count("shade_points_uploaded", int64_t(pointStats.shadePointsUploaded));
         if (pointStats.pointsReadBack) stats.Count("surface_points_read_back", int64_t(pointStats.pointsReadBack));
+        if (pointStats.hologramPointsReadBack)
+            stats.Count("hologram_points_read_back", int64_t(pointStats.hologramPointsReadBack));
         const RunOptions& o = pipeline->Options();
-        if (!o.render.occlusion) return SplatInput{&frame->hologram, nullptr, frame->deviceCopy};
+        const bool weighted = o.render.occlusion && o.render.visibilityWeight &&
+                              (o.render.scatterMethod == ScatterMethod::Raycast ||
+                               o.render.scatterMethod == ScatterMethod::Viewports);
+        // The points (and masks) as the host then holds them; with `download` set, on the device only.
+        auto input = [frame, masks, occluded = o.render.occlusion, weighted] {
+            return SplatInput{&frame->hologram, occluded ? masks->data() : nullptr, frame->deviceCopy, weighted};
+        };
+        auto onDevice = [&] {
+            SplatInput in = input();
+            in.segmentMasks = nullptr;
+            in.deviceOnly = frame->deviceOnly;
+            in.deviceMasks = o.render.occlusion;
+            in.download = [pipeline, frame, masks, input, occluded = o.render.occlusion, weighted](Stats& s) {
+                pipeline->GpuRays()->DownloadFrame(*frame, occluded ? masks.get() : nullptr, &s);
+                if (weighted) ApplyVisibilityWeights(*masks, frame->hologram.amplitude);
+                return input();
+            };
+            return in;
+        };
+        if (!o.render.occlusion) return frame->deviceOnly ? onDevice() : input();
         ScopedTimer timer(&stats, "occlusion");
         OcclusionSettings settings;
         settings.seed = o.render.seed;
@@ -83,12 +105,11 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
                                           frame->hologram.channel.data(), settings, *masks);
         stats.Count("occlusion_rays", int64_t(occlusion.rays));
         stats.Count("segments_culled", int64_t(occlusion.segmentsCulled));
-        const bool weighted = o.render.visibilityWeight && (o.render.scatterMethod == ScatterMethod::Raycast ||
-                                                            o.render.scatterMethod == ScatterMethod::Viewports);
-        if (weighted) ApplyVisibilityWeights(*masks, frame->hologram.amplitude);
-        // The weights changed the host's amplitudes only: a backend that reads the device's
+        if (frame->deviceOnly) return onDevice();
+        // The weights change the host's amplitudes only: a backend that reads the device's
         // copy applies them there (SplatInput::visibilityWeighted).
-        return SplatInput{&frame->hologram, masks->data(), frame->deviceCopy, weighted};
+        if (weighted) ApplyVisibilityWeights(*masks, frame->hologram.amplitude);
+        return input();
     };
 }
 

@@ -20,16 +20,19 @@
 #include "holo/util/random_math.h"
 
 #ifdef __cplusplus
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #define HOLO_ASSIGN_FN inline
 #define HOLO_ASSIGN_CHANNEL uint8_t
 #define HOLO_ASSIGN_SQRT(x) std::sqrt(x)
+#define HOLO_ASSIGN_MAX(a, b) std::max(a, b)
 namespace holo {
 #else
 #define HOLO_ASSIGN_FN
 #define HOLO_ASSIGN_CHANNEL uint
 #define HOLO_ASSIGN_SQRT(x) sqrt(x)
+#define HOLO_ASSIGN_MAX(a, b) max(a, b)
 #endif
 
 // Eq. 3. A point without radiance (sum 0) takes channel floor(3 xi); its amplitude is 0.
@@ -102,11 +105,36 @@ HOLO_ASSIGN_FN double DiskRadius(double radiusScale, double depth, double tanThe
     return radiusScale * depth * tanThetaMax;
 }
 
+// pi in double: in GLSL by its bits (an unsuffixed literal would be a float).
+#ifdef __cplusplus
+inline constexpr double kAssignPi = 3.14159265358979323846;
+#else
+#define kAssignPi packDouble2x32(uvec2(0x54442d18u, 0x400921fbu))
+#endif
+
+// One point's share of the energy its channel's WRP receives (DESIGN.md "Colour and
+// amplitude"; EstimateWrpEnergy on the host, the splat's preparation on the device sum it):
+// a^2 under hologram.amplitude = "energy"; under "paper" a^2 times the disk's area in pixels,
+// pi (rho_max / p)^2, and with hologram.inverse_r over max(d'^2, p^2 / 4). The visible
+// segments' share (the occlusion mask) is the caller's. Products and one quotient only, so
+// that no compiler fuses them into another rounding.
+HOLO_ASSIGN_FN double PointWrpEnergy(float amplitude, double depth, bool paperRule, bool inverseR,
+                                     double radiusScale, double tanThetaMax, double pitch) {
+    double e = double(amplitude) * double(amplitude);
+    if (paperRule) {
+        const double rho = DiskRadius(radiusScale, depth, tanThetaMax) / pitch;
+        e *= kAssignPi * rho * rho;
+        if (inverseR) e /= HOLO_ASSIGN_MAX(depth * depth, 0.25 * pitch * pitch);
+    }
+    return e;
+}
+
 #ifdef __cplusplus
 }  // namespace holo
 #endif
 #undef HOLO_ASSIGN_FN
 #undef HOLO_ASSIGN_SQRT
+#undef HOLO_ASSIGN_MAX
 #undef HOLO_ASSIGN_CHANNEL
 
 #endif  // HOLO_PROJECT_ASSIGN_MATH_H

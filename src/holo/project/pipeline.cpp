@@ -63,15 +63,16 @@ FramePoints PointPipeline::Frame(int frame, PointStats* stats) const {
     return out;
 }
 
-void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, bool scenePoints) const {
+void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, HostPoints host) const {
     out.frame = frame;
     out.camera = camera_;
     out.deviceCopy = 0;
+    out.deviceOnly = 0;
     PointStats local;
     arena_->execute([&] {
         auto start = std::chrono::steady_clock::now();
         ScatterStats scatterStats;
-        scatterer_->Scatter(frame, options_.render.points, out.scene, &scatterStats, scenePoints);
+        scatterer_->Scatter(frame, options_.render.points, out.scene, &scatterStats, host == HostPoints::All);
         local.scatterMs = MillisecondsSince(start);
         local.rays = scatterStats.rays;
         local.shadowRays = scatterStats.shadowRays;
@@ -86,8 +87,9 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, bool s
         start = std::chrono::steady_clock::now();
         if (gpuRays_) {
             Stats device;
-            const ShadeStats shading =
-                gpuRays_->ShadeAndProject(lighting_, out, ProjectConstantsOf(options_, frame), &device);
+            const ShadeStats shading = gpuRays_->ShadeAndProject(lighting_, out, ProjectConstantsOf(options_, frame),
+                                                                 &device, host != HostPoints::None);
+            local.hologramPointsReadBack = uint64_t(device.counters["hologram_points_read_back"]);
             local.shadowRays += shading.shadowRays;
             local.gpuShadeMs += device.milliseconds["gpu_shade"];
             local.gpuProjectMs = device.milliseconds["gpu_project"];
@@ -105,14 +107,15 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, bool s
             local.projectMs = MillisecondsSince(start);
         }
     });
-    local.points = out.size();
+    local.points = out.Count();
 
-    // Never a silent black hologram.
-    if (out.size() == 0 && options_.render.points > 0 && !warnedEmpty_.exchange(true))
+    // Never a silent black hologram. Points left on the device have light: its projection
+    // brings a frame without any back (DeviceRays::ShadeAndProject).
+    if (out.Count() == 0 && options_.render.points > 0 && !warnedEmpty_.exchange(true))
         Warn(fmt::format(
             "{}: no sample of frame {} hit the scene (render.scatter = {}): is the camera looking at it?",
             scene_.source, frame, options_.render.scatter));
-    if (out.size() > 0 && !warnedBlack_.load()) {
+    if (!out.hologram.empty() && !warnedBlack_.load()) {
         bool black = true;
         for (float a : out.hologram.amplitude)
             if (a > 0.0f) {

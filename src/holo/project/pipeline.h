@@ -34,9 +34,16 @@ struct PointStats {
     // (DeviceRays::PrimaryPoints) or the CPU shaded.
     uint64_t shadePointsUploaded = 0;
     uint64_t pointsReadBack = 0;  // ScatterStats::pointsReadBack
+    uint64_t hologramPointsReadBack = 0;  // read back by the projection on the GPU (hologram_points_read_back)
 };
 
 class DeviceRays;
+
+// What of a frame's points the caller of PointPipeline::Frame reads on the host: all of them;
+// the hologram points only (the GPU's rays may keep the scene points on the device:
+// Scatterer::Scatter's hostPoints); or none (the GPU's rays may keep the hologram points there
+// too, FramePoints::deviceOnly, which DeviceRays::DownloadFrame brings on demand).
+enum class HostPoints { All, Hologram, None };
 
 class PointPipeline {
   public:
@@ -49,11 +56,10 @@ class PointPipeline {
     // threads (0: all). The same options and frame give the same points, whatever the
     // thread count.
     FramePoints Frame(int frame, PointStats* stats = nullptr) const;
-    // The same into `out`, reusing its buffers (use one FramePoints for all frames).
-    // scenePoints false: out.scene may stay empty where the GPU's rays made the points and keep
-    // them (Scatterer::Scatter's hostPoints; the hologram points are all there): for callers
-    // that read nothing of the scene points, as the renderer's point source.
-    void Frame(int frame, FramePoints& out, PointStats* stats = nullptr, bool scenePoints = true) const;
+    // The same into `out`, reusing its buffers (use one FramePoints for all frames), with only
+    // `host` of the points sure to be on the host (HostPoints): the renderer's point source
+    // asks for none.
+    void Frame(int frame, FramePoints& out, PointStats* stats = nullptr, HostPoints host = HostPoints::All) const;
 
     const Scene& GetScene() const { return scene_; }
     const Camera& GetCamera() const { return camera_; }

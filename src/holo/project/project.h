@@ -31,8 +31,13 @@ struct FramePoints {
     // device's buffers, 0 for none: the occlusion rays then read them there
     // (DeviceRays::FrameSegmentMasks). Whoever changes the points after it sets it to 0.
     uint64_t deviceCopy = 0;
+    // The number of hologram points left on the device only (DeviceRays::ShadeAndProject
+    // without hostPoints): `hologram` and `diskRadius` are then empty; 0 where the host has them.
+    std::size_t deviceOnly = 0;
 
     std::size_t size() const { return hologram.size(); }
+    // The frame's hologram points, wherever they are.
+    std::size_t Count() const { return hologram.empty() ? deviceOnly : hologram.size(); }
 };
 
 // What AssignAndProject takes from the options for frame f, computed once per frame: the

@@ -25,5 +25,5 @@ bool SegmentBlocked(vec3 origin, vec3 direction) {
 void main() {
     const uint p = gl_WorkGroupID.y * frame.launchWidth + gl_GlobalInvocationID.x;
     if (gl_GlobalInvocationID.x >= frame.launchWidth || p >= frame.count) return;
-    masks[p] = OcclusionMask(p);
+    StoreMask(p, OcclusionMask(p));
 }

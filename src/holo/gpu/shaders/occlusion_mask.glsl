@@ -13,6 +13,8 @@
 layout(std430, set = 0, binding = 1) readonly buffer Frame { GpuOcclusionFrame frame; };
 layout(std430, set = 0, binding = 2) readonly buffer Points { GpuOcclusionPoint points[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer Masks { uint masks[]; };
+// The culled segments, HOLO_CULLED_WORDS words (zeroed before the launch).
+layout(std430, set = 0, binding = 4) buffer Culled { uint culled[]; };
 
 // Whether the ray origin + t direction, t in [0, HOLO_OCCLUSION_T_FAR], hits the scene.
 bool SegmentBlocked(vec3 origin, vec3 direction);
@@ -38,4 +40,11 @@ uint OcclusionMask(uint p) {
         if (!SegmentBlocked(vec3(ox, oy, oz), vec3(dx, dy, dz))) mask |= 1u << s;
     }
     return mask;
+}
+
+// Point p's mask into the masks, its culled segments into their word.
+void StoreMask(uint p, uint mask) {
+    masks[p] = mask;
+    const uint hidden = uint(HOLO_OCCLUSION_SEGMENTS) - uint(bitCount(mask));
+    if (hidden != 0u) atomicAdd(culled[p % uint(HOLO_CULLED_WORDS)], hidden);
 }

@@ -7,12 +7,16 @@
 //     where GpuPrepareFrame::visibilityWeight asks), written as a GpuDisk; then the 16 x 16
 //     tiles it reaches (ForEachDiskTile: PixelRange, DiskReachesTile) counted per bin (plane
 //     slot, tile), and the points that reach any tile counted at counts[bins];
+//     Each workgroup also sums its points' PointWrpEnergy (assign_math.h, times the visible
+//     segments' share) per channel in point order, as EstimateWrpEnergy's blocks of
+//     kWrpEnergyBlock = HOLO_PREPARE_GROUP points do on the host (the colour balance);
 //  1  bin: after the exclusive scan of the counts (scan.comp), the point's index written into
 //     each of its bins at the bin's cursor (atomic, so in no particular order: sort.comp puts
 //     each bin back in point order, the order the CPU adds disks in).
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 
+#include "holo/project/assign_math.h"
 #include "holo/splat/disk_math.h"
 #include "holo/splat/occlusion_math.h"
 #include "holo/gpu/gpu_disk.h"
@@ -29,6 +33,11 @@ layout(std430, set = 0, binding = 3) buffer Disks { GpuDisk disks[]; };
 layout(std430, set = 0, binding = 4) buffer Counts { uint counts[]; };  // bins + 1
 layout(std430, set = 0, binding = 5) buffer Cursor { uint cursor[]; };  // bins
 layout(std430, set = 0, binding = 6) writeonly buffer TileDisks { uint tileDisks[]; };
+// Pass 0: each workgroup's energy per channel, three doubles a workgroup.
+layout(std430, set = 0, binding = 7) writeonly buffer Energy { double energy[]; };
+
+shared double groupEnergy[HOLO_PREPARE_GROUP];
+shared uint groupChannel[HOLO_PREPARE_GROUP];
 
 layout(push_constant) uniform Push { uint pass; } pc;
 
@@ -69,15 +78,10 @@ uint VisitTiles(uint p, GpuDisk disk, uint pass) {
     return tiles;
 }
 
-void main() {
-    const uint p = gl_WorkGroupID.y * frame.launchWidth + gl_GlobalInvocationID.x;
-    if (gl_GlobalInvocationID.x >= frame.launchWidth || p >= frame.count) return;
-    if (pc.pass == 1u) {
-        VisitTiles(p, disks[p], 1u);
-        return;
-    }
+// Pass 0 for point p: its disk, written and counted; returns its energy (channel in `c`).
+double Prepare(uint p, out uint c) {
     const GpuProjectedPoint point = points[p];
-    const uint c = min(point.channel, 2u);
+    c = min(point.channel, 2u);
     // RecordingPlanes::PlaneOf: the first plane whose midpoint with the next lies beyond the point.
     int k = 0;
     while (k + 1 < int(frame.planeCount) && point.depth > 0.5 * (frame.planeDepths[k] + frame.planeDepths[k + 1])) ++k;
@@ -98,4 +102,34 @@ void main() {
     const GpuDisk disk = GpuDiskOf(prepared, uint(k) * 3u + c);
     disks[p] = disk;
     if (VisitTiles(p, disk, 0u) != 0u) atomicAdd(counts[frame.planeCount * 3u * uint(frame.tileCount)], 1u);
+    // EstimateWrpEnergy's term: the weighted amplitude, the depth from the WRP, the raw mask.
+    precise double e = PointWrpEnergy(amplitude, point.depth, frame.optics[c].energyAmplitude == 0u,
+                                      frame.optics[c].inverseR != 0u, frame.optics[c].radiusScale,
+                                      frame.energyTanThetaMax[c], frame.optics[c].pitch);
+    if (frame.hasMasks != 0u) e *= double(bitCount(mask)) / double(kDiskSegments);
+    return e;
+}
+
+void main() {
+    const uint p = gl_WorkGroupID.y * frame.launchWidth + gl_GlobalInvocationID.x;
+    const bool inside = gl_GlobalInvocationID.x < frame.launchWidth && p < frame.count;
+    if (pc.pass == 1u) {
+        if (inside) VisitTiles(p, disks[p], 1u);
+        return;
+    }
+    uint c = 3u;  // none: outside the points
+    double e = 0.0;
+    if (inside) e = Prepare(p, c);
+    const uint lane = gl_LocalInvocationID.x;
+    groupEnergy[lane] = e;
+    groupChannel[lane] = c;
+    barrier();
+    // The workgroup's points are points [64 w, 64 w + 64): launchWidth is a multiple of 64
+    // wherever there is more than one row. One invocation per channel sums them in order.
+    if (lane < 3u) {
+        double sum = 0.0;
+        for (uint j = 0u; j < HOLO_PREPARE_GROUP; ++j)
+            if (groupChannel[j] == lane) sum += groupEnergy[j];
+        energy[(gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * 3u + lane] = sum;
+    }
 }

@@ -20,23 +20,18 @@ layout(std430, set = 0, binding = 1) readonly buffer Points { GpuShadePoint poin
 layout(std430, set = 0, binding = 2) readonly buffer Radiance { GpuShadeResult radiance[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer Projected { GpuProjectedPoint projected[]; };
 layout(std430, set = 0, binding = 4) writeonly buffer Occlusion { GpuOcclusionPoint occlusion[]; };
-// The shading's shadow rays summed per workgroup, so that the host need not read every point's
-// count where nothing else of the shading comes back.
-layout(std430, set = 0, binding = 5) writeonly buffer ShadowRays { uint shadowRays[]; };
+// Two words per workgroup: the shading's shadow rays summed, so that the host need not read
+// every point's count where nothing else of the shading comes back; and the workgroup's
+// HOLO_PROJECT_LIT and HOLO_PROJECT_INVALID flags, so that it need not read the points to know
+// that one has light and none fails the splat's checks (CheckHologramPoints).
+layout(std430, set = 0, binding = 5) writeonly buffer Groups { uint groupWords[]; };
 
-shared uint groupRays;
+shared uint groupRays, groupFlags;
 
 dvec3 Vector(double v[3]) { return dvec3(v[0], v[1], v[2]); }
 
-void main() {
-    const uint p = gl_WorkGroupID.y * frame.launchWidth + gl_GlobalInvocationID.x;
-    const bool inside = gl_GlobalInvocationID.x < frame.launchWidth && p < frame.count;
-    if (gl_LocalInvocationID.x == 0u) groupRays = 0u;
-    barrier();
-    if (inside) atomicAdd(groupRays, radiance[p].rays);
-    barrier();
-    if (gl_LocalInvocationID.x == 0u) shadowRays[gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x] = groupRays;
-    if (!inside) return;
+// Point p projected; returns its flags.
+uint Project(uint p) {
     const GpuShadePoint point = points[p];
     const float c0 = radiance[p].radiance[0], c1 = radiance[p].radiance[1], c2 = radiance[p].radiance[2];
     const bool even = frame.evenSplit != 0u;
@@ -49,14 +44,16 @@ void main() {
     const double ndcX = NdcAlong(q.x * right.x + q.y * right.y + q.z * right.z, viewDepth, frame.tanHalfFovX);
     const double ndcY = NdcAlong(q.x * up.x + q.y * up.y + q.z * up.z, viewDepth, frame.tanHalfFovY);
     const double depth = RemapDepth(viewDepth, frame.dNear, frame.dFar, frame.dMin, frame.dMax);
-    projected[p].x = ndcX * frame.halfWidth;
-    projected[p].y = ndcY * frame.halfHeight;
-    projected[p].depth = depth;
-    projected[p].diskRadius = DiskRadius(frame.radiusScale, depth, frame.tanThetaMax[channel]);
-    projected[p].amplitude = AssignedAmplitude(even, channel, c0, c1, c2, point.weight);
-    projected[p].phase = AssignedPhase(frame.randomPhase != 0u, uint64_t(p), frame.frameKey);
-    projected[p].channel = channel;
-    projected[p].padding = 0u;
+    GpuProjectedPoint made;
+    made.x = ndcX * frame.halfWidth;
+    made.y = ndcY * frame.halfHeight;
+    made.depth = depth;
+    made.diskRadius = DiskRadius(frame.radiusScale, depth, frame.tanThetaMax[channel]);
+    made.amplitude = AssignedAmplitude(even, channel, c0, c1, c2, point.weight);
+    made.phase = AssignedPhase(frame.randomPhase != 0u, uint64_t(p), frame.frameKey);
+    made.channel = channel;
+    made.padding = 0u;
+    projected[p] = made;
     // The occlusion rays' point (vulkan_rays.cpp packs the same on the host: OcclusionNormal).
     float nx, ny, nz;
     CullingNormal(point.normal[0], point.normal[1], point.normal[2], point.geometricNormal[0],
@@ -67,4 +64,26 @@ void main() {
     occlusion[p].normal[2] = nz;
     occlusion[p].channel = min(channel, 2u);
     occlusion[p].padding = 0u;
+    // CheckHologramPoints's checks (the channel is 0, 1 or 2 by construction).
+    const bool invalid = isnan(made.x) || isinf(made.x) || isnan(made.y) || isinf(made.y) || !(made.depth >= 0.0) ||
+                         isinf(made.depth) || isnan(made.amplitude) || isinf(made.amplitude) || isnan(made.phase) ||
+                         isinf(made.phase);
+    return (made.amplitude > 0.0 ? HOLO_PROJECT_LIT : 0u) | (invalid ? HOLO_PROJECT_INVALID : 0u);
+}
+
+void main() {
+    const uint p = gl_WorkGroupID.y * frame.launchWidth + gl_GlobalInvocationID.x;
+    const bool inside = gl_GlobalInvocationID.x < frame.launchWidth && p < frame.count;
+    if (gl_LocalInvocationID.x == 0u) groupRays = groupFlags = 0u;
+    barrier();
+    if (inside) {
+        atomicAdd(groupRays, radiance[p].rays);
+        atomicOr(groupFlags, Project(p));
+    }
+    barrier();
+    if (gl_LocalInvocationID.x == 0u) {
+        const uint group = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
+        groupWords[2u * group] = groupRays;
+        groupWords[2u * group + 1u] = groupFlags;
+    }
 }
