@@ -80,12 +80,14 @@ class FrameBackend {
 // terms average out), without the plane's edges; within about 1% of PlaneEnergy on the demo.
 // Summed as a device sums it (the splat's preparation, docs/gpu.md): each block of
 // kWrpEnergyBlock points in point order (PointWrpEnergy, assign_math.h), then the blocks' sums
-// in block order (SumWrpEnergyBlocks), so that the host and the device give the same bits.
+// as SumWrpEnergyBlocks sums them, so that the host and the device give the same bits.
 std::array<double, kChannels> EstimateWrpEnergy(const HologramPoints& points, const uint16_t* segmentMasks,
                                                 const RunOptions& options);
 inline constexpr std::size_t kWrpEnergyBlock = 64;
+inline constexpr std::size_t kWrpEnergyChunk = 1024;  // blocks
 // Blocks' energies, kChannels doubles a block (block b's channel c at blocks[b kChannels + c]),
-// summed per channel in block order.
+// summed per channel: each chunk of kWrpEnergyChunk blocks in block order, then the chunks' sums
+// in chunk order (the host sums its chunks in parallel).
 std::array<double, kChannels> SumWrpEnergyBlocks(const double* blocks, std::size_t count);
 
 // The backend that options.render.backend names. Throws InputError naming render.backend when

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <complex>
 #include <memory>
+#include <type_traits>
 
 #include "holo/encode/double_phase.h"
 #include "holo/encode/phase.h"
@@ -287,32 +288,53 @@ std::array<double, kChannels> EstimateWrpEnergy(const HologramPoints& points, co
     const bool paper = h.amplitude == AmplitudeRule::Paper;
     std::array<double, kChannels> tanThetaMax{};
     for (int c = 0; c < kChannels; ++c) tanThetaMax[c] = options.slm.TanThetaMax(c);
-    // The blocks' sums on all cores, then summed in block order: the same bytes for any thread
-    // count, and the device's (SumWrpEnergyBlocks).
+    // Chunks of blocks on all cores, each chunk's sum the sum of its blocks' in order, then the
+    // chunks' in order: the same bytes for any thread count, and the device's
+    // (SumWrpEnergyBlocks sums its blocks' energies so).
     const std::size_t blocks = (points.size() + kWrpEnergyBlock - 1) / kWrpEnergyBlock;
-    std::vector<double> partial(blocks * kChannels);
-    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 1024), [&](const auto& r) {
-        for (std::size_t b = r.begin(); b < r.end(); ++b) {
-            std::array<double, kChannels> sum{};
-            const std::size_t end = std::min(points.size(), (b + 1) * kWrpEnergyBlock);
-            for (std::size_t i = b * kWrpEnergyBlock; i < end; ++i) {
-                const int c = points.channel[i];
-                if (c < 0 || c >= kChannels) continue;
-                double e = PointWrpEnergy(points.amplitude[i], points.depth[i], paper, h.inverseR, h.radiusScale,
-                                          tanThetaMax[c], p);
-                if (segmentMasks) e *= double(std::popcount(segmentMasks[i])) / kDiskSegments;
-                sum[c] += e;
+    const std::size_t chunks = (blocks + kWrpEnergyChunk - 1) / kWrpEnergyChunk;
+    std::vector<std::array<double, kChannels>> partial(chunks);
+    // The rule and the masks as constants of the loop (each of the four loops compiled alone).
+    auto sum = [&](auto paperRule, auto masked) {
+        tbb::parallel_for(std::size_t(0), chunks, [&](std::size_t k) {
+            std::array<double, kChannels> chunk{};
+            const std::size_t lastBlock = std::min(blocks, (k + 1) * kWrpEnergyChunk);
+            for (std::size_t b = k * kWrpEnergyChunk; b < lastBlock; ++b) {
+                std::array<double, kChannels> block{};
+                const std::size_t end = std::min(points.size(), (b + 1) * kWrpEnergyBlock);
+                for (std::size_t i = b * kWrpEnergyBlock; i < end; ++i) {
+                    const int c = points.channel[i];
+                    if (c < 0 || c >= kChannels) continue;
+                    double e = PointWrpEnergy(points.amplitude[i], points.depth[i], paperRule(), h.inverseR,
+                                              h.radiusScale, tanThetaMax[c], p);
+                    if (masked()) e *= double(std::popcount(segmentMasks[i])) / kDiskSegments;
+                    block[c] += e;
+                }
+                for (int c = 0; c < kChannels; ++c) chunk[c] += block[c];
             }
-            for (int c = 0; c < kChannels; ++c) partial[b * kChannels + std::size_t(c)] = sum[c];
-        }
-    });
-    return SumWrpEnergyBlocks(partial.data(), blocks);
+            partial[k] = chunk;
+        });
+    };
+    using Yes = std::true_type;
+    using No = std::false_type;
+    if (paper)
+        segmentMasks ? sum(Yes{}, Yes{}) : sum(Yes{}, No{});
+    else
+        segmentMasks ? sum(No{}, Yes{}) : sum(No{}, No{});
+    std::array<double, kChannels> energy{};
+    for (const auto& chunk : partial)
+        for (int c = 0; c < kChannels; ++c) energy[c] += chunk[c];
+    return energy;
 }
 
 std::array<double, kChannels> SumWrpEnergyBlocks(const double* blocks, std::size_t count) {
     std::array<double, kChannels> energy{};
-    for (std::size_t b = 0; b < count; ++b)
-        for (int c = 0; c < kChannels; ++c) energy[c] += blocks[b * kChannels + std::size_t(c)];
+    for (std::size_t first = 0; first < count; first += kWrpEnergyChunk) {
+        std::array<double, kChannels> chunk{};
+        for (std::size_t b = first; b < std::min(count, first + kWrpEnergyChunk); ++b)
+            for (int c = 0; c < kChannels; ++c) chunk[c] += blocks[b * kChannels + std::size_t(c)];
+        for (int c = 0; c < kChannels; ++c) energy[c] += chunk[c];
+    }
     return energy;
 }
 
