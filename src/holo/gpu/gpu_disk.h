@@ -61,7 +61,8 @@ struct GpuPrepareFrame {
     // 1: each point's amplitude times VisibilityWeight (occlusion_math.h) of its mask
     // (render.visibility_weight on the device's own points; the host's come weighted).
     HOLO_GPU_UINT visibilityWeight;
-    HOLO_GPU_UINT padding;
+    // 1: the mesh path's draw lists instead of the tile bins (prepare.comp)
+    HOLO_GPU_UINT drawLists;
     // The colour balance's tan(theta_max) per channel (SlmOptions::TanThetaMax, as
     // EstimateWrpEnergy takes it), for each workgroup's sum of PointWrpEnergy (assign_math.h).
     double energyTanThetaMax[3];

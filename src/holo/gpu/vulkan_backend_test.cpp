@@ -505,6 +505,35 @@ INSTANTIATE_TEST_SUITE_P(Vulkan, VulkanPrepareOnDevice,
                                            Variant{"three_planes_linear", {"propagate.padding=\"linear\""}, "159"}),
                          [](const auto& info) { return std::string(info.param.name); });
 
+class VulkanMeshPreparedOnDevice : public ::testing::TestWithParam<Variant> {};
+
+// render.splat = "mesh" on the device's preparation (prepare.comp's draw lists: each
+// workgroup's drawn points counted per slot, scanned, written in point order) against the mesh
+// path on the host's (its counting sort into the draw list), both in the Vulkan backend: the
+// same binned points, disk-tile pairs and fragments, the fields within 1e-4 (0 on lavapipe: the
+// same lists in the same order draw the same additions), the energies as
+// ComparePreparations asks. 600 points with every mask kind over 10 workgroups, on one to
+// three recording planes. Measured on lavapipe: relative L2 0 in every variant.
+TEST_P(VulkanMeshPreparedOnDevice, SameDrawListsAndFields) {
+    HOLO_REQUIRE_MESH_SPLAT();
+    HOLO_REQUIRE_DEVICE_PREPARE();
+    const Comparison setup(GetParam(), 19);
+    RunOptions options = setup.options;
+    options.render.splat = SplatPath::Mesh;
+    std::unique_ptr<FrameBackend> host = VulkanBackendPreparedOn("host", options, setup.layout, setup.luts);
+    std::unique_ptr<FrameBackend> device = VulkanBackendPreparedOn("gpu", options, setup.layout, setup.luts);
+    const RecordingPlanes planes = PlanesFor(options, GetParam().planes);
+    host->UsePlanes(planes);
+    device->UsePlanes(planes);
+    ComparePreparations(*host, *device, setup.points, std::string("mesh_") + GetParam().name, options);
+}
+
+INSTANTIATE_TEST_SUITE_P(Vulkan, VulkanMeshPreparedOnDevice,
+                         ::testing::Values(Variant{"accurate", {}}, Variant{"inverse_r", {"hologram.inverse_r=true"}},
+                                           Variant{"on_slm", {}, "slm"}, Variant{"two_planes", {}, "28"},
+                                           Variant{"three_planes_linear", {"propagate.padding=\"linear\""}, "159"}),
+                         [](const auto& info) { return std::string(info.param.name); });
+
 // Bins longer than the sort's shared memory (4096 indices: sort.comp sorts those in place in
 // the buffer): 5000 points of one channel within 5 pixels of the grid's centre, at a quarter of
 // d_max (disk radii 25 to 35 pixels), so that the bin of the tile holding the centre, and of

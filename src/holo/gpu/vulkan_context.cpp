@@ -299,7 +299,7 @@ VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder) {
         spectrumSum_ = MakeKernel(kSumSpirv, sizeof(kSumSpirv), 3, 20);
         embed_ = MakeKernel(kEmbedSpirv, sizeof(kEmbedSpirv), 2, 32);
         accumulate_ = MakeKernel(kAccumulateSpirv, sizeof(kAccumulateSpirv), 2, 8);
-        if (hasInt64_) prepare_ = MakeKernel(kPrepareSpirv, sizeof(kPrepareSpirv), 8, 4);
+        if (hasInt64_) prepare_ = MakeKernel(kPrepareSpirv, sizeof(kPrepareSpirv), 11, 4);
         if (hasInt64_) {
             scan_ = MakeKernel(kScanSpirv, sizeof(kScanSpirv), 4, 8);
             sort_ = MakeKernel(kSortSpirv, sizeof(kSortSpirv), 2, 4);

@@ -48,6 +48,8 @@ struct EncodePush {
 static_assert(sizeof(EncodePush) == 32);
 // prepare.comp's workgroups are EstimateWrpEnergy's blocks.
 static_assert(HOLO_PREPARE_GROUP == kWrpEnergyBlock);
+// One invocation per recording-plane slot counts a workgroup's drawn points (prepare.comp).
+static_assert(3 * HOLO_PREPARE_MAX_PLANES <= HOLO_PREPARE_GROUP);
 
 // Timestamps: before the splat, after it, after propagation, after encoding.
 enum Timestamp : uint32_t { kStart, kSplatDone, kPropagateDone, kEncodeDone, kTimestamps };
@@ -89,8 +91,8 @@ struct AccumulatePush {
 // on the device (prepare.comp) where it has 64-bit integers and is a GPU; on the host where it
 // runs on the host's own cores (lavapipe: the CPU's vectorised PrepareDisk is faster there) and
 // for the mesh splat. HOLO_VULKAN_PREPARE = "gpu" or "host" overrides the choice.
-bool PrepareOnDevice(const VulkanContext& context, SplatPath splat) {
-    if (splat == SplatPath::Mesh || !context.HasInt64()) return false;
+bool PrepareOnDevice(const VulkanContext& context) {
+    if (!context.HasInt64()) return false;
     const char* value = std::getenv("HOLO_VULKAN_PREPARE");
     const std::string choice = value ? value : "";
     if (choice == "gpu") return true;
@@ -112,7 +114,7 @@ class VulkanFrameBackend final : public FrameBackend {
         for (int c = 0; c < kChannels; ++c) optics_[c] = MakeDiskOptics(FieldSettings(options, c));
         Configure(PaperPlanes());  // until the frame renderer chooses
         if (options.render.splat == SplatPath::Mesh) RequireMeshSplat(context_);
-        devicePrepare_ = PrepareOnDevice(context_, options.render.splat);
+        devicePrepare_ = PrepareOnDevice(context_);
     }
 
     ~VulkanFrameBackend() override { Destroy(); }
@@ -183,7 +185,8 @@ class VulkanFrameBackend final : public FrameBackend {
             if (read) {
                 BindBuffers(prepareDeviceSet_,
                             {prepareFrame_.buffer, onDevice.points, masks ? onDevice.masks : masks_.buffer,
-                             disks_.buffer, binCounts_.buffer, binCursor_.buffer, tileDisks_.buffer, energy_.buffer});
+                             disks_.buffer, binCounts_.buffer, binCursor_.buffer, tileDisks_.buffer, energy_.buffer,
+                             drawCounts_.buffer, drawOffsets_.buffer, drawList_.buffer});
                 uploadedPoints_ = 0;
             } else {
                 UploadPoints(points, hostMasks);
@@ -229,12 +232,21 @@ class VulkanFrameBackend final : public FrameBackend {
         frame.planeCount = uint32_t(planeCount);
         frame.hasMasks = maskLayout;
         frame.visibilityWeight = uint32_t(visibilityWeight);
+        frame.drawLists = mesh_ ? 1u : 0u;
         for (int c = 0; c < kChannels; ++c) frame.energyTanThetaMax[c] = options_.slm.TanThetaMax(c);
         frame.launchWidth = PrepareLaunchWidth(n);
         std::memcpy(prepareFrame_.mapped, &frame, sizeof(frame));
         prepareGroups_[0] = (frame.launchWidth + HOLO_PREPARE_GROUP - 1) / HOLO_PREPARE_GROUP;
         prepareGroups_[1] = uint32_t((n + frame.launchWidth - 1) / frame.launchWidth);
         const std::size_t groups = n ? PrepareGroupCount(n) : 0;
+        // The mesh path's draw lists: a count per slot and workgroup, scanned as the bins are.
+        const std::size_t drawCounts = planeSlots_ * groups;
+        if (mesh_ && drawCounts > std::size_t(kScanBlock) * kScanBlock)
+            ThrowInput("render.splat = \"mesh\": the frame's {} points on {} need {} draw-list counts, more "
+                       "than the device's preparation scans ({}); fewer points or recording planes, or "
+                       "render.splat = \"compute\"",
+                       n, DescribePlanes(planes_), drawCounts, std::size_t(kScanBlock) * kScanBlock);
+        const uint32_t drawBlocks = uint32_t((drawCounts + kScanBlock - 1) / kScanBlock);
 
         // Prepare, count and scan, then wait for the total.
         const std::size_t bins = planeSlots_ * std::size_t(tileCount_);
@@ -253,11 +265,22 @@ class VulkanFrameBackend final : public FrameBackend {
             const uint32_t push[2] = {uint32_t(bins), pass};
             Dispatch(commands, context_.ScanKernel(), scanSet_, push, sizeof(push), pass == 1 ? 1u : blocks, 1);
         }
+        for (uint32_t pass = 0; mesh_ && drawCounts && pass < 3; ++pass) {
+            const uint32_t push[2] = {uint32_t(drawCounts), pass};
+            Dispatch(commands, context_.ScanKernel(), drawScanSet_, push, sizeof(push), pass == 1 ? 1u : drawBlocks, 1);
+        }
         // The whole 64-bit total (scan.comp's blocks[blockCount]) and the binned points.
         const VkBufferCopy totals[2] = {{blocks * sizeof(uint64_t), 0, sizeof(uint64_t)},
                                         {bins * sizeof(uint32_t), sizeof(uint64_t), sizeof(uint32_t)}};
         vkCmdCopyBuffer(commands, scanBlocks_.buffer, prepareTotals_.buffer, 1, &totals[0]);
         vkCmdCopyBuffer(commands, binCounts_.buffer, prepareTotals_.buffer, 1, &totals[1]);
+        // Where each slot's draw list starts (its first workgroup's offset), and their end, after the totals.
+        std::vector<VkBufferCopy> firsts;
+        for (std::size_t slot = 0; slot <= planeSlots_ && mesh_ && drawCounts; ++slot)
+            firsts.push_back({slot * groups * sizeof(uint32_t), 2 * sizeof(uint64_t) + slot * sizeof(uint32_t),
+                              sizeof(uint32_t)});
+        if (!firsts.empty())
+            vkCmdCopyBuffer(commands, drawOffsets_.buffer, prepareTotals_.buffer, uint32_t(firsts.size()), firsts.data());
         // Each workgroup's energy per channel, for the colour balance (WrpEnergy).
         const VkBufferCopy energies{0, 0, std::max<VkDeviceSize>(groups * kChannels * sizeof(double), 8)};
         if (groups) vkCmdCopyBuffer(commands, energy_.buffer, energyHost_.buffer, 1, &energies);
@@ -273,8 +296,17 @@ class VulkanFrameBackend final : public FrameBackend {
         prepareMs_ = prepareSlot_.queries ? context_.TimestampMs(prepareSlot_, 0, 1) : 0.0;
         deviceEnergy_ = SumWrpEnergyBlocks(static_cast<const double*>(energyHost_.mapped), groups);
         energyOnDevice_ = true;
-        CheckDiskTiles(n, diskTiles);
-        EnsureTileDisks(std::size_t(diskTiles));
+        if (mesh_) {
+            // Slot s's disks at drawList_[drawFirst_[s] .. drawFirst_[s + 1]).
+            drawFirst_.assign(planeSlots_ + 1, 0u);
+            if (drawCounts)
+                std::memcpy(drawFirst_.data(), static_cast<const uint8_t*>(prepareTotals_.mapped) + 2 * sizeof(uint64_t),
+                            (planeSlots_ + 1) * sizeof(uint32_t));
+            HOLO_CHECK(drawFirst_[planeSlots_] == binnedPoints);
+        } else {  // the tile bins: the mesh path has none
+            CheckDiskTiles(n, diskTiles);
+            EnsureTileDisks(std::size_t(diskTiles));
+        }
         kernel.points += binnedPoints;
         kernel.diskTiles += diskTiles;
         binOnDevice_ = n != 0;
@@ -365,13 +397,24 @@ class VulkanFrameBackend final : public FrameBackend {
                              kCotQuarterPi,
                              kCotThreeEighthsPi};
         if (binOnDevice_) {
+            // Pass 1: the tiles' bins, put back in point order by the sort, or the mesh path's
+            // draw lists, in point order as written.
             const uint32_t pass = 1;
             Dispatch(context_.PrepareKernel(), prepareSet_, &pass, sizeof(pass), prepareGroups_[0], prepareGroups_[1]);
             const uint32_t tiles = uint32_t(tileCount_);
-            Dispatch(context_.SortKernel(), sortSet_, &tiles, sizeof(tiles), uint32_t(tileCount_),
-                     uint32_t(planeSlots_));
+            if (!mesh_)
+                Dispatch(context_.SortKernel(), sortSet_, &tiles, sizeof(tiles), uint32_t(tileCount_),
+                         uint32_t(planeSlots_));
         }
-        if (mesh_)  // render.splat = "mesh": the same disks, drawn (vulkan_mesh_splat.h)
+        if (mesh_ && binOnDevice_) {  // render.splat = "mesh" on the device's draw lists and disks
+            VkMemoryBarrier written{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+            written.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
+            written.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+            vkCmdPipelineBarrier(slot_.commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
+                                 VK_PIPELINE_STAGE_MESH_SHADER_BIT_EXT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, 0, 1,
+                                 &written, 0, nullptr, 0, nullptr);
+            mesh_->RecordLists(slot_.commands, disks_, drawList_, drawFirst_, push.fastTrig != 0, fragments_, wrp_);
+        } else if (mesh_)  // render.splat = "mesh": the same disks, drawn (vulkan_mesh_splat.h)
             mesh_->Record(slot_.commands, disks_, meshSlot_, push.fastTrig != 0, fragments_, wrp_);
         else
             Dispatch(context_.SplatKernel(), splatSet_, &push, sizeof(push), uint32_t(tileCount_),
@@ -683,13 +726,17 @@ class VulkanFrameBackend final : public FrameBackend {
             scanBlocks_ = context_.CreateBuffer(VkDeviceSize(kScanBlock + 1) * sizeof(uint64_t), kStorage,
                                                 MemoryUse::Device);
             prepareFrame_ = context_.CreateBuffer(sizeof(GpuPrepareFrame), kStorage, MemoryUse::Upload);
-            prepareTotals_ = context_.CreateBuffer(2 * sizeof(uint64_t), kStorage, MemoryUse::Readback);
+            // The disk-tile pairs, the binned points, the draw lists' starts and end.
+            prepareTotals_ = context_.CreateBuffer(2 * sizeof(uint64_t) + (planeSlots_ + 1) * sizeof(uint32_t),
+                                                   kStorage, MemoryUse::Readback);
+            drawScanBlocks_ = context_.CreateBuffer(VkDeviceSize(kScanBlock + 1) * sizeof(uint64_t), kStorage,
+                                                    MemoryUse::Device);
             prepareSlot_ = context_.CreateCommandSlot(2);
         }
         fragments_ = context_.CreateBuffer(VkDeviceSize(bins) * sizeof(uint32_t), kStorage, MemoryUse::Readback);
 
-        constexpr uint32_t kSets = 11;
-        VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 48};
+        constexpr uint32_t kSets = 12;
+        VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 64};
         VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
         poolInfo.maxSets = kSets;
         poolInfo.poolSizeCount = 1;
@@ -701,10 +748,10 @@ class VulkanFrameBackend final : public FrameBackend {
             context_.EmbedKernel().setLayout,       context_.AccumulateKernel().setLayout,
             context_.EncodeKernel().setLayout,      context_.PrepareKernel().setLayout,
             context_.ScanKernel().setLayout,        context_.SortKernel().setLayout,
-            context_.PrepareKernel().setLayout};
+            context_.PrepareKernel().setLayout,     context_.ScanKernel().setLayout};
         VkDescriptorSetAllocateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_ALLOCATE_INFO};
         setInfo.descriptorPool = descriptorPool_;
-        setInfo.descriptorSetCount = devicePrepare_ ? kSets : kSets - 4;
+        setInfo.descriptorSetCount = devicePrepare_ ? kSets : kSets - 5;
         setInfo.pSetLayouts = layouts;
         VkDescriptorSet sets[kSets];
         CheckVulkan(vkAllocateDescriptorSets(device, &setInfo, sets), "vkAllocateDescriptorSets");
@@ -720,6 +767,7 @@ class VulkanFrameBackend final : public FrameBackend {
             scanSet_ = sets[8];
             sortSet_ = sets[9];
             prepareDeviceSet_ = sets[10];
+            drawScanSet_ = sets[11];
             Bind(scanSet_, {&binCounts_, &offsets_, &binCursor_, &scanBlocks_});
             EnsurePoints(1);
         }
@@ -770,7 +818,8 @@ class VulkanFrameBackend final : public FrameBackend {
         if (descriptorPool_) vkDestroyDescriptorPool(device, descriptorPool_, nullptr);
         for (VulkanBuffer* b : {&wrp_, &work_, &sum_, &total_, &transfer_, &lut_, &levels_, &offsets_, &fragments_,
                                 &disks_, &tileDisks_, &fieldReadback_, &points_, &masks_, &binCounts_, &binCursor_,
-                                &scanBlocks_, &prepareFrame_, &prepareTotals_, &energy_, &energyHost_})
+                                &scanBlocks_, &prepareFrame_, &prepareTotals_, &energy_, &energyHost_, &drawCounts_,
+                                &drawOffsets_, &drawList_, &drawCursor_, &drawScanBlocks_})
             context_.DestroyBuffer(*b);
         descriptorPool_ = VK_NULL_HANDLE;
         created_ = recording_ = false;
@@ -838,10 +887,12 @@ class VulkanFrameBackend final : public FrameBackend {
         context_.DestroyBuffer(buffer);  // no frame in flight: Encode() waited for it
         buffer = context_.CreateBuffer(VkDeviceSize(capacity * itemBytes), kStorage, use);
         if (disks_.buffer && tileDisks_.buffer) Bind(splatSet_, {&disks_, &offsets_, &tileDisks_, &wrp_, &fragments_});
-        if (devicePrepare_ && disks_.buffer && tileDisks_.buffer && points_.buffer && masks_.buffer && energy_.buffer) {
-            Bind(prepareSet_,
-                 {&prepareFrame_, &points_, &masks_, &disks_, &binCounts_, &binCursor_, &tileDisks_, &energy_});
+        if (devicePrepare_ && disks_.buffer && tileDisks_.buffer && points_.buffer && masks_.buffer && energy_.buffer &&
+            drawList_.buffer && drawCursor_.buffer) {
+            Bind(prepareSet_, {&prepareFrame_, &points_, &masks_, &disks_, &binCounts_, &binCursor_, &tileDisks_,
+                               &energy_, &drawCounts_, &drawOffsets_, &drawList_});
             Bind(sortSet_, {&offsets_, &tileDisks_});
+            Bind(drawScanSet_, {&drawCounts_, &drawOffsets_, &drawCursor_, &drawScanBlocks_});
         }
     }
     MemoryUse DiskMemory() const { return devicePrepare_ ? MemoryUse::Device : MemoryUse::Upload; }
@@ -855,6 +906,12 @@ class VulkanFrameBackend final : public FrameBackend {
         const std::size_t energies = PrepareGroupCount(std::max<std::size_t>(count, 1)) * kChannels;
         Grow(energyHost_, energies, sizeof(double), MemoryUse::Readback, "workgroups' energies");
         Grow(energy_, energies, sizeof(double), MemoryUse::Device, "workgroups' energies");
+        // The mesh path's: a count, offset and cursor per slot and workgroup, a place per point.
+        const std::size_t drawCounts = PrepareGroupCount(std::max<std::size_t>(count, 1)) * planeSlots_;
+        Grow(drawCounts_, drawCounts, sizeof(uint32_t), MemoryUse::Device, "draw-list counts");
+        Grow(drawOffsets_, drawCounts + 1, sizeof(uint32_t), MemoryUse::Device, "draw-list counts");
+        Grow(drawList_, std::max<std::size_t>(count, 1), sizeof(uint32_t), MemoryUse::Device, "draw lists");
+        Grow(drawCursor_, drawCounts, sizeof(uint32_t), MemoryUse::Device, "draw-list counts");
         Grow(points_, std::max<std::size_t>(count, 1), sizeof(GpuProjectedPoint), MemoryUse::Upload, "points");
         Grow(masks_, std::max<std::size_t>((count + 1) / 2, 1), sizeof(uint32_t), MemoryUse::Upload, "masks");
     }
@@ -918,6 +975,12 @@ class VulkanFrameBackend final : public FrameBackend {
     // The preparation's energies per workgroup and channel (prepare.comp), and their host twin;
     // their sum, the colour balance of the last Splat prepared on the device (WrpEnergy).
     VulkanBuffer energy_, energyHost_;
+    // The mesh path's draw lists made by the device's preparation (prepare.comp): the drawn
+    // points per slot and workgroup, their scan (with the scan's cursors and block sums), the
+    // lists; each slot's first index in them; the scan's set.
+    VulkanBuffer drawCounts_, drawOffsets_, drawList_, drawCursor_, drawScanBlocks_;
+    std::vector<uint32_t> drawFirst_;
+    VkDescriptorSet drawScanSet_ = VK_NULL_HANDLE;
     std::array<double, kChannels> deviceEnergy_{};
     bool energyOnDevice_ = false;
     // prepareDeviceSet_: pass 0 on the points the device's projection left (UseDevicePoints).

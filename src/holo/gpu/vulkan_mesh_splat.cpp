@@ -200,11 +200,11 @@ void MeshSplat::Release() {
 void MeshSplat::Record(VkCommandBuffer commands, const VulkanBuffer& disks, const std::vector<uint32_t>& slot,
                        bool fastTrig, const VulkanBuffer& fragments, const VulkanBuffer& planes) {
     // The draw list: a counting sort of the disks by slot, point order kept within a slot.
-    first_.assign(slots_ + 1, 0u);
+    std::vector<uint32_t> first(slots_ + 1, 0u);
     for (uint32_t s : slot)
-        if (s < slots_) ++first_[s + 1];
-    for (std::size_t s = 0; s < slots_; ++s) first_[s + 1] += first_[s];
-    const std::size_t listed = first_[slots_];
+        if (s < slots_) ++first[s + 1];
+    for (std::size_t s = 0; s < slots_; ++s) first[s + 1] += first[s];
+    const std::size_t listed = first[slots_];
     if (!drawList_.buffer || drawList_.size < std::max<std::size_t>(listed, 1) * sizeof(uint32_t)) {
         std::size_t capacity = drawList_.buffer ? drawList_.size / sizeof(uint32_t) : 1024;
         while (capacity < listed) capacity *= 2;
@@ -214,12 +214,20 @@ void MeshSplat::Record(VkCommandBuffer commands, const VulkanBuffer& disks, cons
     }
     {
         auto* list = static_cast<uint32_t*>(drawList_.mapped);
-        std::vector<uint32_t> cursor(first_.begin(), first_.end() - 1);
+        std::vector<uint32_t> cursor(first.begin(), first.end() - 1);
         for (std::size_t i = 0; i < slot.size(); ++i)
             if (slot[i] < slots_) list[cursor[slot[i]]++] = uint32_t(i);
     }
+    RecordLists(commands, disks, drawList_, first, fastTrig, fragments, planes);
+}
+
+void MeshSplat::RecordLists(VkCommandBuffer commands, const VulkanBuffer& disks, const VulkanBuffer& drawList,
+                            const std::vector<uint32_t>& first, bool fastTrig, const VulkanBuffer& fragments,
+                            const VulkanBuffer& planes) {
+    HOLO_CHECK(first.size() == slots_ + 1);
+    first_ = first;
     VkDescriptorBufferInfo infos[3] = {{disks.buffer, 0, VK_WHOLE_SIZE},
-                                       {drawList_.buffer, 0, VK_WHOLE_SIZE},
+                                       {drawList.buffer, 0, VK_WHOLE_SIZE},
                                        {fragments.buffer, 0, VK_WHOLE_SIZE}};
     VkWriteDescriptorSet writes[3];
     for (uint32_t b = 0; b < 3; ++b) {

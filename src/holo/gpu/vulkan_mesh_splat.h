@@ -34,6 +34,12 @@ class MeshSplat {
     // (the draw list and the descriptor set are rewritten).
     void Record(VkCommandBuffer commands, const VulkanBuffer& disks, const std::vector<uint32_t>& slot,
                 bool fastTrig, const VulkanBuffer& fragments, const VulkanBuffer& planes);
+    // The same from draw lists already on the device (the splat's preparation there writes
+    // them, prepare.comp): slot s's disks at drawList[first[s] .. first[s + 1]), in point
+    // order; `first` has slots + 1 entries.
+    void RecordLists(VkCommandBuffer commands, const VulkanBuffer& disks, const VulkanBuffer& drawList,
+                     const std::vector<uint32_t>& first, bool fastTrig, const VulkanBuffer& fragments,
+                     const VulkanBuffer& planes);
 
   private:
     void Release();
@@ -49,8 +55,8 @@ class MeshSplat {
     VkPipeline pipeline_ = VK_NULL_HANDLE;
     VkDescriptorPool pool_ = VK_NULL_HANDLE;
     VkDescriptorSet set_ = VK_NULL_HANDLE;
-    VulkanBuffer drawList_;
-    std::vector<uint32_t> first_;  // slot s's disks at drawList_[first_[s] .. first_[s + 1])
+    VulkanBuffer drawList_;        // Record's draw list (the host's)
+    std::vector<uint32_t> first_;  // slot s's disks at the draw list's [first_[s] .. first_[s + 1])
 };
 
 }  // namespace holo

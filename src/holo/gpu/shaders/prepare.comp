@@ -13,6 +13,13 @@
 //  1  bin: after the exclusive scan of the counts (scan.comp), the point's index written into
 //     each of its bins at the bin's cursor (atomic, so in no particular order: sort.comp puts
 //     each bin back in point order, the order the CPU adds disks in).
+// With GpuPrepareFrame::drawLists (render.splat = "mesh") the tiles are not binned: the mesh
+// path draws each recording-plane slot's disks from a draw list in point order (the host's
+// draw list's order). Pass 0 then also counts each workgroup's drawn points (those that reach
+// a tile) per slot, at drawCounts[slot G + group] (G workgroups); scan.comp turns those into
+// offsets (drawOffsets: slot s's list starts at drawOffsets[s G], the workgroups' points after
+// one another); pass 1 writes each drawn point at its workgroup's offset plus its rank among
+// the workgroup's earlier points of its slot.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 
@@ -35,9 +42,16 @@ layout(std430, set = 0, binding = 5) buffer Cursor { uint cursor[]; };  // bins
 layout(std430, set = 0, binding = 6) writeonly buffer TileDisks { uint tileDisks[]; };
 // Pass 0: each workgroup's energy per channel, three doubles a workgroup.
 layout(std430, set = 0, binding = 7) writeonly buffer Energy { double energy[]; };
+// The mesh path's draw lists (drawLists): the counts, their scan, the lists.
+layout(std430, set = 0, binding = 8) writeonly buffer DrawCounts { uint drawCounts[]; };
+layout(std430, set = 0, binding = 9) readonly buffer DrawOffsets { uint drawOffsets[]; };
+layout(std430, set = 0, binding = 10) writeonly buffer DrawList { uint drawList[]; };
 
 shared double groupEnergy[HOLO_PREPARE_GROUP];
 shared uint groupChannel[HOLO_PREPARE_GROUP];
+shared uint groupSlot[HOLO_PREPARE_GROUP];  // the drawn points' slots, kNotDrawn for the others
+
+const uint kNotDrawn = 0xFFFFFFFFu;
 
 layout(push_constant) uniform Push { uint pass; } pc;
 
@@ -54,7 +68,7 @@ DiskOptics OpticsOf(uint c) {
 }
 
 // ForEachDiskTile (psf.h): counts the disk's tiles (pass 0) or writes the point into them
-// (pass 1); returns how many tiles it reaches.
+// (pass 1), or neither (pass 2); returns how many tiles it reaches (pass 2: 1 at the first).
 uint VisitTiles(uint p, GpuDisk disk, uint pass) {
     if ((disk.flags & 0xFFFFu) == 0u) return 0u;
     int i0 = 0, i1 = 0, j0 = 0, j1 = 0;
@@ -67,6 +81,7 @@ uint VisitTiles(uint p, GpuDisk disk, uint pass) {
         for (int tx = i0 / HOLO_SPLAT_TILE; tx <= i1 / HOLO_SPLAT_TILE; ++tx) {
             const int colLo = tx * HOLO_SPLAT_TILE, colHi = min(frame.gridWidth, colLo + HOLO_SPLAT_TILE) - 1;
             if (!DiskReachesTile(disk.column, disk.row, disk.radiusSquared, colLo, colHi, rowLo, rowHi)) continue;
+            if (pass == 2u) return 1u;
             const uint bin = base + uint(ty * frame.tilesX + tx);
             if (pass == 0u)
                 atomicAdd(counts[bin], 1u);
@@ -78,8 +93,9 @@ uint VisitTiles(uint p, GpuDisk disk, uint pass) {
     return tiles;
 }
 
-// Pass 0 for point p: its disk, written and counted; returns its energy (channel in `c`).
-double Prepare(uint p, out uint c) {
+// Pass 0 for point p: its disk, written and counted; returns its energy (channel in `c`, the
+// slot it is drawn in, or kNotDrawn, in `drawnSlot`).
+double Prepare(uint p, out uint c, out uint drawnSlot) {
     const GpuProjectedPoint point = points[p];
     c = min(point.channel, 2u);
     // RecordingPlanes::PlaneOf: the first plane whose midpoint with the next lies beyond the point.
@@ -101,7 +117,9 @@ double Prepare(uint p, out uint c) {
                                                 amplitude, point.phase, mask);
     const GpuDisk disk = GpuDiskOf(prepared, uint(k) * 3u + c);
     disks[p] = disk;
-    if (VisitTiles(p, disk, 0u) != 0u) atomicAdd(counts[frame.planeCount * 3u * uint(frame.tileCount)], 1u);
+    const bool drawn = VisitTiles(p, disk, 0u) != 0u;
+    if (drawn) atomicAdd(counts[frame.planeCount * 3u * uint(frame.tileCount)], 1u);
+    drawnSlot = drawn ? disk.slot : kNotDrawn;
     // EstimateWrpEnergy's term: the weighted amplitude, the depth from the WRP, the raw mask.
     precise double e = PointWrpEnergy(amplitude, point.depth, frame.optics[c].energyAmplitude == 0u,
                                       frame.optics[c].inverseR != 0u, frame.optics[c].radiusScale,
@@ -113,23 +131,48 @@ double Prepare(uint p, out uint c) {
 void main() {
     const uint p = gl_WorkGroupID.y * frame.launchWidth + gl_GlobalInvocationID.x;
     const bool inside = gl_GlobalInvocationID.x < frame.launchWidth && p < frame.count;
+    const uint lane = gl_LocalInvocationID.x;
+    // The workgroup's points are points [64 w, 64 w + 64): launchWidth is a multiple of 64
+    // wherever there is more than one row.
+    const uint group = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
+    const uint groups = gl_NumWorkGroups.x * gl_NumWorkGroups.y;
     if (pc.pass == 1u) {
-        if (inside) VisitTiles(p, disks[p], 1u);
+        if (frame.drawLists == 0u) {
+            if (inside) VisitTiles(p, disks[p], 1u);
+            return;
+        }
+        // The point's place in its slot's draw list: its workgroup's offset and its rank there.
+        uint slot = kNotDrawn;
+        if (inside) {
+            const GpuDisk disk = disks[p];
+            if (VisitTiles(p, disk, 2u) != 0u) slot = disk.slot;
+        }
+        groupSlot[lane] = slot;
+        barrier();
+        if (slot == kNotDrawn) return;
+        uint rank = 0u;
+        for (uint j = 0u; j < lane; ++j) rank += groupSlot[j] == slot ? 1u : 0u;
+        drawList[drawOffsets[slot * groups + group] + rank] = p;
         return;
     }
-    uint c = 3u;  // none: outside the points
+    uint c = 3u, slot = kNotDrawn;  // none: outside the points
     double e = 0.0;
-    if (inside) e = Prepare(p, c);
-    const uint lane = gl_LocalInvocationID.x;
+    if (inside) e = Prepare(p, c, slot);
     groupEnergy[lane] = e;
     groupChannel[lane] = c;
+    groupSlot[lane] = slot;
     barrier();
-    // The workgroup's points are points [64 w, 64 w + 64): launchWidth is a multiple of 64
-    // wherever there is more than one row. One invocation per channel sums them in order.
+    // One invocation per channel sums the energies in order; with the draw lists one per slot
+    // counts the slot's drawn points.
     if (lane < 3u) {
         double sum = 0.0;
         for (uint j = 0u; j < HOLO_PREPARE_GROUP; ++j)
             if (groupChannel[j] == lane) sum += groupEnergy[j];
-        energy[(gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x) * 3u + lane] = sum;
+        energy[group * 3u + lane] = sum;
+    }
+    if (frame.drawLists != 0u && lane < frame.planeCount * 3u) {
+        uint drawnHere = 0u;
+        for (uint j = 0u; j < HOLO_PREPARE_GROUP; ++j) drawnHere += groupSlot[j] == lane ? 1u : 0u;
+        drawCounts[lane * groups + group] = drawnHere;
     }
 }
