@@ -125,6 +125,18 @@ class DeviceRays {
     // and StoreHit then.
     virtual bool PrimaryPoints(const Camera& camera, const PrimaryRays& rays, std::size_t count,
                                ScenePoints& points, bool hostPoints, Stats* stats) = 0;
+    // viewports:K's points drawn on the device (gpu/shaders/viewdraw.comp) from `views`, the
+    // views PrimaryPoints made there (rays.viewLenses, without hostPoints) and Shade shaded
+    // there: `count` samples under `frameKey` (RandomFrameKey(seed, frame)), each taking a view
+    // pixel by scatter/viewport_math.h's distribution over the views' luminance and weight, as
+    // Scatterer::Viewports draws them on the host (the same pixels and weights), a copy of its
+    // point and radiance. `points` is left empty on the host, shaded, with points.deviceCopy
+    // naming the device's copy, which ShadeAndProject reads where it is (none where no view
+    // pixel has light, as on the host). Adds gpu_scatter (GPU timestamps) to `stats` when
+    // given. False, with `points` untouched, where `views` are not on the device only and
+    // shaded: the caller draws on the host then.
+    virtual bool DrawViewPoints(const ScenePoints& views, uint64_t frameKey, std::size_t count, ScenePoints& points,
+                                Stats* stats) = 0;
     // The scene changed (not the camera): refit or rebuild the acceleration structures.
     virtual void UpdateScene(const Scene& scene) = 0;
     virtual std::string DeviceName() const = 0;

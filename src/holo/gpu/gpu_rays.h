@@ -95,6 +95,16 @@ struct GpuProjectFrame {
     HOLO_GPU_UINT count, launchWidth;
     HOLO_GPU_UINT randomPhase, evenSplit;  // render.point_phase = "random", render.channel_select = "even"
 };
+// viewports:K's draw on the device (viewdraw.comp): the frame key of its samples, the view
+// pixels, the samples, the CDF's blocks (viewport_math.h); doubles first.
+struct GpuViewDrawFrame {
+    uint64_t frameKey;  // RandomFrameKey(seed, frame)
+    HOLO_GPU_UINT pixels;
+    HOLO_GPU_UINT samples;
+    HOLO_GPU_UINT blocks;  // ceil(pixels / HOLO_VIEW_CDF_BLOCK)
+    HOLO_GPU_UINT padding;
+};
+
 // project.comp's flags per workgroup: some point has light (amplitude > 0); some point fails
 // the splat's checks (CheckHologramPoints: a non-finite value, a negative depth).
 #define HOLO_PROJECT_LIT 1u
@@ -203,6 +213,7 @@ static_assert(sizeof(GpuProjectedPoint) == 48,
               "GpuProjectedPoint must match the std430 layout of project.comp");
 static_assert(sizeof(GpuOcclusionFrame) == 128,
               "GpuOcclusionFrame must match the std430 layout of occlusion.rgen");
+static_assert(sizeof(GpuViewDrawFrame) == 24, "GpuViewDrawFrame must match the std430 layout of viewdraw.comp");
 static_assert(sizeof(GpuSurfaceFrame) == 1112, "GpuSurfaceFrame must match the std430 layout of surface.comp");
 static_assert(sizeof(GpuMaterial) == 32, "GpuMaterial must match the std430 layout of surface.comp");
 static_assert(sizeof(GpuSurfaceExtra) == 20, "GpuSurfaceExtra must match the std430 layout of surface.comp");

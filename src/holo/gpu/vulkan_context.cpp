@@ -28,6 +28,7 @@
 #include "holo/gpu/shaders/primary_rgen.spv.h"
 #include "holo/gpu/shaders/project.spv.h"
 #include "holo/gpu/shaders/surface.spv.h"
+#include "holo/gpu/shaders/viewdraw.spv.h"
 #include "holo/gpu/shaders/scan.spv.h"
 #include "holo/gpu/shaders/shade_rgen.spv.h"
 #include "holo/gpu/shaders/sort.spv.h"
@@ -408,6 +409,12 @@ const ComputeKernel& VulkanContext::ProjectKernel() {
     return project_;
 }
 
+const ComputeKernel& VulkanContext::ViewDrawKernel() {
+    std::lock_guard<std::mutex> guard(rayKernelMutex_);
+    if (!viewDraw_.pipeline) viewDraw_ = MakeKernel(kViewdrawSpirv, sizeof(kViewdrawSpirv), 7, sizeof(uint32_t));
+    return viewDraw_;
+}
+
 const ComputeKernel& VulkanContext::SurfaceKernel() {
     std::lock_guard<std::mutex> guard(rayKernelMutex_);
     if (!surface_.pipeline) surface_ = MakeKernel(kSurfaceSpirv, sizeof(kSurfaceSpirv), 11, sizeof(uint32_t));
@@ -575,6 +582,7 @@ void VulkanContext::Release() {
         DestroyKernel(occlude_);
         DestroyKernel(project_);
         DestroyKernel(surface_);
+        DestroyKernel(viewDraw_);
         DestroyRayKernel(occlusion_);
         DestroyRayKernel(shade_);
         DestroyRayKernel(intersect_);

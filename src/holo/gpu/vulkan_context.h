@@ -188,6 +188,11 @@ class VulkanContext {
     // 7..10 the mesh: vertex floats, triangle words, materials, texels; a 4-byte push
     // constant, the pass), made on first use.
     const ComputeKernel& SurfaceKernel();
+    // viewports:K's draw of its points from its views (shaders/viewdraw.comp: binding 0 the
+    // GpuViewDrawFrame, 1 and 2 the views' points and radiances, 3 the CDF, 4 the blocks'
+    // starts, 5 and 6 the drawn points and radiances; a 4-byte push constant, the pass), made on
+    // first use.
+    const ComputeKernel& ViewDrawKernel();
 
     // A command slot with `timestamps` queries; freed by DestroyCommandSlot.
     CommandSlot CreateCommandSlot(uint32_t timestamps);
@@ -301,7 +306,7 @@ class VulkanContext {
     std::mutex rayKernelMutex_;
     RayKernel occlusion_, shade_, intersect_, primary_;
     std::string rayQueryProblem_ = "not asked";
-    ComputeKernel occlude_, project_, surface_;
+    ComputeKernel occlude_, project_, surface_, viewDraw_;
 };
 
 template <class Record>

@@ -28,6 +28,7 @@
 #include "holo/gpu/vulkan_accel.h"
 #include "holo/gpu/vulkan_context.h"
 #include "holo/gpu/vulkan_disk_cache.h"
+#include "holo/scatter/viewport_math.h"
 #include "holo/shade/shade_math.h"
 #include "holo/util/error.h"
 #include "holo/util/random.h"
@@ -109,9 +110,13 @@ class VulkanRays final : public DeviceRays {
         // Points on the device only: nothing of the shading comes back, the projection sums
         // its shadow rays per workgroup.
         const bool deviceOnly = points.size() != n;
+        // Shaded on the device already (viewports:K's points drawn there, DrawViewPoints): the
+        // radiances are in the shading's buffer.
+        const bool drawnOnDevice = points.shaded && deviceOnly && points.deviceCopy != 0 &&
+                                   points.deviceCopy == surfaceCopy_ && n == surfaceCount_;
         if (!points.shaded) {
             shading = ShadeLocked(lighting, points, stats, deviceOnly);
-        } else if (n > 0) {
+        } else if (n > 0 && !drawnOnDevice) {
             // Shaded already (viewports:K shades its views itself): the radiances go up here.
             CheckShadeCount(n);
             GrowShade(n, lighting.lights.size());
@@ -332,7 +337,86 @@ class VulkanRays final : public DeviceRays {
         return true;
     }
 
+    bool DrawViewPoints(const ScenePoints& views, uint64_t frameKey, std::size_t count, ScenePoints& points,
+                        Stats* stats) override {
+        std::lock_guard<std::mutex> guard(mutex_);
+        const std::size_t pixels = PointCount(views);
+        // The views must be PrimaryPoints' (dense, on the device only) and shaded there.
+        if (!views.empty() || views.deviceCopy == 0 || views.deviceCopy != surfaceCopy_ || !views.shaded) return false;
+        if (pixels >= (std::size_t(1) << 32) || count >= (std::size_t(1) << 32))
+            ThrowInput("render.rays = \"gpu\": {} view pixels and {} samples are too many to draw at once", pixels,
+                       count);
+        points.resize(0);
+        points.shaded = true;
+        points.deviceCopy = 0;
+        if (pixels == 0 || count == 0) return true;
+        const std::size_t blocks = (pixels + HOLO_VIEW_CDF_BLOCK - 1) / HOLO_VIEW_CDF_BLOCK;
+        GrowViewDraw(pixels, blocks, count);
+        const GpuViewDrawFrame frame{frameKey, uint32_t(pixels), uint32_t(count), uint32_t(blocks), 0u};
+        std::memcpy(viewDrawFrame_.mapped, &frame, sizeof(frame));
+        Write(viewDrawSet_, {&viewDrawFrame_, &shadePoints_, &shadeResults_, &viewCdf_, &viewStarts_, &drawnPoints_,
+                             &drawnResults_},
+              false);
+        // The four passes, then (where the shading's buffers hold the drawn points already) the
+        // drawn points into them for the projection; the total to the host.
+        Begin();
+        VkCommandBuffer commands = slot_.commands;
+        const auto compute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
+        for (uint32_t pass = 0; pass < 4; ++pass) {
+            const std::size_t items = pass == 0 ? blocks : pass == 1 ? 1 : pass == 2 ? pixels : count;
+            const std::size_t groups = (items + 63) / 64;
+            const uint32_t x = uint32_t(std::min<std::size_t>(groups, kMaxGroupsX));
+            if (pass > 0) RecordBarrier(commands, compute, compute);
+            RecordDispatch(commands, context_.ViewDrawKernel(), viewDrawSet_, &pass, sizeof(pass), x,
+                           uint32_t((groups + x - 1) / x));
+        }
+        const bool fits = shadeCapacity_ >= count;
+        if (fits) CopyDrawnIntoShading(count);
+        copies_.push_back({viewStarts_.buffer, viewTotal_.buffer, VkDeviceSize(sizeof(double)),
+                           VkDeviceSize(blocks * sizeof(double))});
+        Finish(compute, "gpu_scatter", stats);
+        if (!fits) {
+            // The shading's buffers grow (the views in them are drawn from already), then take
+            // the drawn points.
+            GrowShade(count, 0);
+            Begin();
+            RecordBarrier(slot_.commands, compute, VK_PIPELINE_STAGE_TRANSFER_BIT);
+            CopyDrawnIntoShading(count);
+            Finish(compute, "gpu_scatter", stats);
+        }
+        double total = 0.0;
+        std::memcpy(&total, viewTotal_.mapped, sizeof(total));
+        if (!(total > 0.0)) return true;  // no light in any view: no point, as on the host
+        surfaceCopy_ = points.deviceCopy = NewDeviceCopy();
+        surfaceCount_ = count;
+        return true;
+    }
+
   private:
+    // The drawn points and radiances into the shading's buffers, by the next Finish.
+    void CopyDrawnIntoShading(std::size_t count) {
+        copies_.push_back({drawnPoints_.buffer, shadePoints_.buffer, VkDeviceSize(count * sizeof(GpuShadePoint))});
+        copies_.push_back({drawnResults_.buffer, shadeResults_.buffer, VkDeviceSize(count * sizeof(GpuShadeResult))});
+    }
+
+    // viewports:K's draw's buffers, made on first use and grown like the others.
+    void GrowViewDraw(std::size_t pixels, std::size_t blocks, std::size_t count) {
+        if (!viewDrawSet_) {
+            viewDrawFrame_ = context_.CreateBuffer(sizeof(GpuViewDrawFrame), kStorage, MemoryUse::Upload);
+            viewTotal_ = context_.CreateBuffer(sizeof(double), kStorage, MemoryUse::Readback);
+            viewDrawSet_ = AllocateSet(context_.ViewDrawKernel());
+        }
+        auto grow = [&](VulkanBuffer& buffer, std::size_t bytes) {
+            if (buffer.buffer && buffer.size >= bytes) return;
+            context_.DestroyBuffer(buffer);
+            buffer = context_.CreateBuffer(Doubled(buffer.size, bytes), kStorage, MemoryUse::Device);
+        };
+        grow(viewCdf_, pixels * sizeof(double));
+        grow(viewStarts_, (blocks + 1) * sizeof(double));
+        grow(drawnPoints_, count * sizeof(GpuShadePoint));
+        grow(drawnResults_, count * sizeof(GpuShadeResult));
+    }
+
     // How many points `points` stands for: its size, or for the device's copy only
     // (PrimaryPoints without hostPoints: empty on the host) the count the device made.
     std::size_t PointCount(const ScenePoints& points) const {
@@ -633,7 +717,7 @@ class VulkanRays final : public DeviceRays {
         if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
         if (uploads_.empty()) return;
         for (const Copy& c : uploads_) {
-            const VkBufferCopy region{0, 0, c.bytes};
+            const VkBufferCopy region{c.fromOffset, 0, c.bytes};
             vkCmdCopyBuffer(commands, c.from, c.to, 1, &region);
         }
         uploads_.clear();
@@ -657,7 +741,7 @@ class VulkanRays final : public DeviceRays {
             vkCmdPipelineBarrier(commands, stage, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &toCopy, 0, nullptr, 0,
                                  nullptr);
             for (const Copy& c : copies_) {
-                const VkBufferCopy region{0, 0, c.bytes};
+                const VkBufferCopy region{c.fromOffset, 0, c.bytes};
                 vkCmdCopyBuffer(commands, c.from, c.to, 1, &region);
             }
             copies_.clear();
@@ -961,10 +1045,11 @@ class VulkanRays final : public DeviceRays {
         // Six sets: the occlusion's (the pipeline's and the ray queries'), the shading's, the
         // closest hits', the primary rays' and the projection's (no top level).
         // Two more without it: the surface pass's and its scan's.
+        // And viewports:K's draw's.
         const VkDescriptorPoolSize sizes[2] = {{VK_DESCRIPTOR_TYPE_ACCELERATION_STRUCTURE_KHR, 5},
-                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 40}};
+                                               {VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 56}};
         VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
-        poolInfo.maxSets = 8;
+        poolInfo.maxSets = 10;
         poolInfo.poolSizeCount = 2;
         poolInfo.pPoolSizes = sizes;
         CheckVulkan(vkCreateDescriptorPool(device, &poolInfo, nullptr, &pool_), "vkCreateDescriptorPool");
@@ -987,7 +1072,8 @@ class VulkanRays final : public DeviceRays {
                                 &foveaCdf_, &primarySamples_, &projectFrame_, &projected_, &projectedHost_,
                                 &masksHost_, &shadeResultsHost_, &primarySamplesHost_, &projectRays_, &surfaceFrame_, &scanBlocks_, &shadePointsHost_, &surfaceExtras_,
                                 &groupCounts_, &groupOffsets_, &groupCursor_, &meshVertices_, &meshTriangles_,
-                                &meshMaterials_, &meshTexels_})
+                                &meshMaterials_, &meshTexels_, &viewDrawFrame_, &viewCdf_, &viewStarts_,
+                                &drawnPoints_, &drawnResults_, &viewTotal_})
             context_.DestroyBuffer(*b);
         pool_ = VK_NULL_HANDLE;
     }
@@ -1023,6 +1109,7 @@ class VulkanRays final : public DeviceRays {
     struct Copy {
         VkBuffer from, to;
         VkDeviceSize bytes;
+        VkDeviceSize fromOffset = 0;
     };
     std::vector<Copy> copies_;
     std::vector<Copy> uploads_;  // host-to-device copies the next Begin records
@@ -1072,6 +1159,10 @@ class VulkanRays final : public DeviceRays {
     // The projection whose points' masks the masks' buffer holds (FrameSegmentMasks on the
     // device's points), 0 for none.
     uint64_t masksCopy_ = 0;
+    // viewports:K's draw (DrawViewPoints): its constants, the CDF, the blocks' starts (the
+    // total after them), the drawn points and radiances, the total's host copy; its set.
+    VulkanBuffer viewDrawFrame_, viewCdf_, viewStarts_, drawnPoints_, drawnResults_, viewTotal_;
+    VkDescriptorSet viewDrawSet_ = VK_NULL_HANDLE;
 };
 
 }  // namespace

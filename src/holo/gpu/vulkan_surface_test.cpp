@@ -223,6 +223,53 @@ TEST(VulkanSurface, FrameWithoutHostScenePointsKeepsThemOnTheDevice) {
     }
 }
 
+// viewports:K drawing its points on the device (DeviceRays::DrawViewPoints, viewdraw.comp:
+// the blocked CDF over the views' luminance, upper_bound and weight, viewport_math.h) against
+// the host's draw from the views read back (HOLO_VULKAN_HOST_SURFACES=1): two frames of
+// viewports:2 and viewports:3 (an odd count: the centre view), the hologram points bit for bit
+// (their amplitudes carry the draw's weights, their positions the pixels drawn), nothing of the
+// views read back or uploaded on the device's side; the shadow rays the same.
+TEST(VulkanSurface, ViewportsDrawTheirPointsOnTheDevice) {
+    HOLO_SKIP_UNDER_ASAN();
+    for (const char* scatter : {"viewports:2", "viewports:3"}) {
+        const RunOptions o = SmallRunOptions({"render.points=3000", "render.rays=\"gpu\"",
+                                              fmt::format("render.scatter=\"{}\"", scatter)});
+        const PointPipeline gpu(AttributeScene(), o, LoadOptions{false});
+        DeviceRays* rays = gpu.GpuRays();
+        if (!rays) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
+        for (int f = 0; f < 2; ++f) {
+            FramePoints device, host;
+            PointStats deviceStats, hostStats;
+            gpu.Frame(f, device, &deviceStats, HostPoints::None);
+            ASSERT_NE(device.deviceCopy, 0u);
+            if (!device.hologram.empty()) {
+                ADD_FAILURE() << "the projection read the points back";
+            } else {
+                rays->DownloadFrame(device, nullptr, nullptr);
+            }
+            {
+                const testing::ScopedEnvironment hostDraw("HOLO_VULKAN_HOST_SURFACES", "1");
+                gpu.Frame(f, host, &hostStats, HostPoints::All);
+            }
+            EXPECT_EQ(deviceStats.pointsReadBack, 0u) << scatter;
+            EXPECT_EQ(deviceStats.shadePointsUploaded, 0u) << scatter;
+            EXPECT_GT(hostStats.shadePointsUploaded, 0u) << scatter;
+            EXPECT_EQ(deviceStats.shadowRays, hostStats.shadowRays) << scatter;
+            ASSERT_EQ(device.size(), host.size()) << scatter;
+            ASSERT_EQ(device.size(), 3000u) << scatter;
+            const HologramPoints &a = device.hologram, &b = host.hologram;
+            for (std::size_t i = 0; i < a.size(); ++i) {
+                ASSERT_EQ(a.x[i], b.x[i]) << scatter << " point " << i;
+                ASSERT_EQ(a.y[i], b.y[i]) << scatter << " point " << i;
+                ASSERT_EQ(a.depth[i], b.depth[i]) << scatter << " point " << i;
+                ASSERT_EQ(a.amplitude[i], b.amplitude[i]) << scatter << " point " << i;
+                ASSERT_EQ(a.phase[i], b.phase[i]) << scatter << " point " << i;
+                ASSERT_EQ(a.channel[i], b.channel[i]) << scatter << " point " << i;
+            }
+        }
+    }
+}
+
 // The mesh follows DeviceRays::UpdateScene: after the quads move (a refit) and their colours
 // and the texture change, the device's surface points are the host's StoreHit of the new
 // scene from the same hits, bit for bit, and Embree's of the new scene for >= 99.9%.

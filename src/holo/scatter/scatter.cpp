@@ -8,6 +8,7 @@
 #include <mutex>
 
 #include "holo/gpu/device_rays.h"
+#include "holo/scatter/viewport_math.h"
 #include "holo/scene/surface_math.h"
 #include "holo/util/error.h"
 
@@ -98,6 +99,34 @@ bool DevicePrimaryPoints(DeviceRays& rays, const Camera& camera, const PrimaryRa
 
 }  // namespace
 
+double ViewCdf(std::span<double> cdf) {
+    // The blocks' sums on all cores, their starts in order, then each entry moved by its start.
+    constexpr std::size_t kBlock = HOLO_VIEW_CDF_BLOCK;
+    const std::size_t n = cdf.size(), blocks = (n + kBlock - 1) / kBlock;
+    std::vector<double> start(blocks);
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 256), [&](const auto& range) {
+        for (std::size_t b = range.begin(); b != range.end(); ++b) {
+            double sum = 0.0;
+            for (std::size_t q = b * kBlock; q < std::min(n, (b + 1) * kBlock); ++q) {
+                sum += cdf[q];
+                cdf[q] = sum;
+            }
+            start[b] = sum;
+        }
+    });
+    double total = 0.0;
+    for (double& s : start) {
+        const double sum = s;
+        s = total;
+        total += sum;
+    }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, blocks, 256), [&](const auto& range) {
+        for (std::size_t b = range.begin(); b != range.end(); ++b)
+            for (std::size_t q = b * kBlock; q < std::min(n, (b + 1) * kBlock); ++q) cdf[q] = start[b] + cdf[q];
+    });
+    return total;
+}
+
 ViewportLens ViewportLensPosition(int view, int views, double lensRadius) {
     // Antipodal pairs on a sunflower: pair q's two views sit at opposite angles q times the
     // golden angle and (+ pi), at the radius that halves the area of the annulus the pair
@@ -181,7 +210,7 @@ void Scatterer::Scatter(int frame, int64_t count, ScenePoints& points, ScatterSt
             Gbuffer(random, count, local, points, hostPoints);
             break;
         case ScatterMethod::Viewports:
-            Viewports(random, count, local, points);
+            Viewports(random, count, local, points, hostPoints);
             break;
         case ScatterMethod::Surface:
             Surface(count, local, points);
@@ -330,8 +359,8 @@ void Scatterer::Gbuffer(const FrameRandom& random, int64_t count, ScatterStats& 
     });
 }
 
-void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats& stats,
-                          ScenePoints& points) const {
+void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats& stats, ScenePoints& points,
+                          bool hostPoints) const {
     const int grid = render_.viewportGrid;
     const std::size_t pixels = std::size_t(viewWidth_) * viewHeight_;
     const std::size_t total = pixels * std::size_t(grid) * grid;
@@ -353,8 +382,22 @@ void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats
         primary.pixelGrid = true;
         primary.width = viewWidth_, primary.height = viewHeight_;
         primary.viewLenses = lenses;
-        if (DevicePrimaryPoints(*deviceRays_, camera_, primary, total, views, true, stats)) {
+        if (DevicePrimaryPoints(*deviceRays_, camera_, primary, total, views, hostPoints, stats)) {
             stats.rays += total;
+            // Without the host's points the views stay on the device (unless
+            // HOLO_VULKAN_HOST_POINTS=1 asks for every point on the host), are shaded there and
+            // drawn from there (DeviceRays::DrawViewPoints): nothing of them read back.
+            if (views.empty() && total > 0) {
+                Stats device;
+                stats.shadowRays += deviceRays_->Shade(lighting_, views, &device).shadowRays;
+                stats.gpuShadeMs += device.milliseconds["gpu_shade"];
+                Stats draw;
+                const bool drawn = deviceRays_->DrawViewPoints(views, RandomFrameKey(random.seed, random.frame),
+                                                               std::size_t(count), points, &draw);
+                HOLO_CHECK(drawn);  // the views are the device's, shaded there
+                stats.gpuScatterMs += draw.milliseconds["gpu_scatter"];
+                return;
+            }
             // A miss is a point with no normal (StoreMiss); a hit's is a unit vector.
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, total, 65536), [&](const auto& range) {
                 for (std::size_t q = range.begin(); q != range.end(); ++q)
@@ -378,17 +421,14 @@ void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats
     } else {
         stats.shadowRays += Shade(tracer_, lighting_, views).shadowRays;
     }
-    // CDF over luminance, then one binary search per sample.
+    // CDF over luminance (viewport_math.h's blocked order), then one binary search per sample.
     std::vector<double>& cdf = viewCdf_;
     cdf.resize(total);
-    double sum = 0.0;
-    for (std::size_t q = 0; q < total; ++q) {
-        double luminance = hit[q] ? 0.2126 * views.radiance[0][q] + 0.7152 * views.radiance[1][q] +
-                                        0.0722 * views.radiance[2][q]
-                                  : 0.0;
-        sum += std::max(luminance, 0.0);
-        cdf[q] = sum;
-    }
+    tbb::parallel_for(tbb::blocked_range<std::size_t>(0, total, 65536), [&](const auto& range) {
+        for (std::size_t q = range.begin(); q != range.end(); ++q)
+            cdf[q] = ViewLuminance(hit[q] != 0, views.radiance[0][q], views.radiance[1][q], views.radiance[2][q]);
+    });
+    const double sum = ViewCdf(cdf);
     if (!(sum > 0.0)) {
         points.resize(0);
         points.shaded = true;
@@ -401,9 +441,8 @@ void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats
             std::size_t q = std::min(
                 total - 1, std::size_t(std::upper_bound(cdf.begin(), cdf.end(), target) - cdf.begin()));
             points.CopyPoint(s, views, q);
-            double luminance = cdf[q] - (q > 0 ? cdf[q - 1] : 0.0);
-            // 1 / (n pdf) relative to uniform over all view pixels: sum / (N L).
-            points.weight[s] = float(sum / (double(total) * luminance));
+            const double luminance = cdf[q] - (q > 0 ? cdf[q - 1] : 0.0);
+            points.weight[s] = ViewSampleWeight(sum, total, luminance);
         }
     });
     points.shaded = true;

@@ -45,6 +45,11 @@ struct ViewportLens {
 };
 ViewportLens ViewportLensPosition(int view, int views, double lensRadius);
 
+// viewports:K's cumulative distribution over its views' pixels, in place: `cdf` holds each
+// pixel's luminance (ViewLuminance) on entry and its entry of the distribution on return, in
+// viewport_math.h's blocked order (the device's too); returns the total.
+double ViewCdf(std::span<double> cdf);
+
 // The Monte Carlo weight of an area-uniform surface sample at `position` with face normal
 // `normal` on a scene of total area `totalArea`: uniform image density over its image density,
 // A cos(theta) / (A_image d^2 cos(alpha)). 0 behind the camera.
@@ -100,7 +105,8 @@ class Scatterer {
                  bool hostPoints) const;
     void Gbuffer(const FrameRandom& random, int64_t count, ScatterStats& stats, ScenePoints& points,
                  bool hostPoints) const;
-    void Viewports(const FrameRandom& random, int64_t count, ScatterStats& stats, ScenePoints& points) const;
+    void Viewports(const FrameRandom& random, int64_t count, ScatterStats& stats, ScenePoints& points,
+                   bool hostPoints) const;
     void Surface(int64_t count, ScatterStats& stats, ScenePoints& points) const;
     // The device's primary rays of one view or several (lens offsets in pairs; views after
     // one another from `offset` in `out`), one launch.

@@ -8,6 +8,7 @@
 #include <cmath>
 
 #include "holo/core/options.h"
+#include "holo/scatter/viewport_math.h"
 #include "holo/scene/load.h"
 #include "holo/scene/test_scenes.h"
 #include "holo/util/config.h"
@@ -262,6 +263,41 @@ TEST(ScatterViewports, SamplesByLuminanceWithCompensatingWeights) {
 // projection centre (within 1e-12 r_c; a plain sunflower's was off by 0.16 r_c at K = 2); and
 // each stands for an equal area: the mean of radius^2 is that of the uniform disk, r_c^2 / 2
 // (less 1 / (2 N^2) for odd N, whose centre view stands for the innermost 1 / N).
+// viewports:K's distribution in its blocked order (viewport_math.h, which the device follows)
+// against the plain running sum in long double: non-decreasing, the first block's entries the
+// running sums themselves (bit for bit), every entry within 1e-15 of the total of the plain
+// sum, the total returned as the last entry; on 100,000 luminances with zeros (misses) among
+// them, and on fewer than one block and none.
+TEST(ScatterViewports, BlockedDistributionIsTheRunningSum) {
+    std::vector<double> luminance(100000);
+    uint64_t state = 7;
+    for (double& l : luminance) {
+        state = state * 6364136223846793005ull + 1442695040888963407ull;
+        l = (state >> 60) < 3 ? 0.0 : double(state >> 11) * 0x1p-53 * 0.8;
+    }
+    for (std::size_t n : {std::size_t(0), std::size_t(100), luminance.size()}) {
+        std::vector<double> cdf(luminance.begin(), luminance.begin() + std::ptrdiff_t(n));
+        const double total = ViewCdf(cdf);
+        long double running = 0.0L;
+        double plain = 0.0, worst = 0.0;
+        for (std::size_t q = 0; q < n; ++q) {
+            running += luminance[q];
+            plain += luminance[q];
+            if (q < HOLO_VIEW_CDF_BLOCK) {
+                ASSERT_EQ(cdf[q], plain) << q;
+            }
+            if (q > 0) {
+                ASSERT_GE(cdf[q], cdf[q - 1]) << q;
+            }
+            worst = std::max(worst, double(std::fabs(cdf[q] - running)));
+        }
+        EXPECT_EQ(total, n ? cdf[n - 1] : 0.0);
+        EXPECT_LE(worst, 1e-15 * double(running)) << n;
+        fmt::print("{} luminances: largest difference from the running sum {:.3g} of the total\n", n,
+                   n ? worst / double(running) : 0.0);
+    }
+}
+
 TEST(ScatterViewports, ViewsFillTheCircleOfConfusionEvenly) {
     const double rc = 0.0711;
     EXPECT_EQ(ViewportLensPosition(0, 1, rc).x, 0.0);

@@ -17,7 +17,7 @@ enum class RandomPurpose : uint32_t {
     ImageRejection = HOLO_PURPOSE_IMAGE_REJECTION,  // foveated sampling: attempts after the first
     Lens = HOLO_PURPOSE_LENS,                       // raycast: point on the circle of confusion
     GbufferPixel = HOLO_PURPOSE_GBUFFER_PIXEL,      // gbuffer: which pixel a sample takes
-    ViewportSample,                                 // viewports: the CDF draw
+    ViewportSample = HOLO_PURPOSE_VIEWPORT_SAMPLE,  // viewports: the CDF draw
     SurfaceTriangle,                                // surface: triangle by area
     SurfaceBarycentric,                             // surface: position inside the triangle
     Channel = HOLO_PURPOSE_CHANNEL,                 // Eq. 3: xi_i

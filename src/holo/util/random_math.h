@@ -35,6 +35,8 @@ HOLO_RANDOM_FN uint64_t MixBits(uint64_t x) {
 #define HOLO_PURPOSE_LENS 3u
 // and the gbuffer's choice of pixels (surface.comp picks them on the device).
 #define HOLO_PURPOSE_GBUFFER_PIXEL 4u
+// and viewports:K's draw of its points from its views (viewdraw.comp draws them on the device).
+#define HOLO_PURPOSE_VIEWPORT_SAMPLE 5u
 // and the projection's (project/assign_math.h): Eq. 3's xi_i and a diffuse point's phase.
 #define HOLO_PURPOSE_CHANNEL 8u
 #define HOLO_PURPOSE_PHASE 9u
