@@ -33,6 +33,8 @@ struct GpuOcclusionFrame {
 // p mod HOLO_CULLED_WORDS, so that few invocations add to one word), which the host sums:
 // OcclusionStats::segmentsCulled without the masks.
 #define HOLO_CULLED_WORDS 1024
+// The shading's shadow rays are counted the same way (shade.rgen).
+#define HOLO_COUNT_WORDS HOLO_CULLED_WORDS
 
 // One point: its position, the normal that culls its segments (OcclusionNormal) and its
 // channel (the cone).

@@ -435,7 +435,7 @@ const RayKernel& VulkanContext::ShadeKernel() {
     std::lock_guard<std::mutex> guard(rayKernelMutex_);
     if (!shade_.pipeline)
         shade_ = MakeRayKernel(kShadeRgenSpirv, sizeof(kShadeRgenSpirv), kOcclusionRmissSpirv,
-                               sizeof(kOcclusionRmissSpirv), 5);
+                               sizeof(kOcclusionRmissSpirv), 6);
     return shade_;
 }
 

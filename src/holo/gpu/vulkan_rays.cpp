@@ -679,16 +679,28 @@ class VulkanRays final : public DeviceRays {
         frame.lights = uint32_t(lighting.lights.size());
         frame.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
         std::memcpy(shadeFrame_.mapped, &frame, sizeof(frame));
-        if (!countOnDevice)
+        // The radiances come back where the host has the points; the shadow rays are counted
+        // on the device (shade.rgen's words) where it has none.
+        const bool host = points.size() == n;
+        if (host && !countOnDevice)
             copies_.push_back({shadeResults_.buffer, shadeResultsHost_.buffer, VkDeviceSize(n * sizeof(GpuShadeResult))});
-        Trace(*shadeKernel_, shadeSet_, frame.launchWidth, n, "gpu_shade", stats);
+        if (!host && !countOnDevice)
+            copies_.push_back({rayCounts_.buffer, rayCountsHost_.buffer, VkDeviceSize(HOLO_COUNT_WORDS * sizeof(uint32_t))});
+        Begin();
+        vkCmdFillBuffer(slot_.commands, rayCounts_.buffer, 0, VK_WHOLE_SIZE, 0u);
+        RecordBarrier(slot_.commands, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR);
+        RecordTrace(*shadeKernel_, shadeSet_, frame.launchWidth, n);
+        Finish(VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, "gpu_shade", stats);
         if (countOnDevice) return {};
-        const auto* results = static_cast<const GpuShadeResult*>(shadeResultsHost_.mapped);
         uint64_t rays = 0;
-        const bool host = points.size() == n;  // else the points are on the device only
+        if (!host) {
+            const auto* counts = static_cast<const uint32_t*>(rayCountsHost_.mapped);
+            for (std::size_t w = 0; w < HOLO_COUNT_WORDS; ++w) rays += counts[w];
+            return {rays};
+        }
+        const auto* results = static_cast<const GpuShadeResult*>(shadeResultsHost_.mapped);
         for (std::size_t p = 0; p < n; ++p) {
-            if (host)
-                for (int k = 0; k < 3; ++k) points.radiance[k][p] = results[p].radiance[k];
+            for (int k = 0; k < 3; ++k) points.radiance[k][p] = results[p].radiance[k];
             rays += results[p].rays;
         }
         return {rays};
@@ -1006,7 +1018,7 @@ class VulkanRays final : public DeviceRays {
     }
 
     void BindShadeSet() {
-        Write(shadeSet_, {&shadeFrame_, &lights_, &shadePoints_, &shadeResults_});
+        Write(shadeSet_, {&shadeFrame_, &lights_, &shadePoints_, &shadeResults_, &rayCounts_});
         BindProjectSet();
     }
 
@@ -1042,6 +1054,8 @@ class VulkanRays final : public DeviceRays {
         frame_ = context_.CreateBuffer(sizeof(GpuOcclusionFrame), kStorage, MemoryUse::Upload);
         culled_ = context_.CreateBuffer(HOLO_CULLED_WORDS * sizeof(uint32_t), kStorage, MemoryUse::Device);
         culledHost_ = context_.CreateBuffer(HOLO_CULLED_WORDS * sizeof(uint32_t), kStorage, MemoryUse::Readback);
+        rayCounts_ = context_.CreateBuffer(HOLO_COUNT_WORDS * sizeof(uint32_t), kStorage, MemoryUse::Device);
+        rayCountsHost_ = context_.CreateBuffer(HOLO_COUNT_WORDS * sizeof(uint32_t), kStorage, MemoryUse::Readback);
         // Six sets: the occlusion's (the pipeline's and the ray queries'), the shading's, the
         // closest hits', the primary rays' and the projection's (no top level).
         // Two more without it: the surface pass's and its scan's.
@@ -1067,7 +1081,7 @@ class VulkanRays final : public DeviceRays {
         if (deviceCopy_) Unpublish();
         context_.DestroyCommandSlot(slot_);
         if (pool_) vkDestroyDescriptorPool(device, pool_, nullptr);
-        for (VulkanBuffer* b : {&frame_, &culled_, &culledHost_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_,
+        for (VulkanBuffer* b : {&frame_, &culled_, &culledHost_, &rayCounts_, &rayCountsHost_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_,
                                 &shadeResults_, &intersectFrame_, &hostRays_, &hits_, &primaryFrame_,
                                 &foveaCdf_, &primarySamples_, &projectFrame_, &projected_, &projectedHost_,
                                 &masksHost_, &shadeResultsHost_, &primarySamplesHost_, &projectRays_, &surfaceFrame_, &scanBlocks_, &shadePointsHost_, &surfaceExtras_,
@@ -1105,6 +1119,7 @@ class VulkanRays final : public DeviceRays {
     VulkanAccel accel_;
     VulkanBuffer frame_, points_, masks_, masksHost_;
     VulkanBuffer culled_, culledHost_;  // the occlusion rays' culled segments (HOLO_CULLED_WORDS words)
+    VulkanBuffer rayCounts_, rayCountsHost_;  // the shading's shadow rays (HOLO_COUNT_WORDS words)
     // Device-to-host copies the next Finish records (device results the host reads too).
     struct Copy {
         VkBuffer from, to;
