@@ -114,8 +114,12 @@ class VulkanRays final : public DeviceRays {
         // radiances are in the shading's buffer.
         const bool drawnOnDevice = points.shaded && deviceOnly && points.deviceCopy != 0 &&
                                    points.deviceCopy == surfaceCopy_ && n == surfaceCount_;
+        // Shaded here: the shading and the projection in one submission (below).
+        const bool shadeHere = !points.shaded && n > 0;
         if (!points.shaded) {
-            shading = ShadeLocked(lighting, points, stats, deviceOnly);
+            CheckShadeCount(n);
+            points.shaded = true;
+            if (shadeHere) SetUpShade(lighting, points, n, stats);
         } else if (n > 0 && !drawnOnDevice) {
             // Shaded already (viewports:K shades its views itself): the radiances go up here.
             CheckShadeCount(n);
@@ -156,9 +160,28 @@ class VulkanRays final : public DeviceRays {
         g.randomPhase = constants.randomPhase ? 1u : 0u;
         g.evenSplit = constants.evenSplit ? 1u : 0u;
         std::memcpy(projectFrame_.mapped, &g, sizeof(g));
+        if (shadeHere && !deviceOnly)  // the host's points take their radiances
+            copies_.push_back({shadeResults_.buffer, shadeResultsHost_.buffer, VkDeviceSize(n * sizeof(GpuShadeResult))});
         if (hostPoints)
             copies_.push_back({projected_.buffer, projectedHost_.buffer, VkDeviceSize(n * sizeof(GpuProjectedPoint))});
-        Dispatch(*projectKernel_, projectSet_, g.launchWidth, n, "gpu_project", stats);
+        // The shading (its end timestamped: kShadeDone) and the projection: one submission.
+        Begin();
+        if (shadeHere) {
+            RecordShade(n);
+            if (slot_.queries)
+                vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, slot_.queries,
+                                    kShadeDone);
+            RecordBarrier(slot_.commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR,
+                          VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
+        }
+        RecordDispatch(slot_.commands, *projectKernel_, projectSet_, nullptr, 0, (g.launchWidth + 63) / 64,
+                       uint32_t((n + g.launchWidth - 1) / g.launchWidth));
+        Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, "gpu_project", nullptr);
+        if (slot_.queries && stats) {
+            stats->AddTime("gpu_project", context_.TimestampMs(slot_, shadeHere ? kShadeDone : 0, 1));
+            if (shadeHere) stats->AddTime("gpu_shade", context_.TimestampMs(slot_, 0, kShadeDone));
+        }
+        if (shadeHere && !deviceOnly) shading = CollectShade(points, n);
         // Two words a workgroup (project.comp): the shadow rays and the flags.
         const auto* groupWords = static_cast<const uint32_t*>(projectRays_.mapped);
         const std::size_t groups = ProjectGroups(g.launchWidth, n);
@@ -651,11 +674,32 @@ class VulkanRays final : public DeviceRays {
     // projection.
     // countOnDevice: nothing comes back (the points are on the device only); the caller's
     // projection counts the shadow rays.
-    ShadeStats ShadeLocked(const Lighting& lighting, ScenePoints& points, Stats* stats, bool countOnDevice = false) {
+    ShadeStats ShadeLocked(const Lighting& lighting, ScenePoints& points, Stats* stats) {
         const std::size_t n = PointCount(points);
         CheckShadeCount(n);
         points.shaded = true;
         if (n == 0) return {};
+        SetUpShade(lighting, points, n, stats);
+        // The radiances come back where the host has the points; the shadow rays are counted
+        // on the device (shade.rgen's words) where it has none.
+        const bool host = points.size() == n;
+        if (host)
+            copies_.push_back({shadeResults_.buffer, shadeResultsHost_.buffer, VkDeviceSize(n * sizeof(GpuShadeResult))});
+        else
+            copies_.push_back({rayCounts_.buffer, rayCountsHost_.buffer, VkDeviceSize(HOLO_COUNT_WORDS * sizeof(uint32_t))});
+        Begin();
+        RecordShade(n);
+        Finish(VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, "gpu_shade", stats);
+        if (host) return CollectShade(points, n);
+        uint64_t rays = 0;
+        const auto* counts = static_cast<const uint32_t*>(rayCountsHost_.mapped);
+        for (std::size_t w = 0; w < HOLO_COUNT_WORDS; ++w) rays += counts[w];
+        return {rays};
+    }
+
+    // The shading's points (read where PrimaryPoints left them, else packed), lights and
+    // constants for `n` points.
+    void SetUpShade(const Lighting& lighting, const ScenePoints& points, std::size_t n, Stats* stats) {
         // Points PrimaryPoints made are in the shading's buffer already (and maybe only there).
         const bool onDevice = points.deviceCopy != 0 && points.deviceCopy == surfaceCopy_ && n == surfaceCount_;
         GrowShade(n, lighting.lights.size());
@@ -679,26 +723,19 @@ class VulkanRays final : public DeviceRays {
         frame.lights = uint32_t(lighting.lights.size());
         frame.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
         std::memcpy(shadeFrame_.mapped, &frame, sizeof(frame));
-        // The radiances come back where the host has the points; the shadow rays are counted
-        // on the device (shade.rgen's words) where it has none.
-        const bool host = points.size() == n;
-        if (host && !countOnDevice)
-            copies_.push_back({shadeResults_.buffer, shadeResultsHost_.buffer, VkDeviceSize(n * sizeof(GpuShadeResult))});
-        if (!host && !countOnDevice)
-            copies_.push_back({rayCounts_.buffer, rayCountsHost_.buffer, VkDeviceSize(HOLO_COUNT_WORDS * sizeof(uint32_t))});
-        Begin();
+    }
+
+    // Records the shading of `n` points (SetUpShade's): the counts cleared, the rays traced.
+    void RecordShade(std::size_t n) {
         vkCmdFillBuffer(slot_.commands, rayCounts_.buffer, 0, VK_WHOLE_SIZE, 0u);
         RecordBarrier(slot_.commands, VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR);
-        RecordTrace(*shadeKernel_, shadeSet_, frame.launchWidth, n);
-        Finish(VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, "gpu_shade", stats);
-        if (countOnDevice) return {};
-        uint64_t rays = 0;
-        if (!host) {
-            const auto* counts = static_cast<const uint32_t*>(rayCountsHost_.mapped);
-            for (std::size_t w = 0; w < HOLO_COUNT_WORDS; ++w) rays += counts[w];
-            return {rays};
-        }
+        RecordTrace(*shadeKernel_, shadeSet_, uint32_t(std::min<std::size_t>(n, kLaunchWidth)), n);
+    }
+
+    // The radiances and shadow rays of the host's `n` points from the results' host copy.
+    ShadeStats CollectShade(ScenePoints& points, std::size_t n) const {
         const auto* results = static_cast<const GpuShadeResult*>(shadeResultsHost_.mapped);
+        uint64_t rays = 0;
         for (std::size_t p = 0; p < n; ++p) {
             for (int k = 0; k < 3; ++k) points.radiance[k][p] = results[p].radiance[k];
             rays += results[p].rays;
@@ -710,16 +747,6 @@ class VulkanRays final : public DeviceRays {
     // HOLO_VULKAN_RAY_QUERY=1 where the device has them, else the ray-tracing pipeline
     // (occlusion.rgen), the path every ray-tracing device runs (docs/gpu.md "Rays").
     static bool WantsRayQueries() { return VulkanSwitchOn("HOLO_VULKAN_RAY_QUERY"); }
-
-    // One dispatch of the compute `kernel` (64 invocations a group) over `count` points in rows
-    // of `width`, submitted and waited for; its device time goes to stats[timer].
-    void Dispatch(const ComputeKernel& kernel, VkDescriptorSet set, uint32_t width, std::size_t count,
-                  const char* timer, Stats* stats) {
-        Begin();
-        VkCommandBuffer commands = slot_.commands;
-        RecordDispatch(commands, kernel, set, nullptr, 0, (width + 63) / 64, uint32_t((count + width - 1) / width));
-        Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, timer, stats);
-    }
 
     // Begins a dispatch's commands: its first timestamp, then the host-to-device copies it
     // reads (uploads_).
@@ -1073,7 +1100,7 @@ class VulkanRays final : public DeviceRays {
             querySet_ = AllocateSet(*queryKernel_);
         }
         Grow(1024);
-        slot_ = context_.CreateCommandSlot(2);
+        slot_ = context_.CreateCommandSlot(3);  // a submission's start and end, and kShadeDone
     }
 
     void Destroy() {
@@ -1113,6 +1140,9 @@ class VulkanRays final : public DeviceRays {
         if (querySet_) Write(querySet_, {&frame_, &points_, &masks_, &culled_});
         BindProjectSet();
     }
+
+    // The timestamp after the shading in ShadeAndProject's submission (0 and 1: start and end).
+    static constexpr uint32_t kShadeDone = 2;
 
     VulkanContext& context_;
     const RayKernel& kernel_;

@@ -533,9 +533,10 @@ void RenderWithDevicePoints(const std::string& prepare) {
         EXPECT_FALSE(value(timings).empty()) << counter;
         EXPECT_EQ(value(timings), value(hostTimings)) << counter;
     }
-    // The hologram points come back for the first frame (its points choose the recording
-    // planes) and, where the host prepares the splat, for every frame; with the switches every
-    // frame's come back with the projection.
+    // The hologram points come back where the host prepares the splat, every frame's; with the
+    // switches every frame's come back with the projection; where the device prepares, none
+    // (hologram.wrp = "auto" on the Vulkan backend chooses the paper's plane without them:
+    // FirstFrameComesBackWhereThePlanesNeedItsPoints has a layout that needs them).
     const auto counter = [](const std::string& text, const char* name) {
         const std::size_t at = text.find(fmt::format("\"{}\": ", name));
         return at == std::string::npos ? int64_t(-1) : std::stoll(text.substr(text.find(':', at) + 1));
@@ -548,9 +549,7 @@ void RenderWithDevicePoints(const std::string& prepare) {
         EXPECT_NE(timings.find("\"splat_prepare\": \""), std::string::npos) << timings;
         EXPECT_EQ(timings.find("\"splat_prepare\": \"cpu\""), std::string::npos) << timings;
         EXPECT_NE(hostTimings.find("\"splat_points_uploaded\": 600"), std::string::npos) << hostTimings;
-        const int64_t first = counter(timings, "hologram_points_read_back");
-        EXPECT_GT(first, 0) << timings;
-        EXPECT_LT(first, points) << "the second frame's points stay on the device\n" << timings;
+        EXPECT_EQ(counter(timings, "hologram_points_read_back"), -1) << "nothing read back\n" << timings;
     } else {
         EXPECT_EQ(counter(timings, "hologram_points_read_back"), points) << timings;
     }
@@ -600,6 +599,42 @@ TEST(VulkanRays, BlackFrameWarnsWithThePointsOnTheDevice) {
         EXPECT_NE(timings.find("\"points\": 600"), std::string::npos) << timings;
         EXPECT_NE(timings.find("\"hologram_points_read_back\": 600"), std::string::npos) << timings;
     }
+}
+
+// hologram.wrp = 2 (two planes at the fewest-fragment depths of the first frame's points,
+// PlanesNeedPoints): the first frame's hologram points come back to choose them, the second's
+// stay on the device; the same phase maps as with every frame's points read back
+// (HOLO_VULKAN_HOST_POINTS=1).
+TEST(VulkanRays, FirstFrameComesBackWhereThePlanesNeedItsPoints) {
+    HOLO_SKIP_UNDER_ASAN();
+    if (!VulkanDevicePrepareProblem().empty())
+        GTEST_SKIP() << "no preparation on the device: " << VulkanDevicePrepareProblem();
+    const testing::ScopedTempDir dir;
+    const std::string args = "render --backend vulkan --set render.rays=gpu --set hologram.wrp=2 --set slm.width=64 "
+                             "--set slm.height=36 --points 300 --frames 2";
+    for (const char* env : {"", "HOLO_VULKAN_HOST_POINTS=1 "}) {
+        const testing::CommandRun run = testing::RunCommand(fmt::format(
+            "{}HOLO_VULKAN_PREPARE=gpu {} {} --out {}", env, HOLO_BINARY, args, (dir.Path() / (*env ? "host" : "device")).string()));
+        ASSERT_EQ(run.status, 0) << run.out;
+    }
+    const std::string timings = testing::ReadText((dir.Path() / "device" / "timings.json").string());
+    if (timings.find("\"rays_device\": \"cpu\"") != std::string::npos)
+        GTEST_SKIP() << "the Vulkan device has no ray tracing";
+    const auto counter = [](const std::string& text, const char* name) {
+        const std::size_t at = text.find(fmt::format("\"{}\": ", name));
+        return at == std::string::npos ? int64_t(-1) : std::stoll(text.substr(text.find(':', at) + 1));
+    };
+    const int64_t points = counter(timings, "points"), first = counter(timings, "hologram_points_read_back");
+    EXPECT_GT(first, 0) << timings;
+    EXPECT_LT(first, points) << "the second frame's points stay on the device\n" << timings;
+    EXPECT_NE(timings.find("2 planes"), std::string::npos) << timings;
+    for (const char* channel : {"r", "g", "b"})
+        for (const char* f : {"000", "001"}) {
+            const std::string name = fmt::format("phase_{}_{}.png", channel, f);
+            EXPECT_EQ(testing::ReadText((dir.Path() / "device" / name).string()),
+                      testing::ReadText((dir.Path() / "host" / name).string()))
+                << name;
+        }
 }
 
 TEST(VulkanRays, SplatPreparationReadsTheDevicesPoints) {

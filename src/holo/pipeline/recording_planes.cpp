@@ -250,6 +250,19 @@ RecordingPlanes FewestFragmentPlanes(const RunOptions& options, const HologramPo
     return FewestFragmentLayouts(options, points, count).back();
 }
 
+bool PlanesNeedPoints(const RunOptions& options) {
+    const HologramOptions& h = options.hologram;
+    switch (h.wrp) {
+        case WrpMode::Paper:
+            return false;
+        case WrpMode::Count:
+            return h.wrpCount != 0 && h.wrpDepths.empty();
+        case WrpMode::Auto:
+            return h.amplitude != AmplitudeRule::Paper && options.render.backend == RenderBackend::Cpu;
+    }
+    return true;
+}
+
 RecordingPlanes ChooseRecordingPlanes(const RunOptions& options, const HologramPoints& points,
                                       const FrameCosts& costs) {
     const HologramOptions& h = options.hologram;

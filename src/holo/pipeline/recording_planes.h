@@ -93,6 +93,11 @@ double ModelledSeconds(const RunOptions& options, const HologramPoints& points, 
 // The layout hologram.wrp asks for, for these points: "paper", the K of hologram.wrp (at
 // hologram.wrp_depths when given, else the fewest-fragment depths), or with "auto" the K in
 // 0..kMaxRecordingPlanes whose modelled time is least.
+// Whether ChooseRecordingPlanes reads the points for these options: hologram.wrp = K > 0
+// without hologram.wrp_depths (the fewest-fragment depths), or "auto" where it models the CPU
+// backend's frame under the energy rule; every other layout follows from the options alone
+// (the frame renderer then need not bring a device's points to the host to choose it).
+bool PlanesNeedPoints(const RunOptions& options);
 RecordingPlanes ChooseRecordingPlanes(const RunOptions& options, const HologramPoints& points,
                                       const FrameCosts& costs);
 

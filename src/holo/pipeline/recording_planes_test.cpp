@@ -97,6 +97,41 @@ TEST(RecordingPlaneChoice, CostModelPicksTheSlmForAFewPointsAndSeveralPlanesForM
     EXPECT_EQ(ChooseRecordingPlanes(paperRule, points, costs), PaperPlanes());
 }
 
+// PlanesNeedPoints against ChooseRecordingPlanes itself: where it says the points are not
+// needed, the layout chosen from no points is the one chosen from 20,000; where it says they
+// are, some layout differs (K = 2's fewest-fragment depths, "auto" on the CPU backend).
+TEST(RecordingPlaneChoice, PlanesNeedPointsOnlyWhereTheChoiceReadsThem) {
+    const HologramPoints none;
+    struct Case {
+        std::vector<std::string> sets;
+        bool needs;
+    };
+    const std::vector<Case> cases = {
+        {{"hologram.wrp=\"paper\""}, false},
+        {{"hologram.wrp=0"}, false},
+        {{"hologram.wrp=2", "hologram.wrp_depths=[0.001, 0.003]"}, false},
+        {{"hologram.wrp=2"}, true},
+        {{"hologram.wrp=\"auto\"", "render.backend=\"vulkan\""}, false},
+        {{"hologram.wrp=\"auto\"", "hologram.amplitude=\"paper\""}, false},
+        {{"hologram.wrp=\"auto\"", "render.points=4000000"}, true},
+    };
+    for (const Case& c : cases) {
+        const RunOptions options = Options(c.sets);
+        const HologramPoints points = UniformDepths(20000, options.hologram.dMax, 5);
+        EXPECT_EQ(PlanesNeedPoints(options), c.needs) << c.sets.front();
+        const FrameCosts costs = DefaultFrameCosts(options);
+        if (!c.needs) {
+            EXPECT_TRUE(ChooseRecordingPlanes(options, none, costs) == ChooseRecordingPlanes(options, points, costs))
+                << c.sets.front();
+        }
+    }
+    // K = 2 from no points cannot be the points' fewest-fragment depths.
+    const RunOptions two = Options({"hologram.wrp=2"});
+    const HologramPoints points = UniformDepths(20000, two.hologram.dMax, 5);
+    EXPECT_FALSE(ChooseRecordingPlanes(two, none, DefaultFrameCosts(two)) ==
+                 ChooseRecordingPlanes(two, points, DefaultFrameCosts(two)));
+}
+
 TEST(RecordingPlaneKeys, ParseAndRoundTripThroughHoloToml) {
     EXPECT_EQ(Options({}).hologram.wrp, WrpMode::Auto);
     EXPECT_EQ(Options({"hologram.wrp=\"paper\""}).hologram.wrp, WrpMode::Paper);

@@ -85,10 +85,11 @@ void FrameRenderer::Start(const SplatInput& given, bool keepFields, bool accumul
     Stats& stats = result.stats;
     HOLO_CHECK(given.points != nullptr);
     // Points on the device only stay there where the backend takes them so; the first frame
-    // (the planes are chosen from its points) and every other backend download them.
+    // where the planes are chosen from its points, and every other backend, download them.
     SplatInput input = given;
     const DevicePoints device{input.deviceCopy, input.visibilityWeighted, input.deviceOnly, input.deviceMasks};
-    if (input.download && !(planes_ && backend_->TakesDevicePoints(device))) {
+    const bool choosing = !planes_ && PlanesNeedPoints(options_);
+    if (input.download && (choosing || !backend_->TakesDevicePoints(device))) {
         ScopedTimer timer(&stats, "download");
         input = input.download(stats);
         HOLO_CHECK(!input.download && input.points != nullptr);
