@@ -122,6 +122,15 @@ run)
                 --points "$n" --set hologram.wrp=2
         done
     done
+    # viewports:3 (the paper's baseline) drawing its points from its views on the device (the
+    # default in holo render) against the host's draw from the views read back
+    # (HOLO_VULKAN_HOST_SURFACES=1, docs/gpu.md "Viewports drawn on the device"), same frames.
+    for where in device host; do
+        render_case "viewports3-draw-$where" "n_p 100000, render.scatter viewports:3, drawn on the $where" \
+            'scatter|gpu_scatter|shade|gpu_shade|project|total' \
+            "HOLO_VULKAN_HOST_SURFACES=$([[ $where == host ]] && echo 1 || echo 0)" -- \
+            --points 100000 --set render.rays=gpu --set 'render.scatter="viewports:3"'
+    done
     # The raycast scatterer's surface points made on the device and read there by the shading
     # (the default) against the hits' round trip through the host (HOLO_VULKAN_HOST_SURFACES=1,
     # docs/gpu.md "Surface points on the device"), the GPU's rays, same frames.
