@@ -906,11 +906,13 @@ class VulkanFrameBackend final : public FrameBackend {
         const std::size_t energies = PrepareGroupCount(std::max<std::size_t>(count, 1)) * kChannels;
         Grow(energyHost_, energies, sizeof(double), MemoryUse::Readback, "workgroups' energies");
         Grow(energy_, energies, sizeof(double), MemoryUse::Device, "workgroups' energies");
-        // The mesh path's: a count, offset and cursor per slot and workgroup, a place per point.
-        const std::size_t drawCounts = PrepareGroupCount(std::max<std::size_t>(count, 1)) * planeSlots_;
+        // The mesh path's: a count, offset and cursor per slot and workgroup, a place per point
+        // (a word each for the compute splat, which binds them unused).
+        const bool mesh = options_.render.splat == SplatPath::Mesh;
+        const std::size_t drawCounts = mesh ? PrepareGroupCount(std::max<std::size_t>(count, 1)) * planeSlots_ : 1;
         Grow(drawCounts_, drawCounts, sizeof(uint32_t), MemoryUse::Device, "draw-list counts");
         Grow(drawOffsets_, drawCounts + 1, sizeof(uint32_t), MemoryUse::Device, "draw-list counts");
-        Grow(drawList_, std::max<std::size_t>(count, 1), sizeof(uint32_t), MemoryUse::Device, "draw lists");
+        Grow(drawList_, mesh ? std::max<std::size_t>(count, 1) : 1, sizeof(uint32_t), MemoryUse::Device, "draw lists");
         Grow(drawCursor_, drawCounts, sizeof(uint32_t), MemoryUse::Device, "draw-list counts");
         Grow(points_, std::max<std::size_t>(count, 1), sizeof(GpuProjectedPoint), MemoryUse::Upload, "points");
         Grow(masks_, std::max<std::size_t>((count + 1) / 2, 1), sizeof(uint32_t), MemoryUse::Upload, "masks");

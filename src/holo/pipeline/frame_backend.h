@@ -37,12 +37,12 @@ class FrameBackend {
     // Eq. 6), occluded segments dropped. segmentMasks: per point, or nullptr (all visible).
     virtual void Splat(const HologramPoints& points, const uint16_t* segmentMasks, KernelStats& kernel) = 0;
     // The next Splat's points (and masks, when it has them) are also those the device
-    // projection `copy` left on its device (SplatInput::deviceCopy): a backend on that device
-    // may read them there instead of the host's arrays. `visibilityWeighted`
-    // (SplatInput::visibilityWeighted): the host's amplitudes are the device's times
-    // VisibilityWeight of the point's mask, which a backend reading the device's points then
-    // applies itself. The default ignores both. With points.deviceOnly, the next Splat's points
-    // and masks are empty and null on the host: only after TakesDevicePoints said yes.
+    // projection points.copy left on its device (SplatInput::deviceCopy): a backend on that
+    // device may read them there instead of the host's arrays. points.visibilityWeighted: the
+    // host's amplitudes are the device's times VisibilityWeight of the point's mask, which a
+    // backend reading the device's points then applies itself. With points.deviceOnly the next
+    // Splat's points and masks are empty and null on the host (only after TakesDevicePoints
+    // said yes). The default ignores it all.
     virtual void UseDevicePoints(const DevicePoints& points) {}
     // Whether the next Splat can read `points` on the device with nothing of them on the host
     // (the backend prepares there and the device still holds that copy). The default: no, the
