@@ -38,7 +38,7 @@ struct SplatInput {
     std::size_t deviceOnly = 0;
     bool deviceMasks = false;
     // The download adds its counts and device time to the frame's stats.
-    std::function<SplatInput(Stats& stats)> download;
+    std::function<SplatInput(Stats& stats)> download = nullptr;
 
     std::size_t Count() const { return download ? deviceOnly : points->size(); }
 };
