@@ -180,7 +180,7 @@ class VulkanContext {
 
     // AssignAndProject after the device's shading (shaders/project.comp: binding 0 the
     // GpuProjectFrame, 1 and 2 the shading's points and radiances, 3 the projected points, 4
-    // the occlusion rays' points, 5 the shadow rays per workgroup), made on first use.
+    // the occlusion rays' points, 5 the flags per workgroup), made on first use.
     const ComputeKernel& ProjectKernel();
     // The raycast scatterer's primary hits made into surface points (shaders/surface.comp:
     // binding 0 the GpuSurfaceFrame, 1 the primary samples, 2 and 3 the workgroups' hit counts

@@ -238,7 +238,7 @@ class VulkanFrameBackend final : public FrameBackend {
         std::memcpy(prepareFrame_.mapped, &frame, sizeof(frame));
         prepareGroups_[0] = (frame.launchWidth + HOLO_PREPARE_GROUP - 1) / HOLO_PREPARE_GROUP;
         prepareGroups_[1] = uint32_t((n + frame.launchWidth - 1) / frame.launchWidth);
-        const std::size_t groups = n ? PrepareGroupCount(n) : 0;
+        const std::size_t groups = n ? std::size_t(prepareGroups_[0]) * prepareGroups_[1] : 0;
         // The mesh path's draw lists: a count per slot and workgroup, scanned as the bins are.
         const std::size_t drawCounts = planeSlots_ * groups;
         if (mesh_ && drawCounts > std::size_t(kScanBlock) * kScanBlock)

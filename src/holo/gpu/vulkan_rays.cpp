@@ -107,8 +107,8 @@ class VulkanRays final : public DeviceRays {
         hostPoints = hostPoints || VulkanHostPointsForced();
         Unpublish();
         ShadeStats shading;
-        // Points on the device only: nothing of the shading comes back, the projection sums
-        // its shadow rays per workgroup.
+        // Points on the device only: nothing of the shading comes back but its shadow rays'
+        // count (shade.rgen's words).
         const bool deviceOnly = points.size() != n;
         // Shaded on the device already (viewports:K's points drawn there, DrawViewPoints): the
         // radiances are in the shading's buffer.
@@ -160,8 +160,7 @@ class VulkanRays final : public DeviceRays {
         g.randomPhase = constants.randomPhase ? 1u : 0u;
         g.evenSplit = constants.evenSplit ? 1u : 0u;
         std::memcpy(projectFrame_.mapped, &g, sizeof(g));
-        if (shadeHere && !deviceOnly)  // the host's points take their radiances
-            copies_.push_back({shadeResults_.buffer, shadeResultsHost_.buffer, VkDeviceSize(n * sizeof(GpuShadeResult))});
+        if (shadeHere) QueueShadeResults(n, !deviceOnly);
         if (hostPoints)
             copies_.push_back({projected_.buffer, projectedHost_.buffer, VkDeviceSize(n * sizeof(GpuProjectedPoint))});
         // The shading (its end timestamped: kShadeDone) and the projection: one submission.
@@ -181,15 +180,12 @@ class VulkanRays final : public DeviceRays {
             stats->AddTime("gpu_project", context_.TimestampMs(slot_, shadeHere ? kShadeDone : 0, 1));
             if (shadeHere) stats->AddTime("gpu_shade", context_.TimestampMs(slot_, 0, kShadeDone));
         }
-        if (shadeHere && !deviceOnly) shading = CollectShade(points, n);
-        // Two words a workgroup (project.comp): the shadow rays and the flags.
-        const auto* groupWords = static_cast<const uint32_t*>(projectRays_.mapped);
+        if (shadeHere) shading = CollectShade(points, n, !deviceOnly);
+        // The workgroups' flags (project.comp).
+        const auto* groupFlags = static_cast<const uint32_t*>(projectFlags_.mapped);
         const std::size_t groups = ProjectGroups(g.launchWidth, n);
         uint32_t flags = 0;
-        for (std::size_t w = 0; w < groups; ++w) {
-            if (deviceOnly) shading.shadowRays += groupWords[2 * w];
-            flags |= groupWords[2 * w + 1];
-        }
+        for (std::size_t w = 0; w < groups; ++w) flags |= groupFlags[w];
         deviceCopy_ = frame.deviceCopy = NewDeviceCopy();
         deviceCopyCount_ = n;
         // Points that fail the splat's checks, or a frame without light, come back all the
@@ -637,9 +633,17 @@ class VulkanRays final : public DeviceRays {
         if (readMasks) UnpackMasks(n, masks);
         OcclusionStats occlusion;
         occlusion.rays = uint64_t(n) * kDiskSegments;
-        const auto* culled = static_cast<const uint32_t*>(culledHost_.mapped);
-        for (std::size_t w = 0; w < HOLO_CULLED_WORDS; ++w) occlusion.segmentsCulled += culled[w];
+        occlusion.segmentsCulled = SumWords(culledHost_, HOLO_CULLED_WORDS);
         return occlusion;
+    }
+
+    // The sum of a host-visible buffer's first `count` 32-bit words (the counters the shaders
+    // spread their additions over).
+    static uint64_t SumWords(const VulkanBuffer& buffer, std::size_t count) {
+        const auto* words = static_cast<const uint32_t*>(buffer.mapped);
+        uint64_t sum = 0;
+        for (std::size_t w = 0; w < count; ++w) sum += words[w];
+        return sum;
     }
 
     static void CheckShadeCount(std::size_t n) {
@@ -671,30 +675,29 @@ class VulkanRays final : public DeviceRays {
     }
 
     // Shade under the caller's lock; the points stay in the shading's buffers for the
-    // projection.
-    // countOnDevice: nothing comes back (the points are on the device only); the caller's
-    // projection counts the shadow rays.
+    // projection. Points on the device only: nothing comes back but the shadow rays' count.
     ShadeStats ShadeLocked(const Lighting& lighting, ScenePoints& points, Stats* stats) {
         const std::size_t n = PointCount(points);
         CheckShadeCount(n);
         points.shaded = true;
         if (n == 0) return {};
         SetUpShade(lighting, points, n, stats);
-        // The radiances come back where the host has the points; the shadow rays are counted
-        // on the device (shade.rgen's words) where it has none.
         const bool host = points.size() == n;
+        QueueShadeResults(n, host);
+        Begin();
+        RecordShade(n);
+        Finish(VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, "gpu_shade", stats);
+        return CollectShade(points, n, host);
+    }
+
+    // The shading's results for the next Finish to copy out: the radiances (and each point's
+    // shadow rays) where the host has the points, else only the shadow rays' count
+    // (shade.rgen's words).
+    void QueueShadeResults(std::size_t n, bool host) {
         if (host)
             copies_.push_back({shadeResults_.buffer, shadeResultsHost_.buffer, VkDeviceSize(n * sizeof(GpuShadeResult))});
         else
             copies_.push_back({rayCounts_.buffer, rayCountsHost_.buffer, VkDeviceSize(HOLO_COUNT_WORDS * sizeof(uint32_t))});
-        Begin();
-        RecordShade(n);
-        Finish(VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, "gpu_shade", stats);
-        if (host) return CollectShade(points, n);
-        uint64_t rays = 0;
-        const auto* counts = static_cast<const uint32_t*>(rayCountsHost_.mapped);
-        for (std::size_t w = 0; w < HOLO_COUNT_WORDS; ++w) rays += counts[w];
-        return {rays};
     }
 
     // The shading's points (read where PrimaryPoints left them, else packed), lights and
@@ -732,8 +735,10 @@ class VulkanRays final : public DeviceRays {
         RecordTrace(*shadeKernel_, shadeSet_, uint32_t(std::min<std::size_t>(n, kLaunchWidth)), n);
     }
 
-    // The radiances and shadow rays of the host's `n` points from the results' host copy.
-    ShadeStats CollectShade(ScenePoints& points, std::size_t n) const {
+    // What QueueShadeResults copied out: with `host` the radiances of the host's `n` points and
+    // their shadow rays, else the shadow rays' count.
+    ShadeStats CollectShade(ScenePoints& points, std::size_t n, bool host) const {
+        if (!host) return {SumWords(rayCountsHost_, HOLO_COUNT_WORDS)};
         const auto* results = static_cast<const GpuShadeResult*>(shadeResultsHost_.mapped);
         uint64_t rays = 0;
         for (std::size_t p = 0; p < n; ++p) {
@@ -864,10 +869,10 @@ class VulkanRays final : public DeviceRays {
         // Device memory for the splat's preparation, which reads the points there; the host's
         // copy comes through projectedHost_.
         projectedHost_ = context_.CreateBuffer(capacity * sizeof(GpuProjectedPoint), kStorage, MemoryUse::Readback);
-        context_.DestroyBuffer(projectRays_);
-        // Two words a workgroup: its shadow rays and its flags (project.comp).
-        projectRays_ = context_.CreateBuffer(
-            2 * ProjectGroups(uint32_t(std::min<std::size_t>(capacity, kLaunchWidth)), capacity) * sizeof(uint32_t),
+        context_.DestroyBuffer(projectFlags_);
+        // One word a workgroup: its flags (project.comp).
+        projectFlags_ = context_.CreateBuffer(
+            ProjectGroups(uint32_t(std::min<std::size_t>(capacity, kLaunchWidth)), capacity) * sizeof(uint32_t),
             kStorage, MemoryUse::Readback);
         projected_ =
             context_.CreateBuffer(capacity * sizeof(GpuProjectedPoint), kStorage, MemoryUse::Device);
@@ -879,7 +884,7 @@ class VulkanRays final : public DeviceRays {
     // whenever any of those sets' buffers change.
     void BindProjectSet() {
         if (projectSet_ && projected_.buffer)
-            Write(projectSet_, {&projectFrame_, &shadePoints_, &shadeResults_, &projected_, &points_, &projectRays_},
+            Write(projectSet_, {&projectFrame_, &shadePoints_, &shadeResults_, &projected_, &points_, &projectFlags_},
                   false);
     }
 
@@ -1111,7 +1116,7 @@ class VulkanRays final : public DeviceRays {
         for (VulkanBuffer* b : {&frame_, &culled_, &culledHost_, &rayCounts_, &rayCountsHost_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_,
                                 &shadeResults_, &intersectFrame_, &hostRays_, &hits_, &primaryFrame_,
                                 &foveaCdf_, &primarySamples_, &projectFrame_, &projected_, &projectedHost_,
-                                &masksHost_, &shadeResultsHost_, &primarySamplesHost_, &projectRays_, &surfaceFrame_, &scanBlocks_, &shadePointsHost_, &surfaceExtras_,
+                                &masksHost_, &shadeResultsHost_, &primarySamplesHost_, &projectFlags_, &surfaceFrame_, &scanBlocks_, &shadePointsHost_, &surfaceExtras_,
                                 &groupCounts_, &groupOffsets_, &groupCursor_, &meshVertices_, &meshTriangles_,
                                 &meshMaterials_, &meshTexels_, &viewDrawFrame_, &viewCdf_, &viewStarts_,
                                 &drawnPoints_, &drawnResults_, &viewTotal_})
@@ -1178,8 +1183,8 @@ class VulkanRays final : public DeviceRays {
     std::size_t primaryCapacity_ = 0;
     VkDescriptorSet primarySet_ = VK_NULL_HANDLE;
     const ComputeKernel* projectKernel_ = nullptr;
-    // projectRays_: the shading's shadow rays summed per workgroup of the projection.
-    VulkanBuffer projectFrame_, projected_, projectedHost_, projectRays_;
+    // projectFlags_: the flags of each workgroup of the projection (project.comp).
+    VulkanBuffer projectFrame_, projected_, projectedHost_, projectFlags_;
     std::size_t projectCapacity_ = 0;
     VkDescriptorSet projectSet_ = VK_NULL_HANDLE;
     const ComputeKernel* surfaceKernel_ = nullptr;

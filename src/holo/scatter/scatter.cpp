@@ -398,10 +398,9 @@ void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats
                 stats.gpuScatterMs += draw.milliseconds["gpu_scatter"];
                 return;
             }
-            // A miss is a point with no normal (StoreMiss); a hit's is a unit vector.
             tbb::parallel_for(tbb::blocked_range<std::size_t>(0, total, 65536), [&](const auto& range) {
                 for (std::size_t q = range.begin(); q != range.end(); ++q)
-                    hit[q] = views.normal[0][q] != 0.0f || views.normal[1][q] != 0.0f || views.normal[2][q] != 0.0f;
+                    hit[q] = ViewHit(views.normal[0][q], views.normal[1][q], views.normal[2][q]);
             });
         } else {
             RenderViews(lenses, views, hit, stats);

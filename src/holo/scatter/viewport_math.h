@@ -32,6 +32,10 @@ const double kViewLumaR = 0.2126LF, kViewLumaG = 0.7152LF, kViewLumaB = 0.0722LF
 
 #define HOLO_VIEW_CDF_BLOCK 256
 
+// Whether a view pixel's ray hit the scene: a miss is stored as a point with no normal
+// (StoreMiss), a hit's normal is a unit vector.
+HOLO_VIEW_FN bool ViewHit(float nx, float ny, float nz) { return nx != 0.0f || ny != 0.0f || nz != 0.0f; }
+
 // A view pixel's share of the draw: its luminance where its ray hit the scene, else 0; never
 // negative. The products and sums in this order, each rounded (no fused multiply-add: precise
 // in GLSL).

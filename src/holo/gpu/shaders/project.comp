@@ -20,13 +20,12 @@ layout(std430, set = 0, binding = 1) readonly buffer Points { GpuShadePoint poin
 layout(std430, set = 0, binding = 2) readonly buffer Radiance { GpuShadeResult radiance[]; };
 layout(std430, set = 0, binding = 3) writeonly buffer Projected { GpuProjectedPoint projected[]; };
 layout(std430, set = 0, binding = 4) writeonly buffer Occlusion { GpuOcclusionPoint occlusion[]; };
-// Two words per workgroup: the shading's shadow rays summed, so that the host need not read
-// every point's count where nothing else of the shading comes back; and the workgroup's
-// HOLO_PROJECT_LIT and HOLO_PROJECT_INVALID flags, so that it need not read the points to know
-// that one has light and none fails the splat's checks (CheckHologramPoints).
-layout(std430, set = 0, binding = 5) writeonly buffer Groups { uint groupWords[]; };
+// Each workgroup's HOLO_PROJECT_LIT and HOLO_PROJECT_INVALID flags, so that the host need not
+// read the points to know that one has light and none fails the splat's checks
+// (CheckHologramPoints).
+layout(std430, set = 0, binding = 5) writeonly buffer Flags { uint flags[]; };
 
-shared uint groupRays, groupFlags;
+shared uint groupFlags;
 
 dvec3 Vector(double v[3]) { return dvec3(v[0], v[1], v[2]); }
 
@@ -74,16 +73,9 @@ uint Project(uint p) {
 void main() {
     const uint p = gl_WorkGroupID.y * frame.launchWidth + gl_GlobalInvocationID.x;
     const bool inside = gl_GlobalInvocationID.x < frame.launchWidth && p < frame.count;
-    if (gl_LocalInvocationID.x == 0u) groupRays = groupFlags = 0u;
+    if (gl_LocalInvocationID.x == 0u) groupFlags = 0u;
     barrier();
-    if (inside) {
-        atomicAdd(groupRays, radiance[p].rays);
-        atomicOr(groupFlags, Project(p));
-    }
+    if (inside) atomicOr(groupFlags, Project(p));
     barrier();
-    if (gl_LocalInvocationID.x == 0u) {
-        const uint group = gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x;
-        groupWords[2u * group] = groupRays;
-        groupWords[2u * group + 1u] = groupFlags;
-    }
+    if (gl_LocalInvocationID.x == 0u) flags[gl_WorkGroupID.y * gl_NumWorkGroups.x + gl_WorkGroupID.x] = groupFlags;
 }

@@ -39,7 +39,7 @@ void main() {
         const uint end = min(frame.pixels, first + uint(HOLO_VIEW_CDF_BLOCK));
         double sum = 0.0;
         for (uint q = first; q < end; ++q) {
-            const bool hit = views[q].normal[0] != 0.0 || views[q].normal[1] != 0.0 || views[q].normal[2] != 0.0;
+            const bool hit = ViewHit(views[q].normal[0], views[q].normal[1], views[q].normal[2]);
             sum += ViewLuminance(hit, viewRadiance[q].radiance[0], viewRadiance[q].radiance[1],
                                  viewRadiance[q].radiance[2]);
             cdf[q] = sum;
