@@ -8,9 +8,12 @@
 #                             ignored by git through .git/info/exclude
 #   bench/gpu.sh run          there, from the repository root, in one call with
 #                             carry [".gpu", ".gl"] and timeout_s 480: prints the device's
-#                             name and Table 2 (CPU and Vulkan), holo render timings and
-#                             the occlusion rays on the GPU against Embree, then the
-#                             Vulkan unit tests on the device (vulkan-tests.txt)
+#                             name, the issue's frames (1e5 and 4e6 points), the rays on the
+#                             GPU against Embree, mesh against compute splat, the other
+#                             layouts, Table 2 (CPU and Vulkan), what stays on the device
+#                             against what comes back, then the Vulkan unit tests on the
+#                             device (vulkan-tests.txt); most important first, within
+#                             HOLO_GPU_BUDGET_S (450) seconds
 #
 # No window, no network on the device side; everything it needs travels in the two folders.
 set -euo pipefail
@@ -61,22 +64,33 @@ run)
     nvidia-smi --query-gpu=name,driver_version --format=csv,noheader || true
     out=${OUT:-/tmp/holo-gpu}
     mkdir -p "$out"
-    # Table 2 (n_p 1e4, 1e5; CPU and Vulkan side by side) and the GPU's name.
-    timeout 150 "$holo" bench --backend vulkan --quick | tee "$out/bench.txt"
-    # The issue's figures: RGB 1920 x 1080 at 1e5 and 4e6 points, GPU stage times from
-    # timings.json (medians over 5 frames after the warm-up frame).
-    # Each under the linear padding (the default) and the guard band, on the paper's plane and
-    # on K recording planes (hologram.wrp: fewer fragments at 4e6).
+    # The whole run fits the call's limit (HOLO_GPU_BUDGET_S seconds, default 450 of the 480 the
+    # call gives): the cases run most important first, each under the time left, and those
+    # that no longer fit say "skipped" instead of being cut off with the call.
+    budget=${HOLO_GPU_BUDGET_S:-450}
+    deadline=$((SECONDS + budget))
+    # seconds_for LIMIT: LIMIT or the time left before the deadline, whichever is less; 0 (and
+    # a "skipped" line from the caller) where under 15 s are left.
+    seconds_for() {
+        local left=$((deadline - SECONDS))
+        ((left < 15)) && { echo 0; return; }
+        echo $((left < $1 ? left : $1))
+    }
     # One holo render of the demo: render_case NAME TITLE KEYS [ENV=VALUE ...] -- [holo render
-    # arguments]: timings.json into $out, the title and its KEYS' lines printed; a failed run
-    # prints its last line (a device without VK_EXT_mesh_shader says so, exit 2) and is skipped.
+    # arguments]: 4 frames (timings.json's "milliseconds" are the medians over them, the first
+    # frame's shader compilation included in its own), timings.json into $out, the title and
+    # its KEYS' lines printed; a failed run prints its last line (a device without
+    # VK_EXT_mesh_shader says so, exit 2) and is skipped.
     render_case() {
         local name=$1 title=$2 keys=$3
         shift 3
         local env=()
         while [[ $1 != -- ]]; do env+=("$1"); shift; done
         shift
-        if ! env "${env[@]}" timeout 45 "$holo" render --backend vulkan --frames 4 "$@" --out "/tmp/render-$name" \
+        local limit
+        limit=$(seconds_for 45)
+        if ((limit == 0)); then echo "render $title: skipped (the run's $budget s are spent)"; return; fi
+        if ! env "${env[@]}" timeout "$limit" "$holo" render --backend vulkan --frames 4 "$@" --out "/tmp/render-$name" \
             >"/tmp/render-$name.log" 2>&1; then
             echo "render $title: $(tail -1 "/tmp/render-$name.log")"
             return
@@ -85,73 +99,24 @@ run)
         echo "render $title:"
         grep -E "\"($keys)\"" "/tmp/render-$name/timings.json" | head -14
     }
+    frame_keys='device|rays_device|recording_planes|fragments|gpu_[a-z]+|occlusion|splat|propagate|encode|total'
+    # 1. The issue's figures first: RGB 1920 x 1080 at 1e5 and 4e6 points on the paper's plane.
     for n in 100000 4000000; do
-        for layout in "paper linear" "paper guard" "2 linear" "3 guard"; do
-            read -r wrp padding <<<"$layout"
-            render_case "$n-wrp$wrp-$padding" "n_p $n, hologram.wrp $wrp, padding $padding" \
-                'device|rays_device|recording_planes|fragments|gpu_[a-z]+|occlusion|splat|propagate|encode|total' -- \
-                --points "$n" --set "hologram.wrp=$wrp" --set "propagate.padding=\"$padding\""
-        done
+        render_case "$n-wrppaper-linear" "n_p $n, hologram.wrp paper, padding linear" "$frame_keys" -- \
+            --points "$n" --set hologram.wrp=paper --set 'propagate.padding="linear"'
     done
-    # The mesh path (render.splat = "mesh", docs/gpu.md "The mesh path") beside the compute
-    # splat on the same frames.
-    for n in 100000 4000000; do
-        for splat in compute mesh; do
-            render_case "$n-splat-$splat" "n_p $n, hologram.wrp 2, render.splat $splat" \
-                'device|fragments|gpu_prepare|gpu_splat|gpu_total|splat|total' -- \
-                --points "$n" --set hologram.wrp=2 --set "render.splat=$splat"
-        done
-    done
-    # The splat's preparation and binning on the device (the default on a GPU) against the
-    # host's (HOLO_VULKAN_PREPARE, docs/gpu.md "Preparation on the device"), same frames.
-    for n in 100000 4000000; do
-        for where in gpu host; do
-            render_case "$n-prepare-$where" "n_p $n, hologram.wrp 2, HOLO_VULKAN_PREPARE=$where" \
-                'splat_prepare|gpu_prepare|gpu_splat|gpu_total|splat|total' "HOLO_VULKAN_PREPARE=$where" -- \
-                --points "$n" --set hologram.wrp=2
-        done
-    done
-    # The hologram points and masks left on the device after the first frame (the default with
-    # the preparation on the device) against their read-back every frame with the projection
-    # (HOLO_VULKAN_HOST_POINTS=1, docs/gpu.md "Hologram points on the device"), same frames.
-    for n in 100000 4000000; do
-        for where in device host; do
-            render_case "$n-points-$where" "n_p $n, hologram points on the $where" \
-                'hologram_points_read_back|download|project|occlusion|splat|gpu_total|total' \
-                "HOLO_VULKAN_HOST_POINTS=$([[ $where == host ]] && echo 1 || echo 0)" -- \
-                --points "$n" --set hologram.wrp=2
-        done
-    done
-    # viewports:3 (the paper's baseline) drawing its points from its views on the device (the
-    # default in holo render) against the host's draw from the views read back
-    # (HOLO_VULKAN_HOST_SURFACES=1, docs/gpu.md "Viewports drawn on the device"), same frames.
-    for where in device host; do
-        render_case "viewports3-draw-$where" "n_p 100000, render.scatter viewports:3, drawn on the $where" \
-            'scatter|gpu_scatter|shade|gpu_shade|project|total' \
-            "HOLO_VULKAN_HOST_SURFACES=$([[ $where == host ]] && echo 1 || echo 0)" -- \
-            --points 100000 --set render.rays=gpu --set 'render.scatter="viewports:3"'
-    done
-    # The raycast scatterer's surface points made on the device and read there by the shading
-    # (the default) against the hits' round trip through the host (HOLO_VULKAN_HOST_SURFACES=1,
-    # docs/gpu.md "Surface points on the device"), the GPU's rays, same frames.
-    for n in 100000 4000000; do
-        for where in device host; do
-            render_case "$n-surfaces-$where" "n_p $n, render.rays gpu, surfaces on the $where" \
-                'scatter|gpu_scatter|shade|gpu_shade|project|total' \
-                "HOLO_VULKAN_HOST_SURFACES=$([[ $where == host ]] && echo 1 || echo 0)" -- \
-                --points "$n" --set render.rays=gpu
-        done
-    done
-    # The raycast, shading and occlusion rays (16 per point) on the GPU's ray-tracing pipeline
-    # against Embree on the host, on the CPU backend so that nothing else differs (render.rays,
-    # docs/gpu.md "Rays").
-    # "query": the occlusion rays as ray queries from a compute kernel (HOLO_VULKAN_RAY_QUERY=1),
-    # where the device has VK_KHR_ray_query (else the pipeline again, which timings say).
-    # Rays per second: occlusion_rays / 4 frames over the median gpu_occlusion.
+    # 2. The raycast, shading and occlusion rays (16 per point) on the GPU's ray-tracing
+    # pipeline against Embree on the host, on the CPU backend so that nothing else differs
+    # (render.rays, docs/gpu.md "Rays"). "query": the occlusion rays as ray queries from a
+    # compute kernel (HOLO_VULKAN_RAY_QUERY=1), where the device has VK_KHR_ray_query (else the
+    # pipeline again, which timings say). Rays per second: occlusion_rays / 4 frames over the
+    # median gpu_occlusion.
     for rays in gpu query cpu; do
         setting=$rays && [[ $rays == query ]] && setting=gpu
+        limit=$(seconds_for 45)
+        if ((limit == 0)); then echo "rays on $rays: skipped (the run's $budget s are spent)"; continue; fi
         HOLO_VULKAN_RAY_QUERY=$([[ $rays == query ]] && echo 1 || echo 0) \
-            timeout 45 "$holo" render --backend cpu --set render.rays=$setting --points 100000 --frames 4 \
+            timeout "$limit" "$holo" render --backend cpu --set render.rays=$setting --points 100000 --frames 4 \
             --out "/tmp/rays-$rays" >/dev/null || continue
         cp "/tmp/rays-$rays/timings.json" "$out/timings-rays-$rays.json"
         echo "rays on $rays, n_p 100000 (1e5 primary, ~1e5 shadow, 1.6e6 occlusion rays a frame):"
@@ -160,14 +125,81 @@ run)
             END { if (ms > 0) printf "occlusion rays per second on the device: %.3g\n", rays / 4 / (ms * 1e-3) }' \
             "/tmp/rays-$rays/timings.json"
     done
-    # Last, the Vulkan tests on this device (GPU against CPU, mesh against compute, the
+    # 3. The mesh path (render.splat = "mesh", docs/gpu.md "The mesh path") beside the compute
+    # splat on the same frames.
+    for n in 100000 4000000; do
+        for splat in compute mesh; do
+            render_case "$n-splat-$splat" "n_p $n, hologram.wrp 2, render.splat $splat" \
+                'device|fragments|gpu_prepare|gpu_splat|gpu_total|splat|total' -- \
+                --points "$n" --set hologram.wrp=2 --set "render.splat=$splat"
+        done
+    done
+    # 4. The guard band, and K recording planes (hologram.wrp: fewer fragments at 4e6).
+    for n in 100000 4000000; do
+        for layout in "paper guard" "2 linear" "3 guard"; do
+            read -r wrp padding <<<"$layout"
+            render_case "$n-wrp$wrp-$padding" "n_p $n, hologram.wrp $wrp, padding $padding" "$frame_keys" -- \
+                --points "$n" --set "hologram.wrp=$wrp" --set "propagate.padding=\"$padding\""
+        done
+    done
+    # 5. Table 2 (n_p 1e4, 1e5; CPU and Vulkan side by side).
+    limit=$(seconds_for 150)
+    if ((limit == 0)); then echo "bench: skipped (the run's $budget s are spent)"
+    else timeout "$limit" "$holo" bench --backend vulkan --quick | tee "$out/bench.txt" || true; fi
+    # 6. What the device keeps against what comes back to the host, same frames each:
+    # the splat's preparation and binning on the device (the default on a GPU) against the
+    # host's (HOLO_VULKAN_PREPARE, docs/gpu.md "Preparation on the device");
+    for n in 100000 4000000; do
+        for where in gpu host; do
+            render_case "$n-prepare-$where" "n_p $n, hologram.wrp 2, HOLO_VULKAN_PREPARE=$where" \
+                'splat_prepare|gpu_prepare|gpu_splat|gpu_total|splat|total' "HOLO_VULKAN_PREPARE=$where" -- \
+                --points "$n" --set hologram.wrp=2
+        done
+    done
+    # the hologram points and masks left on the device after the first frame against their
+    # read-back every frame with the projection (HOLO_VULKAN_HOST_POINTS=1, docs/gpu.md
+    # "Hologram points on the device");
+    for n in 100000 4000000; do
+        for where in device host; do
+            render_case "$n-points-$where" "n_p $n, hologram points on the $where" \
+                'hologram_points_read_back|download|project|occlusion|splat|gpu_total|total' \
+                "HOLO_VULKAN_HOST_POINTS=$([[ $where == host ]] && echo 1 || echo 0)" -- \
+                --points "$n" --set hologram.wrp=2
+        done
+    done
+    # the raycast scatterer's surface points made on the device and read there by the shading
+    # (the default) against the hits' round trip through the host (HOLO_VULKAN_HOST_SURFACES=1,
+    # docs/gpu.md "Surface points on the device"), the GPU's rays;
+    for n in 100000 4000000; do
+        for where in device host; do
+            render_case "$n-surfaces-$where" "n_p $n, render.rays gpu, surfaces on the $where" \
+                'scatter|gpu_scatter|shade|gpu_shade|project|total' \
+                "HOLO_VULKAN_HOST_SURFACES=$([[ $where == host ]] && echo 1 || echo 0)" -- \
+                --points "$n" --set render.rays=gpu
+        done
+    done
+    # viewports:3 (the paper's baseline) drawing its points from its views on the device (the
+    # default in holo render) against the host's draw from the views read back
+    # (HOLO_VULKAN_HOST_SURFACES=1, docs/gpu.md "Viewports drawn on the device").
+    for where in device host; do
+        render_case "viewports3-draw-$where" "n_p 100000, render.scatter viewports:3, drawn on the $where" \
+            'scatter|gpu_scatter|shade|gpu_shade|project|total' \
+            "HOLO_VULKAN_HOST_SURFACES=$([[ $where == host ]] && echo 1 || echo 0)" -- \
+            --points 100000 --set render.rays=gpu --set 'render.scatter="viewports:3"'
+    done
+    # 7. Last, the Vulkan tests on this device (GPU against CPU, mesh against compute, the
     # preparation on the device against the host's, the rays against Embree): their measured
     # errors and verdicts, in $out/vulkan-tests.txt; the CLI tests run the bundle's holo.
     if [[ -x $bundle/holo_tests ]]; then
-        HOLO_TEST_BINARY=$holo timeout 150 "$bundle/holo_tests" --gtest_filter='Vulkan*' \
-            >"$out/vulkan-tests.txt" 2>&1 || true
-        grep -E '^\[  (PASSED|FAILED|SKIPPED) |tests ran' "$out/vulkan-tests.txt" | tail -30
+        limit=$(seconds_for 150)
+        if ((limit == 0)); then echo "Vulkan tests: skipped (the run's $budget s are spent)"
+        else
+            HOLO_TEST_BINARY=$holo timeout "$limit" "$bundle/holo_tests" --gtest_filter='Vulkan*' \
+                >"$out/vulkan-tests.txt" 2>&1 || true
+            grep -E '^\[  (PASSED|FAILED|SKIPPED) |tests ran' "$out/vulkan-tests.txt" | tail -30
+        fi
     fi
+    echo "gpu.sh: done in $SECONDS s"
     ;;
 *)
     echo "usage: bench/gpu.sh prepare | run" >&2
