@@ -90,6 +90,9 @@ class DeviceRays {
     // empty and frame.deviceOnly is their count (DownloadFrame brings them), unless a point
     // fails the splat's checks (CheckHologramPoints) or none has light, which the projection
     // flags: then, or with HOLO_VULKAN_HOST_POINTS=1, they come back as with `hostPoints`.
+    // Where frame.scene are PrimaryPoints' still recorded (see there), their primary rays and
+    // surface pass join the shading and the projection in one submission, and their device
+    // time is added to `stats` as gpu_scatter.
     virtual ShadeStats ShadeAndProject(const Lighting& lighting, FramePoints& frame,
                                        const ProjectConstants& constants, Stats* stats, bool hostPoints) = 0;
     // The hologram points of frame.deviceCopy, this device's last projection, into
@@ -120,7 +123,10 @@ class DeviceRays {
     // projection's hologram points are as many; HOLO_VULKAN_HOST_POINTS=1 reads them back all
     // the same, since the occlusion rays then take the host's). Adds gpu_scatter (GPU
     // timestamps) and surface_points_read_back (the points read back) to `stats` when given.
-    // False, with `points` untouched, where the device does not make them (the scene's mesh
+    // Without `hostPoints` the raycast's and the gbuffer's rays are recorded but not yet
+    // submitted: ShadeAndProject on these points joins them (their hits' count staying on the
+    // device until its end), and any other call submits them first, adding their device time
+    // to its stats as gpu_scatter. False, with `points` untouched, where the device does not make them (the scene's mesh
     // beyond one buffer's range, or HOLO_VULKAN_HOST_SURFACES=1): the caller takes PrimaryHits
     // and StoreHit then.
     virtual bool PrimaryPoints(const Camera& camera, const PrimaryRays& rays, std::size_t count,
@@ -140,6 +146,9 @@ class DeviceRays {
     // The scene changed (not the camera): refit or rebuild the acceleration structures.
     virtual void UpdateScene(const Scene& scene) = 0;
     virtual std::string DeviceName() const = 0;
+    // The submissions the rays have made since they were made, each waited for on the host
+    // (timings.json "ray_submissions": a frame's).
+    virtual uint64_t Submissions() const = 0;
     // How the occlusion rays are cast: "ray-tracing pipeline" (the default, every device with
     // ray tracing), "ray queries" (HOLO_VULKAN_RAY_QUERY=1 where the device has them), or with
     // HOLO_VULKAN_RAY_QUERY=1 on a device without them the pipeline and why.

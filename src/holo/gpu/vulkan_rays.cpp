@@ -16,6 +16,7 @@
 #include <array>
 #include <atomic>
 #include <chrono>
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 #include <initializer_list>
@@ -68,6 +69,7 @@ class VulkanRays final : public DeviceRays {
                                 const OcclusionSettings& settings, std::vector<uint16_t>& masks,
                                 Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
+        SubmitPending(stats);
         masksCopy_ = 0;
         if (!points.empty()) PackOcclusionPoints(points, channels, stats);
         return CastOcclusion(camera, points.size(), settings, masks, stats);
@@ -76,6 +78,7 @@ class VulkanRays final : public DeviceRays {
     OcclusionStats FrameSegmentMasks(const FramePoints& frame, const OcclusionSettings& settings,
                                      std::vector<uint16_t>& masks, Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
+        SubmitPending(stats);
         const std::size_t n = PointCount(frame.scene);
         const bool onDevice = frame.deviceCopy != 0 && frame.deviceCopy == deviceCopy_ &&
                               n == deviceCopyCount_ && !VulkanHostPointsForced();
@@ -93,6 +96,7 @@ class VulkanRays final : public DeviceRays {
 
     ShadeStats Shade(const Lighting& lighting, ScenePoints& points, Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
+        SubmitPending(stats);
         return ShadeLocked(lighting, points, stats);
     }
 
@@ -100,7 +104,12 @@ class VulkanRays final : public DeviceRays {
                                Stats* stats, bool hostPoints) override {
         std::lock_guard<std::mutex> guard(mutex_);
         ScenePoints& points = frame.scene;
-        const std::size_t n = PointCount(points);
+        // PrimaryPoints' commands for these points, still recorded: the shading and the
+        // projection join them (one submission), bounded by their sample count until the hits'
+        // count comes back with the rest. Other points submit them first.
+        const bool joined = pending_.active && points.empty() && points.deviceCopy == surfaceCopy_ && !points.shaded;
+        if (!joined) SubmitPending(stats);
+        std::size_t n = PointCount(points);
         frame.deviceCopy = 0;
         frame.deviceOnly = 0;
         masksCopy_ = 0;
@@ -163,8 +172,12 @@ class VulkanRays final : public DeviceRays {
         if (shadeHere) QueueShadeResults(n, !deviceOnly);
         if (hostPoints)
             copies_.push_back({projected_.buffer, projectedHost_.buffer, VkDeviceSize(n * sizeof(GpuProjectedPoint))});
-        // The shading (its end timestamped: kShadeDone) and the projection: one submission.
-        Begin();
+        // The shading (its end timestamped: kShadeDone) and the projection: one submission, the
+        // primary rays' too where they joined.
+        if (joined)
+            RecordPendingCount();
+        else
+            Begin();
         if (shadeHere) {
             RecordShade(n);
             if (slot_.queries)
@@ -178,8 +191,10 @@ class VulkanRays final : public DeviceRays {
         Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, "gpu_project", nullptr);
         if (slot_.queries && stats) {
             stats->AddTime("gpu_project", context_.TimestampMs(slot_, shadeHere ? kShadeDone : 0, 1));
-            if (shadeHere) stats->AddTime("gpu_shade", context_.TimestampMs(slot_, 0, kShadeDone));
+            if (shadeHere) stats->AddTime("gpu_shade", context_.TimestampMs(slot_, joined ? kScatterDone : 0, kShadeDone));
+            if (joined) stats->AddTime("gpu_scatter", context_.TimestampMs(slot_, 0, kScatterDone));
         }
+        if (joined) n = ResolvePending();  // the hits' count: the points the rest reads
         if (shadeHere) shading = CollectShade(points, n, !deviceOnly);
         // The workgroups' flags (project.comp).
         const auto* groupFlags = static_cast<const uint32_t*>(projectFlags_.mapped);
@@ -210,11 +225,13 @@ class VulkanRays final : public DeviceRays {
 
     void DownloadFrame(FramePoints& frame, std::vector<uint16_t>* masks, Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
+        SubmitPending(stats);
         DownloadLocked(frame, masks, stats);
     }
 
     void Intersect(std::span<const Ray> rays, std::span<Hit> hits, Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
+        SubmitPending(stats);
         HOLO_CHECK(rays.size() == hits.size());
         const std::size_t n = rays.size();
         if (n == 0) return;
@@ -241,6 +258,7 @@ class VulkanRays final : public DeviceRays {
     void PrimaryHits(const Camera& camera, const PrimaryRays& rays, std::size_t count,
                      std::vector<PrimarySample>& samples, Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
+        SubmitPending(stats);
         samples.resize(count);
         if (count == 0) return;
         const uint32_t width = SetUpPrimary(camera, rays, count);
@@ -266,6 +284,7 @@ class VulkanRays final : public DeviceRays {
     bool PrimaryPoints(const Camera& camera, const PrimaryRays& rays, std::size_t count, ScenePoints& points,
                        bool hostPoints, Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
+        SubmitPending(stats);
         // viewports:K's views (a pixel grid with its lenses): every pixel a point (dense).
         const bool dense = rays.pixelGrid && !rays.viewLenses.empty();
         // Beyond 2^31 samples the workgroups' slots could pass 32 bits.
@@ -321,6 +340,18 @@ class VulkanRays final : public DeviceRays {
             RecordBarrier(commands, compute, compute);
         }
         RecordDispatch(commands, *surfaceKernel_, surfaceSet_, &pointPass, sizeof(pointPass), x, y);
+        if (!hostCopy && !dense) {
+            // Nothing comes back: the commands stay recorded for ShadeAndProject, whose shading
+            // and projection join this submission, the hits' count staying on the device until
+            // its end (pending_). `count` bounds it meanwhile.
+            if (slot_.queries)
+                vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, slot_.queries, kScatterDone);
+            pending_ = PendingSurface{true, groups};
+            surfaceCopy_ = points.deviceCopy = NewDeviceCopy();
+            surfaceCount_ = count;
+            points.resize(0);
+            return true;
+        }
         Finish(compute, "gpu_scatter", stats);
 
         // The hits (scan.comp's total after the last workgroup's offset; dense: every sample),
@@ -359,6 +390,7 @@ class VulkanRays final : public DeviceRays {
     bool DrawViewPoints(const ScenePoints& views, uint64_t frameKey, std::size_t count, ScenePoints& points,
                         Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
+        SubmitPending(stats);
         const std::size_t pixels = PointCount(views);
         // The views must be PrimaryPoints' (dense, on the device only) and shaded there.
         if (!views.empty() || views.deviceCopy == 0 || views.deviceCopy != surfaceCopy_ || !views.shaded) return false;
@@ -412,6 +444,39 @@ class VulkanRays final : public DeviceRays {
     }
 
   private:
+    // PrimaryPoints' commands left recorded for ShadeAndProject (pending_) submitted now, for
+    // a call that does not join them: their device time added to `stats` as gpu_scatter.
+    void SubmitPending(Stats* stats) {
+        if (!pending_.active) return;
+        Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, "gpu_scatter", stats);
+        ResolvePending();
+    }
+
+    // After the submission of pending_'s commands: the hits' count (the scan's total after the
+    // last workgroup's offset), now the surface points' count.
+    std::size_t ResolvePending() {
+        const std::size_t n = static_cast<const uint32_t*>(groupOffsets_.mapped)[pending_.groups];
+        HOLO_CHECK(n <= surfaceCount_);
+        surfaceCount_ = n;
+        pending_ = PendingSurface{};
+        return n;
+    }
+
+    // Joining pending_'s commands: the hits' count copied into the shading's and the
+    // projection's constants, where the host wrote their bound, after the surface pass.
+    void RecordPendingCount() {
+        HOLO_CHECK(uploads_.empty());
+        VkCommandBuffer commands = slot_.commands;
+        const auto rays = VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, compute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
+        RecordBarrier(commands, compute, VK_PIPELINE_STAGE_TRANSFER_BIT | rays);
+        const VkDeviceSize total = pending_.groups * sizeof(uint32_t);
+        const VkBufferCopy toShade{total, offsetof(GpuShadeFrame, count), sizeof(uint32_t)};
+        const VkBufferCopy toProject{total, offsetof(GpuProjectFrame, count), sizeof(uint32_t)};
+        vkCmdCopyBuffer(commands, groupOffsets_.buffer, shadeFrame_.buffer, 1, &toShade);
+        vkCmdCopyBuffer(commands, groupOffsets_.buffer, projectFrame_.buffer, 1, &toProject);
+        RecordBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT, rays | compute);
+    }
+
     // The drawn points and radiances into the shading's buffers, by the next Finish.
     void CopyDrawnIntoShading(std::size_t count) {
         copies_.push_back({drawnPoints_.buffer, shadePoints_.buffer, VkDeviceSize(count * sizeof(GpuShadePoint))});
@@ -534,6 +599,7 @@ class VulkanRays final : public DeviceRays {
 
     void UpdateScene(const Scene& scene) override {
         std::lock_guard<std::mutex> guard(mutex_);
+        SubmitPending(nullptr);
         accel_.Update(scene);
         UploadMesh(scene);
         BindSet();
@@ -543,6 +609,8 @@ class VulkanRays final : public DeviceRays {
     }
 
     std::string DeviceName() const override { return context_.DeviceName(); }
+
+    uint64_t Submissions() const override { return submissions_.load(); }
 
     std::string OcclusionPath() const override {
         if (queryKernel_) return "ray queries";
@@ -756,6 +824,11 @@ class VulkanRays final : public DeviceRays {
     // Begins a dispatch's commands: its first timestamp, then the host-to-device copies it
     // reads (uploads_).
     void Begin() {
+        if (pending_.active) {
+            // Left by a call that failed before it joined them: dropped with their points.
+            pending_ = PendingSurface{};
+            surfaceCopy_ = 0;
+        }
         context_.BeginCommands(slot_);
         VkCommandBuffer commands = slot_.commands;
         if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
@@ -797,6 +870,7 @@ class VulkanRays final : public DeviceRays {
         toHost.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
         vkCmdPipelineBarrier(commands, last, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &toHost, 0, nullptr, 0, nullptr);
         context_.SubmitCommands(slot_);
+        ++submissions_;
         if (slot_.queries && stats) stats->AddTime(timer, context_.TimestampMs(slot_, 0, 1));
     }
 
@@ -1105,7 +1179,7 @@ class VulkanRays final : public DeviceRays {
             querySet_ = AllocateSet(*queryKernel_);
         }
         Grow(1024);
-        slot_ = context_.CreateCommandSlot(3);  // a submission's start and end, and kShadeDone
+        slot_ = context_.CreateCommandSlot(4);  // a submission's start and end, kShadeDone, kScatterDone
     }
 
     void Destroy() {
@@ -1146,8 +1220,17 @@ class VulkanRays final : public DeviceRays {
         BindProjectSet();
     }
 
-    // The timestamp after the shading in ShadeAndProject's submission (0 and 1: start and end).
-    static constexpr uint32_t kShadeDone = 2;
+    // The timestamp after the shading in ShadeAndProject's submission (0 and 1: start and end),
+    // and after the surface pass where PrimaryPoints' commands joined it.
+    static constexpr uint32_t kShadeDone = 2, kScatterDone = 3;
+    // PrimaryPoints' commands recorded in slot_ and not yet submitted (for ShadeAndProject to
+    // join), and their surface pass's workgroups (the hits' count after their offsets).
+    struct PendingSurface {
+        bool active = false;
+        std::size_t groups = 0;
+    };
+    PendingSurface pending_;
+    std::atomic<uint64_t> submissions_{0};  // Finish's submissions, each waited for
 
     VulkanContext& context_;
     const RayKernel& kernel_;

@@ -223,6 +223,57 @@ TEST(VulkanSurface, FrameWithoutHostScenePointsKeepsThemOnTheDevice) {
     }
 }
 
+// The raycast's and the gbuffer's rays left recorded where the host keeps none of their points
+// (DeviceRays::PrimaryPoints without hostPoints): the frame's shading and projection join them,
+// one submission instead of two, with the same hologram points bit for bit, the same shadow
+// rays and the primary rays timed there (gpu_scatter); and a call that does not join them
+// (Shade of those points) submits them first, the points' count then the device's hits.
+TEST(VulkanSurface, RecordedRaysJoinTheShadingOrGoFirst) {
+    HOLO_SKIP_UNDER_ASAN();
+    for (const std::string scatter : {"raycast", "gbuffer"}) {
+        const RunOptions o = SmallRunOptions(
+            {"render.points=3000", "render.rays=\"gpu\"", fmt::format("render.scatter=\"{}\"", scatter)});
+        const PointPipeline gpu(AttributeScene(), o, LoadOptions{false});
+        DeviceRays* rays = gpu.GpuRays();
+        if (!rays) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
+        FramePoints with, without;
+        PointStats withStats, stats;
+        uint64_t before = rays->Submissions();
+        gpu.Frame(0, with, &withStats);
+        EXPECT_EQ(rays->Submissions() - before, 2u) << scatter << ": the points read back, then shaded and projected";
+        before = rays->Submissions();
+        gpu.Frame(0, without, &stats, HostPoints::Hologram);
+        EXPECT_EQ(rays->Submissions() - before, 1u) << scatter << ": the rays, the shading and the projection in one";
+        EXPECT_TRUE(without.scene.empty());
+        ASSERT_EQ(without.size(), with.size());
+        ASSERT_GT(with.size(), 500u);
+        EXPECT_EQ(stats.points, withStats.points);
+        EXPECT_EQ(stats.shadowRays, withStats.shadowRays);
+        for (std::size_t i = 0; i < with.size(); ++i) {
+            ASSERT_EQ(with.hologram.x[i], without.hologram.x[i]) << i;
+            ASSERT_EQ(with.hologram.depth[i], without.hologram.depth[i]) << i;
+            ASSERT_EQ(with.hologram.amplitude[i], without.hologram.amplitude[i]) << i;
+            ASSERT_EQ(with.hologram.channel[i], without.hologram.channel[i]) << i;
+        }
+        if (withStats.gpuScatterMs > 0.0) EXPECT_GT(stats.gpuScatterMs, 0.0) << "timed in the joined submission";
+
+        // Recorded, then a call that does not join them.
+        Scatterer scatterer(gpu.GetScene(), gpu.Tracer(), gpu.GetCamera(), gpu.GetLighting(), o.render, o.slm);
+        scatterer.UseDeviceRays(rays);
+        ScenePoints recorded;
+        before = rays->Submissions();
+        scatterer.Scatter(0, o.render.points, recorded, nullptr, false);
+        EXPECT_EQ(rays->Submissions(), before) << scatter << ": recorded, not yet submitted";
+        EXPECT_TRUE(recorded.empty());
+        EXPECT_NE(recorded.deviceCopy, 0u);
+        Stats shadeStats;
+        const ShadeStats shaded = rays->Shade(gpu.GetLighting(), recorded, &shadeStats);
+        EXPECT_EQ(rays->Submissions() - before, 2u) << scatter << ": the rays submitted first, then the shading";
+        EXPECT_EQ(shaded.shadowRays, withStats.shadowRays) << "the same points, their count the device's hits";
+        if (withStats.gpuScatterMs > 0.0) EXPECT_GT(shadeStats.milliseconds["gpu_scatter"], 0.0);
+    }
+}
+
 // viewports:K drawing its points on the device (DeviceRays::DrawViewPoints, viewdraw.comp:
 // the blocked CDF over the views' luminance, upper_bound and weight, viewport_math.h) against
 // the host's draw from the views read back (HOLO_VULKAN_HOST_SURFACES=1): two frames of

@@ -46,6 +46,7 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
     auto masks = std::make_shared<std::vector<uint16_t>>();
     return [pipeline, frame, masks](int f, Stats& stats) {
         PointStats pointStats;
+        const uint64_t submissions = pipeline->GpuRays() ? pipeline->GpuRays()->Submissions() : 0;
         // Nothing here reads the points: the GPU's rays may keep them on the device, for the
         // splat to read them there or to download them (SplatInput::download).
         pipeline->Frame(f, *frame, &pointStats, HostPoints::None);
@@ -92,7 +93,14 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
             };
             return in;
         };
-        if (!o.render.occlusion) return frame->deviceOnly ? onDevice() : input();
+        // The rays' submissions this frame, each a wait on the host (DeviceRays::Submissions).
+        auto countSubmissions = [&] {
+            if (gpuRays) stats.Count("ray_submissions", int64_t(gpuRays->Submissions() - submissions));
+        };
+        if (!o.render.occlusion) {
+            countSubmissions();
+            return frame->deviceOnly ? onDevice() : input();
+        }
         ScopedTimer timer(&stats, "occlusion");
         OcclusionSettings settings;
         settings.seed = o.render.seed;
@@ -105,6 +113,7 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
                                           frame->hologram.channel.data(), settings, *masks);
         stats.Count("occlusion_rays", int64_t(occlusion.rays));
         stats.Count("segments_culled", int64_t(occlusion.segmentsCulled));
+        countSubmissions();
         if (frame->deviceOnly) return onDevice();
         // The weights change the host's amplitudes only: a backend that reads the device's
         // copy applies them there (SplatInput::visibilityWeighted).

@@ -91,6 +91,7 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, HostPo
                                                                  &device, host != HostPoints::None);
             local.hologramPointsReadBack = uint64_t(device.counters["hologram_points_read_back"]);
             local.shadowRays += shading.shadowRays;
+            local.gpuScatterMs += device.milliseconds["gpu_scatter"];  // the primary rays, where they joined
             local.gpuShadeMs += device.milliseconds["gpu_shade"];
             local.gpuProjectMs = device.milliseconds["gpu_project"];
             local.shadePointsUploaded += uint64_t(device.counters["shade_points_uploaded"]);
