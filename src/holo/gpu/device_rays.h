@@ -56,6 +56,18 @@ struct PrimarySample {
     float dx, dy, dz;    // the ray's direction, lens point to image-plane point
 };
 
+// The occlusion rays of a frame cast in DeviceRays::ShadeAndProject's submission, right after
+// the projection, on the points it wrote (FrameSegmentMasks' rays, without their own
+// submission): their settings in, their masks and counts out.
+struct JoinedOcclusion {
+    OcclusionSettings settings;
+    // Filled where the hologram points come to the host; left empty where they stay on the
+    // device (frame.deviceOnly: DownloadFrame brings both).
+    std::vector<uint16_t>* masks = nullptr;
+    OcclusionStats stats;  // the rays cast and the segments culled
+    bool cast = false;     // set where they were cast (else the caller casts them)
+};
+
 class DeviceRays {
   public:
     virtual ~DeviceRays() = default;
@@ -92,9 +104,13 @@ class DeviceRays {
     // flags: then, or with HOLO_VULKAN_HOST_POINTS=1, they come back as with `hostPoints`.
     // Where frame.scene are PrimaryPoints' still recorded (see there), their primary rays and
     // surface pass join the shading and the projection in one submission, and their device
-    // time is added to `stats` as gpu_scatter.
+    // time is added to `stats` as gpu_scatter. With `occlusion`, the occlusion rays of the
+    // projected points join the submission too (JoinedOcclusion; gpu_occlusion to `stats`),
+    // but with HOLO_VULKAN_HOST_POINTS=1, where they are left to FrameSegmentMasks on the
+    // host's points.
     virtual ShadeStats ShadeAndProject(const Lighting& lighting, FramePoints& frame,
-                                       const ProjectConstants& constants, Stats* stats, bool hostPoints) = 0;
+                                       const ProjectConstants& constants, Stats* stats, bool hostPoints,
+                                       JoinedOcclusion* occlusion) = 0;
     // The hologram points of frame.deviceCopy, this device's last projection, into
     // frame.hologram and frame.diskRadius (frame.deviceOnly 0 after), and with `masks` the
     // occlusion rays' masks of them (FrameSegmentMasks cast on them). Adds gpu_download (GPU

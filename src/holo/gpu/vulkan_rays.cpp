@@ -101,7 +101,7 @@ class VulkanRays final : public DeviceRays {
     }
 
     ShadeStats ShadeAndProject(const Lighting& lighting, FramePoints& frame, const ProjectConstants& constants,
-                               Stats* stats, bool hostPoints) override {
+                               Stats* stats, bool hostPoints, JoinedOcclusion* occlusion) override {
         std::lock_guard<std::mutex> guard(mutex_);
         ScenePoints& points = frame.scene;
         // PrimaryPoints' commands for these points, still recorded: the shading and the
@@ -114,6 +114,9 @@ class VulkanRays final : public DeviceRays {
         frame.deviceOnly = 0;
         masksCopy_ = 0;
         hostPoints = hostPoints || VulkanHostPointsForced();
+        // HOLO_VULKAN_HOST_POINTS=1: the occlusion rays take the host's points, packed and
+        // uploaded by FrameSegmentMasks (occlusion->cast stays false).
+        if (VulkanHostPointsForced()) occlusion = nullptr;
         Unpublish();
         ShadeStats shading;
         // Points on the device only: nothing of the shading comes back but its shadow rays'
@@ -144,7 +147,12 @@ class VulkanRays final : public DeviceRays {
         const auto start = std::chrono::steady_clock::now();
         frame.hologram.resize(0);
         frame.diskRadius.resize(0);
+        // The occlusion rays joined: their masks come back with the points, else stay on the device.
+        std::vector<uint16_t>* masks = occlusion ? occlusion->masks : nullptr;
+        if (masks) masks->clear();
+        if (occlusion) occlusion->cast = true, occlusion->stats = {};
         if (n == 0) return shading;
+        if (occlusion) SetUpOcclusion(frame.camera, n, occlusion->settings);
         Grow(n);  // the occlusion rays' points, which the projection writes too
         GrowProject(n);
         GpuProjectFrame g{};
@@ -172,10 +180,11 @@ class VulkanRays final : public DeviceRays {
         if (shadeHere) QueueShadeResults(n, !deviceOnly);
         if (hostPoints)
             copies_.push_back({projected_.buffer, projectedHost_.buffer, VkDeviceSize(n * sizeof(GpuProjectedPoint))});
-        // The shading (its end timestamped: kShadeDone) and the projection: one submission, the
-        // primary rays' too where they joined.
+        if (occlusion) QueueOcclusionResults(n, hostPoints && masks);
+        // The shading (its end timestamped: kShadeDone) and the projection (kProjectDone, where
+        // the occlusion rays follow): one submission, the primary rays' too where they joined.
         if (joined)
-            RecordPendingCount();
+            RecordPendingCount(occlusion != nullptr);
         else
             Begin();
         if (shadeHere) {
@@ -188,9 +197,16 @@ class VulkanRays final : public DeviceRays {
         }
         RecordDispatch(slot_.commands, *projectKernel_, projectSet_, nullptr, 0, (g.launchWidth + 63) / 64,
                        uint32_t((n + g.launchWidth - 1) / g.launchWidth));
-        Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, "gpu_project", nullptr);
+        if (occlusion) {
+            if (slot_.queries)
+                vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, slot_.queries, kProjectDone);
+            RecordOcclusion(n, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
+        }
+        Finish(occlusion ? OcclusionStage() : VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, "gpu_project", nullptr);
+        const uint32_t projectEnd = occlusion ? kProjectDone : 1;
         if (slot_.queries && stats) {
-            stats->AddTime("gpu_project", context_.TimestampMs(slot_, shadeHere ? kShadeDone : 0, 1));
+            stats->AddTime("gpu_project", context_.TimestampMs(slot_, shadeHere ? kShadeDone : 0, projectEnd));
+            if (occlusion) stats->AddTime("gpu_occlusion", context_.TimestampMs(slot_, kProjectDone, 1));
             if (shadeHere) stats->AddTime("gpu_shade", context_.TimestampMs(slot_, joined ? kScatterDone : 0, kShadeDone));
             if (joined) stats->AddTime("gpu_scatter", context_.TimestampMs(slot_, 0, kScatterDone));
         }
@@ -203,19 +219,24 @@ class VulkanRays final : public DeviceRays {
         for (std::size_t w = 0; w < groups; ++w) flags |= groupFlags[w];
         deviceCopy_ = frame.deviceCopy = NewDeviceCopy();
         deviceCopyCount_ = n;
+        if (occlusion) {
+            masksCopy_ = deviceCopy_;
+            occlusion->stats = CollectOcclusion(n, hostPoints ? masks : nullptr);
+        }
         // Points that fail the splat's checks, or a frame without light, come back all the
-        // same: the host's checks and warnings then speak as they do for the host's points.
+        // same (with their masks): the host's checks and warnings then speak as they do for the
+        // host's points.
         if (hostPoints || (flags & HOLO_PROJECT_INVALID) || !(flags & HOLO_PROJECT_LIT)) {
             if (hostPoints) {
                 UnpackProjected(frame, n);
                 if (stats) stats->Count("hologram_points_read_back", int64_t(n));
             } else {
-                DownloadLocked(frame, nullptr, stats);
+                DownloadLocked(frame, masks, stats);
             }
         } else {
             frame.deviceOnly = n;
         }
-        Publish(false);
+        Publish(occlusion != nullptr);
         if (stats)
             stats->AddTime(
                 "project",
@@ -464,7 +485,8 @@ class VulkanRays final : public DeviceRays {
 
     // Joining pending_'s commands: the hits' count copied into the shading's and the
     // projection's constants, where the host wrote their bound, after the surface pass.
-    void RecordPendingCount() {
+    // With `occlusion`, into the occlusion rays' constants too.
+    void RecordPendingCount(bool occlusion) {
         HOLO_CHECK(uploads_.empty());
         VkCommandBuffer commands = slot_.commands;
         const auto rays = VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, compute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
@@ -474,6 +496,8 @@ class VulkanRays final : public DeviceRays {
         const VkBufferCopy toProject{total, offsetof(GpuProjectFrame, count), sizeof(uint32_t)};
         vkCmdCopyBuffer(commands, groupOffsets_.buffer, shadeFrame_.buffer, 1, &toShade);
         vkCmdCopyBuffer(commands, groupOffsets_.buffer, projectFrame_.buffer, 1, &toProject);
+        const VkBufferCopy toOcclusion{total, offsetof(GpuOcclusionFrame, count), sizeof(uint32_t)};
+        if (occlusion) vkCmdCopyBuffer(commands, groupOffsets_.buffer, frame_.buffer, 1, &toOcclusion);
         RecordBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT, rays | compute);
     }
 
@@ -666,6 +690,17 @@ class VulkanRays final : public DeviceRays {
                                  std::vector<uint16_t>& masks, Stats* stats, bool readMasks = true) {
         masks.clear();
         if (n == 0) return {};
+        SetUpOcclusion(camera, n, settings);
+        QueueOcclusionResults(n, readMasks);
+        Begin();
+        RecordOcclusion(n, 0);
+        Finish(OcclusionStage(), "gpu_occlusion", stats);
+        return CollectOcclusion(n, readMasks ? &masks : nullptr);
+    }
+
+    // The occlusion rays' constants for `n` points (a bound, where their count comes from the
+    // device: RecordPendingCount).
+    void SetUpOcclusion(const Camera& camera, std::size_t n, const OcclusionSettings& settings) {
         CheckOcclusionCount(n);
         GpuOcclusionFrame frame{};
         const Vec3 position = camera.position, right = camera.right, up = camera.up;
@@ -682,23 +717,40 @@ class VulkanRays final : public DeviceRays {
         frame.count = uint32_t(n);
         frame.launchWidth = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
         std::memcpy(frame_.mapped, &frame, sizeof(frame));
+    }
 
+    // The stage the occlusion rays run in: the ray queries' compute kernel or the pipeline's.
+    VkPipelineStageFlags OcclusionStage() const {
+        return queryKernel_ ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR;
+    }
+
+    // The occlusion rays' results for the next Finish to copy out: the culled segments' words,
+    // and with readMasks the masks of the `n` points.
+    void QueueOcclusionResults(std::size_t n, bool readMasks) {
         if (readMasks) copies_.push_back({masks_.buffer, masksHost_.buffer, VkDeviceSize(n * sizeof(uint32_t))});
         copies_.push_back({culled_.buffer, culledHost_.buffer, VkDeviceSize(HOLO_CULLED_WORDS * sizeof(uint32_t))});
-        Begin();
-        VkCommandBuffer commands = slot_.commands;
-        vkCmdFillBuffer(commands, culled_.buffer, 0, VK_WHOLE_SIZE, 0u);
-        const VkPipelineStageFlags stage =
-            queryKernel_ ? VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT : VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR;
-        RecordBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT, stage);
-        if (queryKernel_)
-            RecordDispatch(commands, *queryKernel_, querySet_, nullptr, 0, (frame.launchWidth + 63) / 64,
-                           uint32_t((n + frame.launchWidth - 1) / frame.launchWidth));
-        else
-            RecordTrace(kernel_, set_, frame.launchWidth, n);
-        Finish(stage, "gpu_occlusion", stats);
+    }
 
-        if (readMasks) UnpackMasks(n, masks);
+    // Records the occlusion rays of `n` points (SetUpOcclusion's) after the writes of the
+    // stages `after` (the projection's, where they join it): the culled words cleared, the
+    // rays cast (one invocation a point, through the ray-query kernel occlude.comp where it is
+    // chosen, else occlusion.rgen).
+    void RecordOcclusion(std::size_t n, VkPipelineStageFlags after) {
+        VkCommandBuffer commands = slot_.commands;
+        const uint32_t width = uint32_t(std::min<std::size_t>(n, kLaunchWidth));
+        vkCmdFillBuffer(commands, culled_.buffer, 0, VK_WHOLE_SIZE, 0u);
+        RecordBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT | after, OcclusionStage());
+        if (queryKernel_)
+            RecordDispatch(commands, *queryKernel_, querySet_, nullptr, 0, (width + 63) / 64,
+                           uint32_t((n + width - 1) / width));
+        else
+            RecordTrace(kernel_, set_, width, n);
+    }
+
+    // What QueueOcclusionResults copied out for `n` points: the masks into `masks` where given,
+    // the rays and the culled segments (counted on the device, occlusion_mask.glsl StoreMask).
+    OcclusionStats CollectOcclusion(std::size_t n, std::vector<uint16_t>* masks) const {
+        if (masks) UnpackMasks(n, *masks);
         OcclusionStats occlusion;
         occlusion.rays = uint64_t(n) * kDiskSegments;
         occlusion.segmentsCulled = SumWords(culledHost_, HOLO_CULLED_WORDS);
@@ -1179,7 +1231,7 @@ class VulkanRays final : public DeviceRays {
             querySet_ = AllocateSet(*queryKernel_);
         }
         Grow(1024);
-        slot_ = context_.CreateCommandSlot(4);  // a submission's start and end, kShadeDone, kScatterDone
+        slot_ = context_.CreateCommandSlot(5);  // a submission's start and end, kShadeDone, kScatterDone, kProjectDone
     }
 
     void Destroy() {
@@ -1220,9 +1272,10 @@ class VulkanRays final : public DeviceRays {
         BindProjectSet();
     }
 
-    // The timestamp after the shading in ShadeAndProject's submission (0 and 1: start and end),
-    // and after the surface pass where PrimaryPoints' commands joined it.
-    static constexpr uint32_t kShadeDone = 2, kScatterDone = 3;
+    // The timestamps of ShadeAndProject's submission (0 and 1: its start and end): after the
+    // shading, after the surface pass where PrimaryPoints' commands joined it, and after the
+    // projection where the occlusion rays did.
+    static constexpr uint32_t kShadeDone = 2, kScatterDone = 3, kProjectDone = 4;
     // PrimaryPoints' commands recorded in slot_ and not yet submitted (for ShadeAndProject to
     // join), and their surface pass's workgroups (the hits' count after their offsets).
     struct PendingSurface {

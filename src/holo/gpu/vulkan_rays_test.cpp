@@ -236,7 +236,7 @@ TEST(VulkanRays, ProjectionMatchesTheCpuOnTheDemo) {
                 gpu.hologram = {};
                 gpu.diskRadius.clear();
                 Stats stats;
-                rays->ShadeAndProject(pipeline.GetLighting(), gpu, constants, &stats, true);
+                rays->ShadeAndProject(pipeline.GetLighting(), gpu, constants, &stats, true, nullptr);
                 EXPECT_TRUE(gpu.scene.shaded);
                 FramePoints sameInputs = gpu;
                 AssignAndProject(sameInputs, o);
@@ -253,7 +253,7 @@ TEST(VulkanRays, ProjectionMatchesTheCpuOnTheDemo) {
                 uploaded.hologram = {};
                 uploaded.diskRadius.clear();
                 Stats uploadStats;
-                rays->ShadeAndProject(pipeline.GetLighting(), uploaded, constants, &uploadStats, true);
+                rays->ShadeAndProject(pipeline.GetLighting(), uploaded, constants, &uploadStats, true, nullptr);
                 const ProjectionAgreement host = CompareProjections(uploaded, cpu, slmWidth);
                 fmt::print(
                     "channel_select {} point_phase {} frame {}: {} points; shaded on the GPU {:.6f} agree "
@@ -481,6 +481,65 @@ TEST(VulkanRays, OcclusionReadsTheProjectedPointsOnTheDevice) {
     rays->FrameSegmentMasks(frame, OcclusionSettingsFor(o, pipeline, 0), forced, &forcedStats);
     unsetenv("HOLO_VULKAN_HOST_POINTS");
     EXPECT_EQ(forcedStats.counters["occlusion_points_uploaded"], int64_t(frame.size()));
+}
+
+// The occlusion rays joined to the projection's submission (PointPipeline::Frame with a
+// JoinedOcclusion, DeviceRays::ShadeAndProject) against their own (FrameSegmentMasks after
+// the frame): the same masks, rays and culled segments, the same hologram points, one
+// submission for the whole frame's rays instead of two; with the hologram points kept on the
+// device (HostPoints::None) the masks stay there too, and DownloadFrame brings the same ones.
+// Measured on lavapipe: identical masks and points.
+TEST(VulkanRays, OcclusionRaysJoinTheProjection) {
+    HOLO_SKIP_UNDER_ASAN();
+    const RunOptions o = SmallRunOptions({"render.points=4000", "render.rays=\"gpu\""});
+    const PointPipeline pipeline(o);
+    DeviceRays* rays = pipeline.GpuRays();
+    if (!rays) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
+    for (int f = 0; f < 2; ++f) {
+        const OcclusionSettings settings = OcclusionSettingsFor(o, pipeline, uint64_t(f));
+        FramePoints separate, together, kept;
+        std::vector<uint16_t> separateMasks, togetherMasks, keptMasks;
+        uint64_t before = rays->Submissions();
+        pipeline.Frame(f, separate, nullptr, HostPoints::Hologram);
+        const OcclusionStats own = rays->FrameSegmentMasks(separate, settings, separateMasks, nullptr);
+        EXPECT_EQ(rays->Submissions() - before, 2u);
+        JoinedOcclusion joined;
+        joined.settings = settings;
+        joined.masks = &togetherMasks;
+        PointStats stats;
+        before = rays->Submissions();
+        pipeline.Frame(f, together, &stats, HostPoints::Hologram, &joined);
+        EXPECT_EQ(rays->Submissions() - before, 1u) << "the primary rays, shading, projection and occlusion rays";
+        ASSERT_TRUE(joined.cast);
+        ASSERT_GT(separate.size(), 1000u);
+        ASSERT_EQ(together.size(), separate.size());
+        EXPECT_EQ(togetherMasks, separateMasks);
+        EXPECT_EQ(joined.stats.rays, own.rays);
+        EXPECT_EQ(joined.stats.segmentsCulled, own.segmentsCulled);
+        EXPECT_GT(own.segmentsCulled, 0u);
+        EXPECT_EQ(joined.stats.segmentsCulled, CountOcclusion(togetherMasks).segmentsCulled);
+        for (std::size_t i = 0; i < separate.size(); ++i) {
+            ASSERT_EQ(together.hologram.x[i], separate.hologram.x[i]) << i;
+            ASSERT_EQ(together.hologram.amplitude[i], separate.hologram.amplitude[i]) << i;
+            ASSERT_EQ(together.diskRadius[i], separate.diskRadius[i]) << i;
+        }
+        fmt::print("frame {}: {} points, {} segments culled, joined masks equal: {}, device time of the "
+                   "occlusion rays {:.2f} ms\n",
+                   f, together.size(), joined.stats.segmentsCulled, togetherMasks == separateMasks,
+                   stats.gpuOcclusionMs);
+        // Kept on the device: the masks too, until downloaded.
+        JoinedOcclusion onDevice;
+        onDevice.settings = settings;
+        onDevice.masks = &keptMasks;
+        pipeline.Frame(f, kept, nullptr, HostPoints::None, &onDevice);
+        ASSERT_EQ(kept.deviceOnly, separate.size());
+        EXPECT_TRUE(keptMasks.empty());
+        EXPECT_EQ(onDevice.stats.segmentsCulled, own.segmentsCulled);
+        rays->DownloadFrame(kept, &keptMasks, nullptr);
+        EXPECT_EQ(keptMasks, separateMasks);
+        ASSERT_EQ(kept.size(), separate.size());
+        for (std::size_t i = 0; i < separate.size(); ++i) ASSERT_EQ(kept.hologram.depth[i], separate.hologram.depth[i]) << i;
+    }
 }
 
 // `holo render --backend vulkan --set render.rays=gpu`, the shading reading the surface

@@ -46,10 +46,19 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
     auto masks = std::make_shared<std::vector<uint16_t>>();
     return [pipeline, frame, masks](int f, Stats& stats) {
         PointStats pointStats;
+        const RunOptions& o = pipeline->Options();
         const uint64_t submissions = pipeline->GpuRays() ? pipeline->GpuRays()->Submissions() : 0;
+        // The occlusion rays: on the GPU in the projection's submission (JoinedOcclusion),
+        // else below.
+        JoinedOcclusion joined;
+        joined.settings.seed = o.render.seed;
+        joined.settings.frame = uint64_t(f);
+        joined.settings.bias = pipeline->GetLighting().shadowBias;
+        joined.settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
+        joined.masks = masks.get();
         // Nothing here reads the points: the GPU's rays may keep them on the device, for the
         // splat to read them there or to download them (SplatInput::download).
-        pipeline->Frame(f, *frame, &pointStats, HostPoints::None);
+        pipeline->Frame(f, *frame, &pointStats, HostPoints::None, o.render.occlusion ? &joined : nullptr);
         stats.AddTime("scatter", pointStats.scatterMs);
         stats.AddTime("shade", pointStats.shadeMs);
         if (pointStats.gpuScatterMs > 0.0) stats.AddTime("gpu_scatter", pointStats.gpuScatterMs);
@@ -73,7 +82,6 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         if (pointStats.pointsReadBack) stats.Count("surface_points_read_back", int64_t(pointStats.pointsReadBack));
         if (pointStats.hologramPointsReadBack)
             stats.Count("hologram_points_read_back", int64_t(pointStats.hologramPointsReadBack));
-        const RunOptions& o = pipeline->Options();
         const bool weighted = o.render.occlusion && o.render.visibilityWeight &&
                               (o.render.scatterMethod == ScatterMethod::Raycast ||
                                o.render.scatterMethod == ScatterMethod::Viewports);
@@ -101,16 +109,16 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
             countSubmissions();
             return frame->deviceOnly ? onDevice() : input();
         }
-        ScopedTimer timer(&stats, "occlusion");
-        OcclusionSettings settings;
-        settings.seed = o.render.seed;
-        settings.frame = uint64_t(f);
-        settings.bias = pipeline->GetLighting().shadowBias;
-        settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
-        const OcclusionStats occlusion =
-            gpuRays ? gpuRays->FrameSegmentMasks(*frame, settings, *masks, &stats)
-                    : ComputeSegmentMasks(pipeline->Tracer(), frame->camera, frame->scene,
-                                          frame->hologram.channel.data(), settings, *masks);
+        OcclusionStats occlusion = joined.stats;
+        if (joined.cast) {
+            stats.AddTime("occlusion", pointStats.occlusionMs);
+            if (pointStats.gpuOcclusionMs > 0.0) stats.AddTime("gpu_occlusion", pointStats.gpuOcclusionMs);
+        } else {
+            ScopedTimer timer(&stats, "occlusion");
+            occlusion = gpuRays ? gpuRays->FrameSegmentMasks(*frame, joined.settings, *masks, &stats)
+                                : ComputeSegmentMasks(pipeline->Tracer(), frame->camera, frame->scene,
+                                                      frame->hologram.channel.data(), joined.settings, *masks);
+        }
         stats.Count("occlusion_rays", int64_t(occlusion.rays));
         stats.Count("segments_culled", int64_t(occlusion.segmentsCulled));
         countSubmissions();

@@ -63,7 +63,8 @@ FramePoints PointPipeline::Frame(int frame, PointStats* stats) const {
     return out;
 }
 
-void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, HostPoints host) const {
+void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, HostPoints host,
+                          JoinedOcclusion* occlusion) const {
     out.frame = frame;
     out.camera = camera_;
     out.deviceCopy = 0;
@@ -88,18 +89,22 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, HostPo
         if (gpuRays_) {
             Stats device;
             const ShadeStats shading = gpuRays_->ShadeAndProject(lighting_, out, ProjectConstantsOf(options_, frame),
-                                                                 &device, host != HostPoints::None);
+                                                                 &device, host != HostPoints::None, occlusion);
             local.hologramPointsReadBack = uint64_t(device.counters["hologram_points_read_back"]);
             local.shadowRays += shading.shadowRays;
             local.gpuScatterMs += device.milliseconds["gpu_scatter"];  // the primary rays, where they joined
             local.gpuShadeMs += device.milliseconds["gpu_shade"];
             local.gpuProjectMs = device.milliseconds["gpu_project"];
             local.shadePointsUploaded += uint64_t(device.counters["shade_points_uploaded"]);
+            local.gpuOcclusionMs = device.milliseconds["gpu_occlusion"];
             // One host interval: the projection's part (its dispatch and read-back) as the call
-            // timed it, the rest the shading's.
+            // timed it, the rest the shading's; of the projection's, the device's time of the
+            // occlusion rays that joined it is theirs.
             const double both = MillisecondsSince(start);
-            local.projectMs = std::min(device.milliseconds["project"], both);
-            local.shadeMs = both - local.projectMs;
+            const double project = std::min(device.milliseconds["project"], both);
+            local.occlusionMs = std::min(local.gpuOcclusionMs, project);
+            local.projectMs = project - local.occlusionMs;
+            local.shadeMs = both - project;
         } else {
             if (!out.scene.shaded) local.shadowRays += Shade(*tracer_, lighting_, out.scene).shadowRays;
             local.shadeMs = MillisecondsSince(start);

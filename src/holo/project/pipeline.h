@@ -30,6 +30,9 @@ struct PointStats {
     double gpuShadeMs = 0;    // the device's time of the shading (render.rays on the GPU), else 0
     double gpuScatterMs = 0;  // the device's time of the primary rays, likewise
     double gpuProjectMs = 0;  // the device's time of the projection (after the GPU's shading), likewise
+    // The occlusion rays where they joined the GPU's projection (Frame's `occlusion`): the
+    // device's time, and the host's, the part of the call's interval the device spent on them.
+    double gpuOcclusionMs = 0, occlusionMs = 0;
     // Points packed and uploaded for the GPU's shading: 0 where the device made them itself
     // (DeviceRays::PrimaryPoints) or the CPU shaded.
     uint64_t shadePointsUploaded = 0;
@@ -38,6 +41,7 @@ struct PointStats {
 };
 
 class DeviceRays;
+struct JoinedOcclusion;
 
 // What of a frame's points the caller of PointPipeline::Frame reads on the host: all of them;
 // the hologram points only (the GPU's rays may keep the scene points on the device:
@@ -58,8 +62,11 @@ class PointPipeline {
     FramePoints Frame(int frame, PointStats* stats = nullptr) const;
     // The same into `out`, reusing its buffers (use one FramePoints for all frames), with only
     // `host` of the points sure to be on the host (HostPoints): the renderer's point source
-    // asks for none.
-    void Frame(int frame, FramePoints& out, PointStats* stats = nullptr, HostPoints host = HostPoints::All) const;
+    // asks for none. With `occlusion` and the GPU's rays, the occlusion rays of the frame's
+    // points are cast in the projection's submission (DeviceRays::ShadeAndProject,
+    // occlusion->cast set); on the CPU they are left to the caller.
+    void Frame(int frame, FramePoints& out, PointStats* stats = nullptr, HostPoints host = HostPoints::All,
+               JoinedOcclusion* occlusion = nullptr) const;
 
     const Scene& GetScene() const { return scene_; }
     const Camera& GetCamera() const { return camera_; }
