@@ -99,7 +99,7 @@ run)
         echo "render $title:"
         grep -E "\"($keys)\"" "/tmp/render-$name/timings.json" | head -14
     }
-    frame_keys='device|rays_device|recording_planes|fragments|gpu_[a-z]+|occlusion|splat|propagate|encode|total'
+    frame_keys='device|rays_device|recording_planes|fragments|ray_submissions|gpu_[a-z]+|occlusion|splat|propagate|encode|total'
     # 1. The figures first: RGB 1920 x 1080 at 1e5 and 4e6 points on the paper's plane.
     for n in 100000 4000000; do
         render_case "$n-wrppaper-linear" "n_p $n, hologram.wrp paper, padding linear" "$frame_keys" -- \
