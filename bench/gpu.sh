@@ -99,10 +99,35 @@ run)
         echo "render $title:"
         grep -E "\"($keys)\"" "/tmp/render-$name/timings.json" | head -14
     }
+    # The cases side by side: each timings-NAME.json's medians over its frames (ms; "-" for a
+    # stage the case has not) and its ray submissions a frame.
+    summary() {
+        local stages="total gpu_total gpu_scatter gpu_shade gpu_project gpu_occlusion gpu_prepare gpu_splat gpu_propagate gpu_encode gpu_download"
+        printf '%-34s' case; for s in $stages; do printf ' %13s' "$s"; done; printf ' %9s\n' 'rays/frame'
+        for f in "$out"/timings-*.json; do
+            [[ -f $f ]] || continue
+            local name=${f##*/timings-}
+            awk -v name="${name%.json}" -v stages="$stages" '
+                /^  "milliseconds": \{/ { block = 1; next }
+                block && /^  \}/ { block = 0 }
+                block { gsub(/[",]/, ""); ms[$1] = $2 }
+                /"ray_submissions":/ { gsub(/[",]/, ""); rays = $2 }
+                /"frames_rendered":/ { gsub(/[",]/, ""); frames = $2 }
+                END {
+                    printf "%-34s", name
+                    n = split(stages, s, " ")
+                    for (i = 1; i <= n; ++i) {
+                        key = s[i] ":"
+                        if (key in ms) printf " %13.2f", ms[key]; else printf " %13s", "-"
+                    }
+                    if (rays != "" && frames > 0) printf " %9.2f\n", rays / frames; else printf " %9s\n", "-"
+                }' "$f"
+        done
+    }
     frame_keys='device|rays_device|recording_planes|fragments|ray_submissions|gpu_[a-z]+|occlusion|splat|propagate|encode|total'
     # 1. The issue's figures first: RGB 1920 x 1080 at 1e5 and 4e6 points on the paper's plane.
     for n in 100000 4000000; do
-        render_case "$n-wrppaper-linear" "n_p $n, hologram.wrp paper, padding linear" "$frame_keys" -- \
+        render_case "$n-wrppaper-compute" "n_p $n, hologram.wrp paper, padding linear" "$frame_keys" -- \
             --points "$n" --set hologram.wrp=paper --set 'propagate.padding="linear"'
     done
     # 2. The raycast, shading and occlusion rays (16 per point) on the GPU's ray-tracing
@@ -125,8 +150,17 @@ run)
             END { if (ms > 0) printf "occlusion rays per second on the device: %.3g\n", rays / 4 / (ms * 1e-3) }' \
             "/tmp/rays-$rays/timings.json"
     done
-    # 3. The mesh path (render.splat = "mesh", docs/gpu.md "The mesh path") beside the compute
-    # splat on the same frames.
+    # 3. The paper's Table 2 sweep (n_p 1e4 .. 4e6, the paper's plane), the mesh path
+    # (render.splat = "mesh", docs/gpu.md "The mesh path") beside the compute splat on the same
+    # frames (the compute splat's 1e5 and 4e6 are step 1's); then both on two planes.
+    for n in 10000 100000 500000 1000000 4000000; do
+        for splat in compute mesh; do
+            [[ $splat == compute && ($n == 100000 || $n == 4000000) ]] && continue
+            render_case "$n-wrppaper-$splat" "n_p $n, hologram.wrp paper, render.splat $splat" \
+                'device|fragments|ray_submissions|gpu_[a-z]+|splat|total' -- \
+                --points "$n" --set hologram.wrp=paper --set "render.splat=$splat"
+        done
+    done
     for n in 100000 4000000; do
         for splat in compute mesh; do
             render_case "$n-splat-$splat" "n_p $n, hologram.wrp 2, render.splat $splat" \
@@ -187,6 +221,7 @@ run)
             "HOLO_VULKAN_HOST_SURFACES=$([[ $where == host ]] && echo 1 || echo 0)" -- \
             --points 100000 --set render.rays=gpu --set 'render.scatter="viewports:3"'
     done
+    summary | tee "$out/summary.txt"
     # 7. Last, the Vulkan tests on this device (GPU against CPU, mesh against compute, the
     # preparation on the device against the host's, the rays against Embree): their measured
     # errors and verdicts, in $out/vulkan-tests.txt; the CLI tests run the bundle's holo.

@@ -134,6 +134,8 @@ class VulkanFrameBackend final : public FrameBackend {
 
     void UseDevicePoints(const DevicePoints& points) override { devicePoints_ = points; }
 
+    bool ReadsDevicePoints() const override { return devicePrepare_ && !VulkanHostPointsForced(); }
+
     bool TakesDevicePoints(const DevicePoints& points) override {
         if (!devicePrepare_ || VulkanHostPointsForced() || points.copy == 0) return false;
         bool held = false;

@@ -400,7 +400,7 @@ TEST(VulkanRays, PointSourceChoosesTheDevice) {
     EXPECT_TRUE(gpu.deviceMasks);
     const std::size_t onDevice = gpu.deviceOnly;
     EXPECT_EQ(gpuStats.counters.count("hologram_points_read_back"), 0u);
-    gpu = gpu.download(gpuStats);
+    gpu = gpu.download(gpuStats, false);
     EXPECT_FALSE(gpu.download);
     EXPECT_EQ(gpu.points->size(), onDevice);
     EXPECT_EQ(gpuStats.counters["hologram_points_read_back"], int64_t(onDevice));
@@ -723,16 +723,19 @@ TEST(VulkanRays, NoRayTracingFallsBackToTheCpuWithAMessage) {
 
 // `holo render --set render.rays=gpu` on the CPU backend: the primary rays, the shading, the
 // projection and the occlusion rays on the device, the splat on the host, which timings.json
-// says. (With
-// --backend vulkan the first frame pays lavapipe's FFT compilation, some 15 s:
-// PointSourceChoosesTheDevice covers "auto" there.)
+// says. The CPU backend reads no device's points (FrameBackend::ReadsDevicePoints): the first
+// frame's are downloaded, and from then on they come with their projection, one submission a
+// frame for the rays (ray_submissions: 2 + 1 + 1 over three frames; the points of all three
+// read back). (With --backend vulkan the first frame pays lavapipe's FFT compilation, some
+// 15 s: PointSourceChoosesTheDevice covers "auto" there.)
 TEST(VulkanRays, RenderWithGpuRaysOnTheCpuBackend) {
     HOLO_SKIP_UNDER_ASAN();
     if (!VulkanProblem().empty()) GTEST_SKIP() << "no Vulkan backend: " << VulkanProblem();
     const std::filesystem::path out = testing::TestTempRoot() / "vulkan_rays_render";
     std::filesystem::remove_all(out);
     const testing::CommandRun run = testing::RunHolo(fmt::format(
-        "render --backend cpu --set render.rays=gpu --set slm.width=64 --set slm.height=36 --points 500 --out {}",
+        "render --backend cpu --set render.rays=gpu --set slm.width=64 --set slm.height=36 --points 500 --frames 3 "
+        "--out {}",
         out.string()));
     ASSERT_EQ(run.status, 0) << run.out;
     const std::string timings = testing::ReadText((out / "timings.json").string());
@@ -746,6 +749,8 @@ TEST(VulkanRays, RenderWithGpuRaysOnTheCpuBackend) {
     for (const char* key :
          {"\"scatter\": \"cpu\"", "\"shade\": \"cpu\"", "\"project\": \"cpu\"", "\"occlusion\": \"cpu\""})
         EXPECT_EQ(timings.find(key), std::string::npos) << key << "\n" << timings;
+    EXPECT_NE(timings.find("\"ray_submissions\": 4,"), std::string::npos) << timings;
+    EXPECT_NE(timings.find("\"hologram_points_read_back\": 1500,"), std::string::npos) << timings;
 }
 
 // `holo points --backend vulkan` (render.rays = "auto" on Vulkan) writes the GPU's points:

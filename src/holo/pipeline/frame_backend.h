@@ -48,6 +48,9 @@ class FrameBackend {
     // (the backend prepares there and the device still holds that copy). The default: no, the
     // frame renderer downloads them first (SplatInput::download).
     virtual bool TakesDevicePoints(const DevicePoints& points) { return false; }
+    // Whether TakesDevicePoints may ever say yes (the backend prepares the splat on the device);
+    // where not, every frame's points come to the host. The default: no.
+    virtual bool ReadsDevicePoints() const { return false; }
     // Each WRP propagated by -z_w to the SLM plane (band-limited ASM, DESIGN.md "Propagation").
     virtual void Propagate() = 0;
     // Starts the frame's remaining work where it runs asynchronously (a GPU backend records

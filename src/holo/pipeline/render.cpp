@@ -91,7 +91,7 @@ void FrameRenderer::Start(const SplatInput& given, bool keepFields, bool accumul
     const bool choosing = !planes_ && PlanesNeedPoints(options_);
     if (input.download && (choosing || !backend_->TakesDevicePoints(device))) {
         ScopedTimer timer(&stats, "download");
-        input = input.download(stats);
+        input = input.download(stats, !backend_->ReadsDevicePoints());
         HOLO_CHECK(!input.download && input.points != nullptr);
     }
     const HologramPoints& points = *input.points;

@@ -37,8 +37,11 @@ struct SplatInput {
     // applied as above) and returns the input as it then is. Empty where the host has them.
     std::size_t deviceOnly = 0;
     bool deviceMasks = false;
-    // The download adds its counts and device time to the frame's stats.
-    std::function<SplatInput(Stats& stats)> download = nullptr;
+    // The download adds its counts and device time to the frame's stats. everyFrame: the
+    // backend never reads the device's points (FrameBackend::ReadsDevicePoints), so that every
+    // frame will be downloaded; the source may then bring the next frames' points with their
+    // projection instead (ScenePointSource: in the rays' one submission).
+    std::function<SplatInput(Stats& stats, bool everyFrame)> download = nullptr;
 
     std::size_t Count() const { return download ? deviceOnly : points->size(); }
 };

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdlib>
 #include <memory>
 
@@ -44,7 +45,11 @@ void SetVulkanCacheRoot(const std::string&) {}
 PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
     auto frame = std::make_shared<FramePoints>();
     auto masks = std::make_shared<std::vector<uint16_t>>();
-    return [pipeline, frame, masks](int f, Stats& stats) {
+    // Set once a download says every frame will be downloaded (the backend never reads the
+    // device's points): from then on the points come with their projection instead, the
+    // rays' one submission bringing them (HostPoints::Hologram).
+    auto hostEveryFrame = std::make_shared<std::atomic<bool>>(false);
+    return [pipeline, frame, masks, hostEveryFrame](int f, Stats& stats) {
         PointStats pointStats;
         const RunOptions& o = pipeline->Options();
         const uint64_t submissions = pipeline->GpuRays() ? pipeline->GpuRays()->Submissions() : 0;
@@ -58,7 +63,8 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         joined.masks = masks.get();
         // Nothing here reads the points: the GPU's rays may keep them on the device, for the
         // splat to read them there or to download them (SplatInput::download).
-        pipeline->Frame(f, *frame, &pointStats, HostPoints::None, o.render.occlusion ? &joined : nullptr);
+        const HostPoints host = hostEveryFrame->load() ? HostPoints::Hologram : HostPoints::None;
+        pipeline->Frame(f, *frame, &pointStats, host, o.render.occlusion ? &joined : nullptr);
         stats.AddTime("scatter", pointStats.scatterMs);
         stats.AddTime("shade", pointStats.shadeMs);
         if (pointStats.gpuScatterMs > 0.0) stats.AddTime("gpu_scatter", pointStats.gpuScatterMs);
@@ -94,8 +100,13 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
             in.segmentMasks = nullptr;
             in.deviceOnly = frame->deviceOnly;
             in.deviceMasks = o.render.occlusion;
-            in.download = [pipeline, frame, masks, input, occluded = o.render.occlusion, weighted](Stats& s) {
-                pipeline->GpuRays()->DownloadFrame(*frame, occluded ? masks.get() : nullptr, &s);
+            in.download = [pipeline, frame, masks, input, hostEveryFrame, occluded = o.render.occlusion,
+                           weighted](Stats& s, bool everyFrame) {
+                if (everyFrame) hostEveryFrame->store(true);
+                DeviceRays* rays = pipeline->GpuRays();
+                const uint64_t before = rays->Submissions();
+                rays->DownloadFrame(*frame, occluded ? masks.get() : nullptr, &s);
+                s.Count("ray_submissions", int64_t(rays->Submissions() - before));  // the download's
                 if (weighted) ApplyVisibilityWeights(*masks, frame->hologram.amplitude);
                 return input();
             };
