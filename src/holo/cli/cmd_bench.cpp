@@ -273,10 +273,10 @@ void RunBench(const BenchArgs& args) {
         const std::vector<FrameStageTimes> gpuTimes = BenchFrameStages(options, sweep, 1, frameRepetitions);
         const std::string device = gpuTimes.empty() ? std::string() : gpuTimes.front().device;
         root["device"] = device;
-        // gpu_scatter, gpu_project, gpu_occlusion: the primary rays, the projection and the
-        // occlusion rays on the device (render.rays, docs/gpu.md "Rays"), inside the host's
-        // scatter, project and occlusion times.
-        std::vector<std::string> gpuStages{"total",         "scatter",     "gpu_scatter", "shade",
+        // gpu_scatter, gpu_shade, gpu_project, gpu_occlusion: the primary rays, the shading, the
+        // projection and the occlusion rays on the device (render.rays, docs/gpu.md "Rays"),
+        // inside the host's scatter, shade, project and occlusion times.
+        std::vector<std::string> gpuStages{"total",         "scatter",     "gpu_scatter", "shade",       "gpu_shade",
                                            "project",       "gpu_project", "occlusion",   "gpu_occlusion",
                                            "splat",         "propagate",   "encode",      "gpu_prepare", "gpu_splat",
                                            "gpu_propagate", "gpu_encode",  "gpu_total"};
