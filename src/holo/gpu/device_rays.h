@@ -139,10 +139,10 @@ class DeviceRays {
     // projection's hologram points are as many; HOLO_VULKAN_HOST_POINTS=1 reads them back all
     // the same, since the occlusion rays then take the host's). Adds gpu_scatter (GPU
     // timestamps) and surface_points_read_back (the points read back) to `stats` when given.
-    // Without `hostPoints` the raycast's and the gbuffer's rays are recorded but not yet
-    // submitted: ShadeAndProject on these points joins them (their hits' count staying on the
-    // device until its end), and any other call submits them first, adding their device time
-    // to its stats as gpu_scatter. False, with `points` untouched, where the device does not make them (the scene's mesh
+    // Without `hostPoints` the rays are recorded but not yet submitted: ShadeAndProject on
+    // these points (the raycast's, the gbuffer's: their hits' count staying on the device
+    // until its end) or DrawViewPoints on them (viewports:K's views) joins them, and any other
+    // call submits them first, adding their device time to its stats as gpu_scatter. False, with `points` untouched, where the device does not make them (the scene's mesh
     // beyond one buffer's range, or HOLO_VULKAN_HOST_SURFACES=1): the caller takes PrimaryHits
     // and StoreHit then.
     virtual bool PrimaryPoints(const Camera& camera, const PrimaryRays& rays, std::size_t count,
@@ -155,10 +155,13 @@ class DeviceRays {
     // point and radiance. `points` is left empty on the host, shaded, with points.deviceCopy
     // naming the device's copy, which ShadeAndProject reads where it is (none where no view
     // pixel has light, as on the host). Adds gpu_scatter (GPU timestamps) to `stats` when
-    // given. False, with `points` untouched, where `views` are not on the device only and
-    // shaded: the caller draws on the host then.
-    virtual bool DrawViewPoints(const ScenePoints& views, uint64_t frameKey, std::size_t count, ScenePoints& points,
-                                Stats* stats) = 0;
+    // given. With `lighting`, views not yet shaded are shaded first, in the same submission
+    // (as Shade would: their shadow rays to `stats` as shadow_rays, gpu_shade), and views
+    // PrimaryPoints left recorded join it too (its gpu_scatter). False, with `points` untouched,
+    // where `views` are not on the device only, or not shaded without `lighting`: the caller
+    // draws on the host then.
+    virtual bool DrawViewPoints(const ScenePoints& views, const Lighting* lighting, uint64_t frameKey,
+                                std::size_t count, ScenePoints& points, Stats* stats) = 0;
     // The scene changed (not the camera): refit or rebuild the acceleration structures.
     virtual void UpdateScene(const Scene& scene) = 0;
     virtual std::string DeviceName() const = 0;

@@ -202,7 +202,9 @@ class VulkanRays final : public DeviceRays {
                 vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, slot_.queries, kProjectDone);
             RecordOcclusion(n, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
         }
-        Finish(occlusion ? OcclusionStage() : VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, "gpu_project", nullptr);
+        const VkPipelineStageFlags last =
+            occlusion ? OcclusionStage() : VkPipelineStageFlags(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
+        Finish(last, "gpu_project", nullptr);
         const uint32_t projectEnd = occlusion ? kProjectDone : 1;
         if (slot_.queries && stats) {
             stats->AddTime("gpu_project", context_.TimestampMs(slot_, shadeHere ? kShadeDone : 0, projectEnd));
@@ -361,13 +363,14 @@ class VulkanRays final : public DeviceRays {
             RecordBarrier(commands, compute, compute);
         }
         RecordDispatch(commands, *surfaceKernel_, surfaceSet_, &pointPass, sizeof(pointPass), x, y);
-        if (!hostCopy && !dense) {
+        if (!hostCopy) {
             // Nothing comes back: the commands stay recorded for ShadeAndProject, whose shading
             // and projection join this submission, the hits' count staying on the device until
-            // its end (pending_). `count` bounds it meanwhile.
+            // its end (pending_; `count` bounds it meanwhile), or for DrawViewPoints on
+            // viewports:K's views (dense: `count` points).
             if (slot_.queries)
                 vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, slot_.queries, kScatterDone);
-            pending_ = PendingSurface{true, groups};
+            pending_ = PendingSurface{true, groups, dense};
             surfaceCopy_ = points.deviceCopy = NewDeviceCopy();
             surfaceCount_ = count;
             points.resize(0);
@@ -408,13 +411,17 @@ class VulkanRays final : public DeviceRays {
         return true;
     }
 
-    bool DrawViewPoints(const ScenePoints& views, uint64_t frameKey, std::size_t count, ScenePoints& points,
-                        Stats* stats) override {
+    bool DrawViewPoints(const ScenePoints& views, const Lighting* lighting, uint64_t frameKey, std::size_t count,
+                        ScenePoints& points, Stats* stats) override {
         std::lock_guard<std::mutex> guard(mutex_);
-        SubmitPending(stats);
+        // PrimaryPoints' views, still recorded: their shading and the draw join them.
+        const bool joined = pending_.active && pending_.dense && views.empty() && views.deviceCopy == surfaceCopy_;
+        if (!joined) SubmitPending(stats);
         const std::size_t pixels = PointCount(views);
-        // The views must be PrimaryPoints' (dense, on the device only) and shaded there.
-        if (!views.empty() || views.deviceCopy == 0 || views.deviceCopy != surfaceCopy_ || !views.shaded) return false;
+        const bool shadeHere = !views.shaded && lighting != nullptr;
+        // The views must be PrimaryPoints' (dense, on the device only) and shaded there or here.
+        if (!views.empty() || views.deviceCopy == 0 || views.deviceCopy != surfaceCopy_ || !(views.shaded || shadeHere))
+            return false;
         if (pixels >= (std::size_t(1) << 32) || count >= (std::size_t(1) << 32))
             ThrowInput("render.rays = \"gpu\": {} view pixels and {} samples are too many to draw at once", pixels,
                        count);
@@ -422,6 +429,11 @@ class VulkanRays final : public DeviceRays {
         points.shaded = true;
         points.deviceCopy = 0;
         if (pixels == 0 || count == 0) return true;
+        if (shadeHere) {
+            CheckShadeCount(pixels);
+            SetUpShade(*lighting, views, pixels, stats);
+            QueueShadeResults(pixels, false);  // the shadow rays' count only
+        }
         const std::size_t blocks = (pixels + HOLO_VIEW_CDF_BLOCK - 1) / HOLO_VIEW_CDF_BLOCK;
         GrowViewDraw(pixels, blocks, count);
         const GpuViewDrawFrame frame{frameKey, uint32_t(pixels), uint32_t(count), uint32_t(blocks), 0u};
@@ -429,11 +441,21 @@ class VulkanRays final : public DeviceRays {
         Write(viewDrawSet_, {&viewDrawFrame_, &shadePoints_, &shadeResults_, &viewCdf_, &viewStarts_, &drawnPoints_,
                              &drawnResults_},
               false);
-        // The four passes, then (where the shading's buffers hold the drawn points already) the
-        // drawn points into them for the projection; the total to the host.
-        Begin();
+        // The views' shading (after the surface pass, where it joined: kScatterDone; its end
+        // kShadeDone), the four passes, then (where the shading's buffers hold the drawn points
+        // already) the drawn points into them for the projection; the total to the host.
+        if (joined)
+            RecordPendingCount(false);
+        else
+            Begin();
         VkCommandBuffer commands = slot_.commands;
         const auto compute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
+        if (shadeHere) {
+            RecordShade(pixels);
+            if (slot_.queries)
+                vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, slot_.queries, kShadeDone);
+            RecordBarrier(commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, compute);
+        }
         for (uint32_t pass = 0; pass < 4; ++pass) {
             const std::size_t items = pass == 0 ? blocks : pass == 1 ? 1 : pass == 2 ? pixels : count;
             const std::size_t groups = (items + 63) / 64;
@@ -446,7 +468,15 @@ class VulkanRays final : public DeviceRays {
         if (fits) CopyDrawnIntoShading(count);
         copies_.push_back({viewStarts_.buffer, viewTotal_.buffer, VkDeviceSize(sizeof(double)),
                            VkDeviceSize(blocks * sizeof(double))});
-        Finish(compute, "gpu_scatter", stats);
+        Finish(compute, "gpu_scatter", nullptr);
+        if (slot_.queries && stats) {
+            const uint32_t drawStart = shadeHere ? kShadeDone : joined ? kScatterDone : 0;
+            stats->AddTime("gpu_scatter", context_.TimestampMs(slot_, drawStart, 1));
+            if (joined) stats->AddTime("gpu_scatter", context_.TimestampMs(slot_, 0, kScatterDone));
+            if (shadeHere) stats->AddTime("gpu_shade", context_.TimestampMs(slot_, joined ? kScatterDone : 0, kShadeDone));
+        }
+        if (joined) ResolvePending();
+        if (shadeHere && stats) stats->Count("shadow_rays", int64_t(SumWords(rayCountsHost_, HOLO_COUNT_WORDS)));
         if (!fits) {
             // The shading's buffers grow (the views in them are drawn from already), then take
             // the drawn points.
@@ -476,20 +506,25 @@ class VulkanRays final : public DeviceRays {
     // After the submission of pending_'s commands: the hits' count (the scan's total after the
     // last workgroup's offset), now the surface points' count.
     std::size_t ResolvePending() {
-        const std::size_t n = static_cast<const uint32_t*>(groupOffsets_.mapped)[pending_.groups];
+        const std::size_t n =
+            pending_.dense ? surfaceCount_ : static_cast<const uint32_t*>(groupOffsets_.mapped)[pending_.groups];
         HOLO_CHECK(n <= surfaceCount_);
         surfaceCount_ = n;
         pending_ = PendingSurface{};
         return n;
     }
 
-    // Joining pending_'s commands: the hits' count copied into the shading's and the
-    // projection's constants, where the host wrote their bound, after the surface pass.
-    // With `occlusion`, into the occlusion rays' constants too.
+    // Joining pending_'s commands, after the surface pass: the hits' count copied into the
+    // shading's and the projection's constants, where the host wrote their bound (with
+    // `occlusion`, into the occlusion rays' too); dense views' count is the host's already.
     void RecordPendingCount(bool occlusion) {
         HOLO_CHECK(uploads_.empty());
         VkCommandBuffer commands = slot_.commands;
         const auto rays = VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, compute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
+        if (pending_.dense) {
+            RecordBarrier(commands, compute, rays | compute);
+            return;
+        }
         RecordBarrier(commands, compute, VK_PIPELINE_STAGE_TRANSFER_BIT | rays);
         const VkDeviceSize total = pending_.groups * sizeof(uint32_t);
         const VkBufferCopy toShade{total, offsetof(GpuShadeFrame, count), sizeof(uint32_t)};
@@ -1281,6 +1316,7 @@ class VulkanRays final : public DeviceRays {
     struct PendingSurface {
         bool active = false;
         std::size_t groups = 0;
+        bool dense = false;  // viewports:K's views: every ray a point, their count the host's
     };
     PendingSurface pending_;
     std::atomic<uint64_t> submissions_{0};  // Finish's submissions, each waited for

@@ -255,7 +255,9 @@ TEST(VulkanSurface, RecordedRaysJoinTheShadingOrGoFirst) {
             ASSERT_EQ(with.hologram.amplitude[i], without.hologram.amplitude[i]) << i;
             ASSERT_EQ(with.hologram.channel[i], without.hologram.channel[i]) << i;
         }
-        if (withStats.gpuScatterMs > 0.0) EXPECT_GT(stats.gpuScatterMs, 0.0) << "timed in the joined submission";
+        if (withStats.gpuScatterMs > 0.0) {
+            EXPECT_GT(stats.gpuScatterMs, 0.0) << "timed in the joined submission";
+        }
 
         // Recorded, then a call that does not join them.
         Scatterer scatterer(gpu.GetScene(), gpu.Tracer(), gpu.GetCamera(), gpu.GetLighting(), o.render, o.slm);
@@ -270,7 +272,9 @@ TEST(VulkanSurface, RecordedRaysJoinTheShadingOrGoFirst) {
         const ShadeStats shaded = rays->Shade(gpu.GetLighting(), recorded, &shadeStats);
         EXPECT_EQ(rays->Submissions() - before, 2u) << scatter << ": the rays submitted first, then the shading";
         EXPECT_EQ(shaded.shadowRays, withStats.shadowRays) << "the same points, their count the device's hits";
-        if (withStats.gpuScatterMs > 0.0) EXPECT_GT(shadeStats.milliseconds["gpu_scatter"], 0.0);
+        if (withStats.gpuScatterMs > 0.0) {
+            EXPECT_GT(shadeStats.milliseconds["gpu_scatter"], 0.0);
+        }
     }
 }
 
@@ -279,7 +283,8 @@ TEST(VulkanSurface, RecordedRaysJoinTheShadingOrGoFirst) {
 // the host's draw from the views read back (HOLO_VULKAN_HOST_SURFACES=1): two frames of
 // viewports:2 and viewports:3 (an odd count: the centre view), the hologram points bit for bit
 // (their amplitudes carry the draw's weights, their positions the pixels drawn), nothing of the
-// views read back or uploaded on the device's side; the shadow rays the same.
+// views read back or uploaded on the device's side; the shadow rays the same; the second
+// frame's rays in two submissions (the views, their shading and the draw; the projection).
 TEST(VulkanSurface, ViewportsDrawTheirPointsOnTheDevice) {
     HOLO_SKIP_UNDER_ASAN();
     for (const char* scatter : {"viewports:2", "viewports:3"}) {
@@ -291,7 +296,13 @@ TEST(VulkanSurface, ViewportsDrawTheirPointsOnTheDevice) {
         for (int f = 0; f < 2; ++f) {
             FramePoints device, host;
             PointStats deviceStats, hostStats;
+            const uint64_t before = rays->Submissions();
             gpu.Frame(f, device, &deviceStats, HostPoints::None);
+            // The views' rays, their shading and the draw in one submission, the projection in
+            // another (the first frame may grow the shading's buffers for the drawn points: one more).
+            if (f > 0) {
+                EXPECT_EQ(rays->Submissions() - before, 2u) << scatter;
+            }
             ASSERT_NE(device.deviceCopy, 0u);
             if (!device.hologram.empty()) {
                 ADD_FAILURE() << "the projection read the points back";

@@ -388,13 +388,13 @@ void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats
             // HOLO_VULKAN_HOST_POINTS=1 asks for every point on the host), are shaded there and
             // drawn from there (DeviceRays::DrawViewPoints): nothing of them read back.
             if (views.empty() && total > 0) {
-                Stats device;
-                stats.shadowRays += deviceRays_->Shade(lighting_, views, &device).shadowRays;
-                stats.gpuShadeMs += device.milliseconds["gpu_shade"];
+                // The views' rays, their shading and the draw in one submission.
                 Stats draw;
-                const bool drawn = deviceRays_->DrawViewPoints(views, RandomFrameKey(random.seed, random.frame),
+                const bool drawn = deviceRays_->DrawViewPoints(views, &lighting_, RandomFrameKey(random.seed, random.frame),
                                                                std::size_t(count), points, &draw);
                 HOLO_CHECK(drawn);  // the views are the device's, shaded there
+                stats.shadowRays += uint64_t(draw.counters["shadow_rays"]);
+                stats.gpuShadeMs += draw.milliseconds["gpu_shade"];
                 stats.gpuScatterMs += draw.milliseconds["gpu_scatter"];
                 return;
             }
