@@ -10,6 +10,7 @@
 #include "holo/project/pipeline.h"
 #include "holo/splat/occlusion.h"
 #include "holo/util/config.h"
+#include "holo/util/error.h"
 
 // Under AddressSanitizer (scripts/sanitize.sh) the driver's own allocations (lavapipe, LLVM,
 // glslang inside VkFFT) are reported as leaks that cannot be suppressed by name, and its JIT
@@ -39,12 +40,8 @@ inline RunOptions SmallRunOptions(const std::vector<std::string>& sets) {
 
 // The occlusion rays' settings of `pipeline`'s frame `frame`, as the point source makes them.
 inline OcclusionSettings OcclusionSettingsFor(const RunOptions& o, const PointPipeline& pipeline, uint64_t frame) {
-    OcclusionSettings settings;
-    settings.seed = o.render.seed;
-    settings.frame = frame;
-    settings.bias = pipeline.GetLighting().shadowBias;
-    settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
-    return settings;
+    HOLO_CHECK(o.render.seed == pipeline.Options().render.seed);
+    return pipeline.FrameOcclusion(frame);
 }
 
 }  // namespace holo::testing

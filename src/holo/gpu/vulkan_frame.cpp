@@ -137,7 +137,7 @@ class VulkanFrameBackend final : public FrameBackend {
     bool ReadsDevicePoints() const override { return devicePrepare_ && !VulkanHostPointsForced(); }
 
     bool TakesDevicePoints(const DevicePoints& points) override {
-        if (!devicePrepare_ || VulkanHostPointsForced() || points.copy == 0) return false;
+        if (!ReadsDevicePoints() || points.copy == 0) return false;
         bool held = false;
         context_.WithFramePoints([&](const DeviceFramePoints& onDevice) {
             held = onDevice.copy == points.copy && onDevice.count == points.deviceOnly &&

@@ -150,7 +150,10 @@ class VulkanRays final : public DeviceRays {
         // The occlusion rays joined: their masks come back with the points, else stay on the device.
         std::vector<uint16_t>* masks = occlusion ? occlusion->masks : nullptr;
         if (masks) masks->clear();
-        if (occlusion) occlusion->cast = true, occlusion->stats = {};
+        if (occlusion) {
+            occlusion->cast = true;
+            occlusion->stats = {};
+        }
         if (n == 0) return shading;
         if (occlusion) SetUpOcclusion(frame.camera, n, occlusion->settings);
         Grow(n);  // the occlusion rays' points, which the projection writes too
@@ -209,8 +212,7 @@ class VulkanRays final : public DeviceRays {
         if (slot_.queries && stats) {
             stats->AddTime("gpu_project", context_.TimestampMs(slot_, shadeHere ? kShadeDone : 0, projectEnd));
             if (occlusion) stats->AddTime("gpu_occlusion", context_.TimestampMs(slot_, kProjectDone, 1));
-            if (shadeHere) stats->AddTime("gpu_shade", context_.TimestampMs(slot_, joined ? kScatterDone : 0, kShadeDone));
-            if (joined) stats->AddTime("gpu_scatter", context_.TimestampMs(slot_, 0, kScatterDone));
+            AddJoinedTimes(*stats, joined, shadeHere);
         }
         if (joined) n = ResolvePending();  // the hits' count: the points the rest reads
         if (shadeHere) shading = CollectShade(points, n, !deviceOnly);
@@ -472,8 +474,7 @@ class VulkanRays final : public DeviceRays {
         if (slot_.queries && stats) {
             const uint32_t drawStart = shadeHere ? kShadeDone : joined ? kScatterDone : 0;
             stats->AddTime("gpu_scatter", context_.TimestampMs(slot_, drawStart, 1));
-            if (joined) stats->AddTime("gpu_scatter", context_.TimestampMs(slot_, 0, kScatterDone));
-            if (shadeHere) stats->AddTime("gpu_shade", context_.TimestampMs(slot_, joined ? kScatterDone : 0, kShadeDone));
+            AddJoinedTimes(*stats, joined, shadeHere);
         }
         if (joined) ResolvePending();
         if (shadeHere && stats) stats->Count("shadow_rays", int64_t(SumWords(rayCountsHost_, HOLO_COUNT_WORDS)));
@@ -512,6 +513,14 @@ class VulkanRays final : public DeviceRays {
         surfaceCount_ = n;
         pending_ = PendingSurface{};
         return n;
+    }
+
+    // The device times of a submission that joined pending_'s commands (their surface pass
+    // ends at kScatterDone: gpu_scatter) and, with `shaded`, shaded after them (to kShadeDone:
+    // gpu_shade).
+    void AddJoinedTimes(Stats& stats, bool joined, bool shaded) const {
+        if (joined) stats.AddTime("gpu_scatter", context_.TimestampMs(slot_, 0, kScatterDone));
+        if (shaded) stats.AddTime("gpu_shade", context_.TimestampMs(slot_, joined ? kScatterDone : 0, kShadeDone));
     }
 
     // Joining pending_'s commands, after the surface pass: the hits' count copied into the
@@ -911,11 +920,7 @@ class VulkanRays final : public DeviceRays {
     // Begins a dispatch's commands: its first timestamp, then the host-to-device copies it
     // reads (uploads_).
     void Begin() {
-        if (pending_.active) {
-            // Left by a call that failed before it joined them: dropped with their points.
-            pending_ = PendingSurface{};
-            surfaceCopy_ = 0;
-        }
+        HOLO_CHECK(!pending_.active);  // submitted by SubmitPending, or joined without a Begin
         context_.BeginCommands(slot_);
         VkCommandBuffer commands = slot_.commands;
         if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);

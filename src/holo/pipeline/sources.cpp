@@ -52,14 +52,12 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
     return [pipeline, frame, masks, hostEveryFrame](int f, Stats& stats) {
         PointStats pointStats;
         const RunOptions& o = pipeline->Options();
-        const uint64_t submissions = pipeline->GpuRays() ? pipeline->GpuRays()->Submissions() : 0;
+        DeviceRays* gpuRays = pipeline->GpuRays();
+        const uint64_t submissions = gpuRays ? gpuRays->Submissions() : 0;
         // The occlusion rays: on the GPU in the projection's submission (JoinedOcclusion),
         // else below.
         JoinedOcclusion joined;
-        joined.settings.seed = o.render.seed;
-        joined.settings.frame = uint64_t(f);
-        joined.settings.bias = pipeline->GetLighting().shadowBias;
-        joined.settings.coneRadius = OcclusionConeRadii(o.slm, o.hologram.radiusScale);
+        joined.settings = pipeline->FrameOcclusion(uint64_t(f));
         joined.masks = masks.get();
         // Nothing here reads the points: the GPU's rays may keep them on the device, for the
         // splat to read them there or to download them (SplatInput::download).
@@ -70,7 +68,6 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
         if (pointStats.gpuScatterMs > 0.0) stats.AddTime("gpu_scatter", pointStats.gpuScatterMs);
         if (pointStats.gpuShadeMs > 0.0) stats.AddTime("gpu_shade", pointStats.gpuShadeMs);
         if (pointStats.gpuProjectMs > 0.0) stats.AddTime("gpu_project", pointStats.gpuProjectMs);
-        DeviceRays* gpuRays = pipeline->GpuRays();
         // Where the shading's and the occlusion's rays ran (render.rays): "cpu" or the GPU's name;
         // and each point stage (timings.json "stage_devices"): the surface scatterer casts no
         // rays; the projection (channels, depth remap) runs where the shading does.

@@ -57,6 +57,15 @@ void PointPipeline::Warn(const std::string& message) const {
     if (load_.printWarnings) fmt::print(stderr, "holo: warning: {}\n", message);
 }
 
+OcclusionSettings PointPipeline::FrameOcclusion(uint64_t frame) const {
+    OcclusionSettings settings;
+    settings.seed = options_.render.seed;
+    settings.frame = frame;
+    settings.bias = lighting_.shadowBias;
+    settings.coneRadius = OcclusionConeRadii(options_.slm, options_.hologram.radiusScale);
+    return settings;
+}
+
 FramePoints PointPipeline::Frame(int frame, PointStats* stats) const {
     FramePoints out;
     Frame(frame, out, stats);

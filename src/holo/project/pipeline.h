@@ -18,6 +18,7 @@
 #include "holo/scene/ray_tracer.h"
 #include "holo/scene/scene.h"
 #include "holo/shade/shade.h"
+#include "holo/splat/occlusion.h"
 
 namespace holo {
 
@@ -74,6 +75,9 @@ class PointPipeline {
     const RayTracer& Tracer() const { return *tracer_; }
     const Scatterer& GetScatterer() const { return *scatterer_; }
     const RunOptions& Options() const { return options_; }
+    // The occlusion rays' settings of frame f: render.seed, the frame, the lights' shadow bias,
+    // the channels' cone radii (OcclusionConeRadii).
+    OcclusionSettings FrameOcclusion(uint64_t frame) const;
     // The GPU's rays (render.rays, docs/gpu.md "Rays"), or nullptr where Embree casts them;
     // chosen when the pipeline is built. The shading's shadow rays and the point source's
     // occlusion rays go there.

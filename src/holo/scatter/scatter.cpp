@@ -392,7 +392,7 @@ void Scatterer::Viewports(const FrameRandom& random, int64_t count, ScatterStats
                 Stats draw;
                 const bool drawn = deviceRays_->DrawViewPoints(views, &lighting_, RandomFrameKey(random.seed, random.frame),
                                                                std::size_t(count), points, &draw);
-                HOLO_CHECK(drawn);  // the views are the device's, shaded there
+                HOLO_CHECK(drawn);  // the views are the device's, shaded in the draw
                 stats.shadowRays += uint64_t(draw.counters["shadow_rays"]);
                 stats.gpuShadeMs += draw.milliseconds["gpu_shade"];
                 stats.gpuScatterMs += draw.milliseconds["gpu_scatter"];
