@@ -2,10 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <bit>
 #include <cmath>
+#include <cstdint>
+#include <cstdio>
 #include <complex>
 
 #include "holo/core/slm.h"
+#include "holo/encode/double_phase_math.h"
 #include "holo/encode/phase.h"
 
 namespace holo {
@@ -72,6 +76,22 @@ double RelativeRmsError(const Grid& a, const Grid& reference) {
     for (std::size_t k = 0; k < a.size(); ++k)
         error += std::norm(a[k] - reference[k]), norm += std::norm(reference[k]);
     return std::sqrt(error / norm);
+}
+
+// The shared acos (double_phase_math.h, the CPU's and the GPU's) against the double acos at
+// every 64th float of [0, 1] and at the ends. Tolerance 3e-7 rad (a LUT bin is 9.6e-5);
+// measured 2.3e-7 (two float ulps of the result), largest near x = 0.125.
+TEST(EncodeDoublePhase, PolynomialAcos) {
+    double worst = 0.0, at = 0.0;
+    const uint32_t one = std::bit_cast<uint32_t>(1.0f);
+    for (uint32_t bits = 0; bits <= one; bits += (bits + 64 > one && bits != one) ? one - bits : 64) {
+        const float x = std::bit_cast<float>(bits);
+        const double error = std::abs(double(DoublePhaseAcos(x)) - std::acos(double(x)));
+        if (error > worst) worst = error, at = x;
+    }
+    std::printf("[ double-phase ] polynomial acos: largest error %.3g rad at x = %.6f\n", worst, at);
+    EXPECT_LT(worst, 3e-7);
+    EXPECT_EQ(DoublePhaseAcos(1.0f), 0.0f);
 }
 
 TEST(EncodeDoublePhase, CheckerboardOfTheTwoPhases) {

@@ -186,8 +186,8 @@ void CompareFrames(FrameBackend& reference, FrameBackend& tested, const TestPoin
 // (llvmpipe, Mesa 25.0.7, LLVM 15): at most 3.2e-6 on the WRP and 5.0e-6 on the SLM over
 // the variants: the same float formulas summed in the same order; what differs is FMA
 // contraction and the column offset (exact in double here, stepped in float by the CPU's
-// vector loop). Levels: tolerance 99% within one step, measured 100%. double_phase: the
-// fields are read back and coded on the host (docs/gpu.md).
+// vector loop). Levels: tolerance 99% within one step, measured 100%. double_phase: coded on
+// the device (VulkanFrame.DoublePhaseCodedOnTheDevice has its own figures).
 TEST_P(VulkanAgainstCpu, FieldsAndLevels) {
     HOLO_REQUIRE_VULKAN();
     const Comparison setup(GetParam(), 7);
@@ -220,6 +220,50 @@ INSTANTIATE_TEST_SUITE_P(Vulkan, VulkanAgainstCpu,
                                            Variant{"three_planes_linear", {"propagate.padding=\"linear\""}, "159"},
                                            Variant{"one_plane_inside", {}, "5"}),
                          [](const auto& info) { return std::string(info.param.name); });
+
+// Double-phase coding on the device (encode.comp modes 1 and 2, the CPU's DoublePhaseAt):
+// the levels alone come back, against the CPU backend's, on the planes' grid, the linear
+// padding's and three planes. Tolerance: 99% within one step (the issue's); measured on
+// lavapipe 100% within one step and 99.98 to 100% equal (one pixel in 6144 at most: its phase within a
+// float rounding of a LUT bin's edge may fall either side). With the fields asked for the
+// same levels, and the fields read back.
+TEST(VulkanFrame, DoublePhaseCodedOnTheDevice) {
+    HOLO_REQUIRE_VULKAN();
+    for (const Variant& variant : {Variant{"guard", {"encode.double_phase=true"}},
+                                   Variant{"linear", {"encode.double_phase=true", "propagate.padding=\"linear\""}},
+                                   Variant{"three_planes", {"encode.double_phase=true"}, "159"}}) {
+        const Comparison setup(variant, 11);
+        std::unique_ptr<FrameBackend> cpu = MakeCpuFrameBackend(setup.options, setup.layout, setup.luts);
+        RunOptions vulkan = setup.options;
+        vulkan.render.backend = RenderBackend::Vulkan;
+        std::unique_ptr<FrameBackend> gpu = MakeFrameBackend(vulkan, setup.layout, setup.luts);
+        const RecordingPlanes planes = PlanesFor(setup.options, variant.planes);
+        cpu->UsePlanes(planes);
+        gpu->UsePlanes(planes);
+        const Frame expected = RunBackend(*cpu, setup.points, true);
+        KernelStats kernel;
+        gpu->Splat(setup.points.points, setup.points.masks.data(), kernel);
+        gpu->Propagate();
+        gpu->Submit(false);
+        std::array<std::vector<uint8_t>, kChannels> levels;
+        Stats stats;
+        gpu->Encode(levels, nullptr, stats);
+        EXPECT_EQ(stats.counters.count("fields_read_back_bytes"), 0u) << variant.name;
+        const Frame withFields = RunBackend(*gpu, setup.points, true);
+        EXPECT_GT(withFields.stats.counters.at("fields_read_back_bytes"), 0) << variant.name;
+        for (int c = 0; c < kChannels; ++c) {
+            const std::vector<uint8_t>& reference = expected.levels[c];
+            ASSERT_EQ(levels[c].size(), reference.size());
+            std::size_t equal = 0;
+            for (std::size_t i = 0; i < reference.size(); ++i) equal += levels[c][i] == reference[i];
+            const double within = WithinOneLevel(levels[c], reference);
+            fmt::print("double-phase {} channel {}: levels equal {:.5f}, within one step {:.5f}\n", variant.name, c,
+                       double(equal) / double(reference.size()), within);
+            EXPECT_GE(within, 0.99) << variant.name << " channel " << c;
+            EXPECT_EQ(withFields.levels[c], levels[c]) << variant.name << " channel " << c;
+        }
+    }
+}
 
 // The frame renderer on the demo scene through both backends: the same points (the scene
 // stages run on the CPU either way), the fields within 1e-4 (measured at most 3.8e-6 over

@@ -296,7 +296,7 @@ VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder) {
         // ---- The compute kernels; push-constant sizes match the shaders' blocks.
         splat_ = MakeKernel(kSplatSpirv, sizeof(kSplatSpirv), 5, 48);
         multiply_ = MakeKernel(kMultiplySpirv, sizeof(kMultiplySpirv), 2, 4);
-        encode_ = MakeKernel(kEncodeSpirv, sizeof(kEncodeSpirv), 3, 32);
+        encode_ = MakeKernel(kEncodeSpirv, sizeof(kEncodeSpirv), 4, 36);
         spectrumSum_ = MakeKernel(kSumSpirv, sizeof(kSumSpirv), 3, 20);
         embed_ = MakeKernel(kEmbedSpirv, sizeof(kEmbedSpirv), 2, 32);
         accumulate_ = MakeKernel(kAccumulateSpirv, sizeof(kAccumulateSpirv), 2, 8);

@@ -11,7 +11,6 @@
 #include <utility>
 #include <vector>
 
-#include "holo/encode/double_phase.h"
 #include "holo/encode/phase.h"
 #include "holo/gpu/gpu_disk.h"
 #include "holo/gpu/gpu_rays.h"
@@ -44,8 +43,9 @@ struct EncodePush {
     int32_t windowX, windowY, width, height;
     uint32_t words;
     float binsPerRadian;
+    uint32_t mode;  // encode.comp: 0 phase-only, 1 double-phase's peak, 2 double-phase coding
 };
-static_assert(sizeof(EncodePush) == 32);
+static_assert(sizeof(EncodePush) == 36);
 // prepare.comp's workgroups are EstimateWrpEnergy's blocks.
 static_assert(HOLO_PREPARE_GROUP == kWrpEnergyBlock);
 // One invocation per recording-plane slot counts a workgroup's drawn points (prepare.comp).
@@ -490,19 +490,24 @@ class VulkanFrameBackend final : public FrameBackend {
         recording_ = false;
         MarkSplatDone();
         const bool doublePhase = options_.encode.doublePhase;
-        readFields_ = fields || doublePhase;
+        readFields_ = fields;
         const bool readFields = readFields_;
         // Without Propagate() (holo field --no-propagate) the propagation took no time.
         if (slot_.queries && !propagated_)
             vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, slot_.queries, kPropagateDone);
         // The SLM window of the planes, or of the linear padding's grid once propagated there.
         const OutputView& view = views_[linear_ && propagated_ ? 1 : 0];
-        if (!doublePhase) {
-            const EncodePush push{view.width,       uint32_t(view.stride), view.x, view.y,
-                                  layout_.slmWidth, layout_.slmHeight,     words_, detail::kBinsPerRadian};
-            Dispatch(context_.EncodeKernel(), view.encodeSet, &push, sizeof(push), Groups(words_, 4096), kChannels,
-                     false);
+        EncodePush push{view.width,       uint32_t(view.stride), view.x, view.y,
+                        layout_.slmWidth, layout_.slmHeight,     words_, detail::kBinsPerRadian, 0};
+        if (doublePhase) {
+            // Each channel's largest squared amplitude first (its scale), then the coding.
+            vkCmdFillBuffer(slot_.commands, peak_.buffer, 0, VK_WHOLE_SIZE, 0u);
+            Barrier(slot_.commands);
+            push.mode = 1;
+            Dispatch(context_.EncodeKernel(), view.encodeSet, &push, sizeof(push), Groups(words_, 4096), kChannels);
+            push.mode = 2;
         }
+        Dispatch(context_.EncodeKernel(), view.encodeSet, &push, sizeof(push), Groups(words_, 4096), kChannels, false);
         if (readFields) {
             EnsureFieldReadback();
             vkCmdCopyBuffer(slot_.commands, view.buffer->buffer, fieldReadback_.buffer, uint32_t(view.regions.size()),
@@ -526,7 +531,6 @@ class VulkanFrameBackend final : public FrameBackend {
         if (!submitted_) Submit(fields != nullptr);
         HOLO_CHECK(readFields_ || !fields);  // Submit(false) was told no fields would be asked for
         submitted_ = false;
-        const bool doublePhase = options_.encode.doublePhase;
         const bool readFields = readFields_;
         CheckVulkan(vkWaitForFences(context_.Device(), 1, &slot_.fence, VK_TRUE, UINT64_MAX), "vkWaitForFences");
         CheckVulkan(vkResetFences(context_.Device(), 1, &slot_.fence), "vkResetFences");
@@ -546,6 +550,7 @@ class VulkanFrameBackend final : public FrameBackend {
         // (little-endian) is the byte order of the levels themselves.
         std::array<ComplexPlane, kChannels> slm;
         if (readFields) {
+            stats.Count("fields_read_back_bytes", int64_t(kChannels * slmPixels_ * sizeof(Complex)));
             const auto* values = static_cast<const Complex*>(fieldReadback_.mapped);
             for (int c = 0; c < kChannels; ++c) {
                 slm[c] = ComplexPlane(layout_.slmWidth, layout_.slmHeight);
@@ -554,10 +559,6 @@ class VulkanFrameBackend final : public FrameBackend {
         }
         const auto* packed = static_cast<const uint8_t*>(levels_.mapped);
         for (int c = 0; c < kChannels; ++c) {
-            if (doublePhase) {
-                levels[c] = EncodeDoublePhase(slm[c], luts_[c]);  // on the host (docs/gpu.md)
-                continue;
-            }
             levels[c].resize(slmPixels_);
             std::memcpy(levels[c].data(), packed + std::size_t(c) * words_ * 4, slmPixels_);
         }
@@ -719,6 +720,7 @@ class VulkanFrameBackend final : public FrameBackend {
             std::memcpy(static_cast<uint8_t*>(lut_.mapped) + std::size_t(c) * Lut::kTableSize, luts_[c].Table(),
                         Lut::kTableSize);
         levels_ = context_.CreateBuffer(VkDeviceSize(kChannels) * words_ * 4, kStorage, MemoryUse::Readback);
+        peak_ = context_.CreateBuffer(VkDeviceSize(kChannels) * sizeof(uint32_t), kStorage, MemoryUse::Device);
         const std::size_t bins = planeSlots_ * std::size_t(tileCount_);
         offsets_ = context_.CreateBuffer(VkDeviceSize(bins + 1) * sizeof(uint32_t), kStorage, DiskMemory());
         if (devicePrepare_) {
@@ -781,10 +783,10 @@ class VulkanFrameBackend final : public FrameBackend {
             if (planeCount > 1) Bind(sumSet_, {&spectra, &transfer_, linear_ ? &sum_ : &wrp_});
             if (linear_) Bind(embedSet_, {&wrp_, &work_});
         }
-        Bind(encodeSet_, {&wrp_, &lut_, &levels_});
+        Bind(encodeSet_, {&wrp_, &lut_, &levels_, &peak_});
         views_[0].encodeSet = encodeSet_;
         if (linear_) {
-            Bind(encodePaddedSet_, {&output_buffer(), &lut_, &levels_});
+            Bind(encodePaddedSet_, {&output_buffer(), &lut_, &levels_, &peak_});
             views_[1].encodeSet = encodePaddedSet_;
         }
         for (OutputView& view : views_) view.regions = FieldRegions(view);
@@ -818,8 +820,8 @@ class VulkanFrameBackend final : public FrameBackend {
         context_.DestroyCommandSlot(slot_);
         context_.DestroyCommandSlot(prepareSlot_);
         if (descriptorPool_) vkDestroyDescriptorPool(device, descriptorPool_, nullptr);
-        for (VulkanBuffer* b : {&wrp_, &work_, &sum_, &total_, &transfer_, &lut_, &levels_, &offsets_, &fragments_,
-                                &disks_, &tileDisks_, &fieldReadback_, &points_, &masks_, &binCounts_, &binCursor_,
+        for (VulkanBuffer* b : {&wrp_, &work_, &sum_, &total_, &transfer_, &lut_, &levels_, &peak_, &offsets_,
+                                &fragments_, &disks_, &tileDisks_, &fieldReadback_, &points_, &masks_, &binCounts_, &binCursor_,
                                 &scanBlocks_, &prepareFrame_, &prepareTotals_, &energy_, &energyHost_, &drawCounts_,
                                 &drawOffsets_, &drawList_, &drawCursor_, &drawScanBlocks_})
             context_.DestroyBuffer(*b);
@@ -968,7 +970,8 @@ class VulkanFrameBackend final : public FrameBackend {
     bool created_ = false;
     // wrp_: the planes, plane k of channel c at slot 3 k + c; work_, sum_: the linear padding's
     // grid and spectrum sum; total_: the accumulation (refine), made at its first use.
-    VulkanBuffer wrp_, work_, sum_, total_, transfer_, lut_, levels_, offsets_, fragments_, disks_, tileDisks_,
+    // peak_: double-phase coding's largest squared amplitude of each channel (encode.comp).
+    VulkanBuffer wrp_, work_, sum_, total_, transfer_, lut_, levels_, peak_, offsets_, fragments_, disks_, tileDisks_,
         fieldReadback_;
     std::array<OutputView, 2> views_;
     VkDescriptorPool descriptorPool_ = VK_NULL_HANDLE;

@@ -15,7 +15,8 @@
 //    propagator's own values, kept on the device), the planes' products summed
 //    (shaders/sum.comp), VkFFT inverse per channel; nothing for K = 0;
 //  - encode: shaders/encode.comp (FastArg, PhaseBin, the LUT tables) on the SLM window;
-//    double-phase coding reads the fields back and runs on the host.
+//    double-phase coding there too (each channel's peak amplitude, then DoublePhaseAt of
+//    encode/double_phase_math.h): only the levels come back.
 // One command buffer per frame, submitted by Submit() (or Encode()), which waits; GPU
 // timestamps per stage go into the frame's stats (gpu_prepare, gpu_splat, gpu_propagate,
 // gpu_encode, gpu_total) with the device's name. Buffers are made at the first frame for the chosen

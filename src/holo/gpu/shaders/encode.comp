@@ -1,18 +1,30 @@
 #version 450
-// Phase-only encoding of the SLM window of each channel's propagated WRP (encode/phase.h):
-// arg by FastArg, its LUT bin by PhaseBin, the level from the channel's 65536-entry table.
+// Encoding of the SLM window of each channel's propagated WRP, by mode:
+//   0: phase-only (encode/phase.h): arg by FastArg, its LUT bin by PhaseBin, the level from
+//      the channel's 65536-entry table;
+//   1: double-phase's peak: the largest squared amplitude of each channel's window, into
+//      peak[channel] (as float bits: for non-negative floats integer order is float order;
+//      the host clears it first);
+//   2: double-phase coding (encode/double_phase.h): each pixel's phase by DoublePhaseAt
+//      (encode/double_phase_math.h, the CPU's own function) with the scale from mode 1, its
+//      bin by WrappedPhaseBin, the level from the table.
 // Four levels per uint, so the read-back is the 8-bit maps themselves.
+#extension GL_GOOGLE_include_directive : require
 layout(local_size_x = 256) in;
 layout(std430, set = 0, binding = 0) readonly buffer Field { vec2 field[]; };  // 3 WRP planes
 layout(std430, set = 0, binding = 1) readonly buffer Table { uint table[]; };  // 3 x 65536 levels, packed
 layout(std430, set = 0, binding = 2) writeonly buffer Levels { uint levels[]; };  // 3 x words
+layout(std430, set = 0, binding = 3) coherent buffer Peaks { uint peak[]; };  // 3: mode 1's maxima
 layout(push_constant) uniform Push {
     int gridWidth;
     uint planeStride;  // grid pixels per channel
     int windowX, windowY, width, height;
     uint words;  // ceil(width * height / 4): uints per channel
     float binsPerRadian;  // encode/phase.h detail::kBinsPerRadian, from the host
+    uint mode;
 } pc;
+
+#include "holo/encode/double_phase_math.h"
 
 // encode/phase.h FastArg, operation for operation.
 float FastArg(float re, float im) {
@@ -47,18 +59,63 @@ uint PhaseBin(float arg) {
     return (t >= 0.0 && t < kTableSize) ? uint(t) : 0u;
 }
 
+// encode/phase.h WrappedPhaseBin: any real phase, wrapped to [0, 2 pi) first.
+uint WrappedPhaseBin(float phase) {
+    const float kTableSize = 65536.0;
+    float t = phase * pc.binsPerRadian;
+    t -= kTableSize * floor(t * (1.0 / kTableSize));
+    return (t >= 0.0 && t < kTableSize) ? uint(t) : 0u;
+}
+
+vec2 WindowPixel(uint channel, uint n, out bool odd) {
+    const int i = int(n % uint(pc.width)), j = int(n / uint(pc.width));
+    odd = ((i + j) & 1) != 0;
+    return field[channel * pc.planeStride + uint((j + pc.windowY) * pc.gridWidth + i + pc.windowX)];
+}
+
+shared float best[256];
+
+// Mode 1: each invocation's largest squared amplitude (NaN passed over), the workgroup's by a
+// tree in shared memory, one atomic per workgroup.
+void FindPeak(uint channel, uint stride, uint pixels) {
+    float m = 0.0;
+    bool odd;
+    for (uint n = gl_GlobalInvocationID.x; n < pixels; n += stride) {
+        const vec2 v = WindowPixel(channel, n, odd);
+        const float norm = DoublePhaseNorm(v.x, v.y);
+        m = norm > m ? norm : m;
+    }
+    best[gl_LocalInvocationID.x] = m;
+    barrier();
+    for (uint half_ = 128u; half_ > 0u; half_ >>= 1) {
+        if (gl_LocalInvocationID.x < half_) {
+            const float other = best[gl_LocalInvocationID.x + half_];
+            best[gl_LocalInvocationID.x] = max(best[gl_LocalInvocationID.x], other);
+        }
+        barrier();
+    }
+    if (gl_LocalInvocationID.x == 0u) atomicMax(peak[channel], floatBitsToUint(best[0]));
+}
+
 void main() {
     const uint channel = gl_WorkGroupID.y;
     const uint stride = gl_NumWorkGroups.x * 256u;
     const uint pixels = uint(pc.width * pc.height);
+    if (pc.mode == 1u) {
+        FindPeak(channel, stride, pixels);
+        return;
+    }
+    const float inverseScale = pc.mode == 2u ? DoublePhaseInverseScale(uintBitsToFloat(peak[channel])) : 0.0;
     for (uint w = gl_GlobalInvocationID.x; w < pc.words; w += stride) {
         uint packed = 0u;
         for (uint k = 0u; k < 4u; ++k) {
             const uint n = 4u * w + k;
             if (n >= pixels) break;
-            const int i = int(n % uint(pc.width)), j = int(n / uint(pc.width));
-            const vec2 v = field[channel * pc.planeStride + uint((j + pc.windowY) * pc.gridWidth + i + pc.windowX)];
-            const uint bin = PhaseBin(FastArg(v.x, v.y));
+            bool odd;
+            const vec2 v = WindowPixel(channel, n, odd);
+            const float arg = FastArg(v.x, v.y);
+            const uint bin = pc.mode == 2u ? WrappedPhaseBin(DoublePhaseAt(arg, DoublePhaseNorm(v.x, v.y), inverseScale, odd))
+                                           : PhaseBin(arg);
             const uint level = (table[channel * 16384u + bin / 4u] >> (8u * (bin % 4u))) & 0xFFu;
             packed |= level << (8u * k);
         }
