@@ -1,10 +1,12 @@
-// `holo info [CONFIG]`: the SLM, wavelengths, theta_max per channel, disk radii for a few
-// depths, the guard band and the FFT grid sizes the run would use.
+// `holo info [CONFIG] [--devices]`: the SLM, wavelengths, theta_max per channel, disk radii for
+// a few depths, the guard band and the FFT grid sizes the run would use; with --devices, the
+// Vulkan devices too and the one render.device chooses (docs/gpu.md "Choosing the device").
 #include <fmt/core.h>
 
 #include "holo/cli/cli.h"
 #include "holo/core/builtin_points.h"
 #include "holo/core/slm.h"
+#include "holo/gpu/vulkan_run.h"
 #include "holo/pipeline/hologram.h"
 #include "holo/pipeline/recording_planes.h"
 #include "holo/project/assign_math.h"
@@ -13,8 +15,20 @@ namespace holo::cli {
 
 namespace {
 
-void RunInfo(const CommonArgs& args, bool json) {
+// The Vulkan devices, the chosen one marked: listed before anything is printed, so that a
+// render.device naming none exits 2 with nothing else on the screen.
+std::string DevicesText(const RunOptions& o) {
+    std::optional<std::size_t> chosen;
+    std::string why;
+    const std::vector<GpuDeviceInfo> devices = ListVulkanDevices(o.render.device, chosen, why);
+    if (devices.empty()) return fmt::format("Vulkan devices    none: {}\n", why);
+    return fmt::format("Vulkan devices    render.device = \"{}\" takes the one marked *{}\n{}", o.render.device,
+                       chosen ? "" : " (none is usable)", DescribeGpuDevices(devices, chosen));
+}
+
+void RunInfo(const CommonArgs& args, bool devices) {
     RunOptions o = LoadRunOptions(args);
+    const std::string devicesText = devices ? DevicesText(o) : std::string();
     const SlmSpec& slm = o.slm;
     const HologramOptions& h = o.hologram;
     int guard = GuardBandPixels(slm, h.wrpDistance);
@@ -61,7 +75,7 @@ void RunInfo(const CommonArgs& args, bool json) {
                "transform ({})\n",
                costs.fragment * 1e9, costs.plane * 1e3, costs.inverse * 1e3,
                MachineUnitCosts(o).measured ? "measured by holo bench --save-costs" : "built-in figures");
-    (void)json;
+    fmt::print("{}", devicesText);
 }
 
 }  // namespace
@@ -69,8 +83,10 @@ void RunInfo(const CommonArgs& args, bool json) {
 void AddInfoCommand(CLI::App& app) {
     auto* command = app.add_subcommand("info", "print the SLM, angles, disk radii, guard band and FFT sizes");
     static CommonArgs args;
+    static bool devices = false;
     AddCommonOptions(command, args);
-    command->callback([] { RunInfo(args, false); });
+    command->add_flag("--devices", devices, "also list the Vulkan devices and the one render.device chooses");
+    command->callback([] { RunInfo(args, devices); });
 }
 
 }  // namespace holo::cli

@@ -269,6 +269,16 @@ RunOptions ParseRunOptions(Config& config) {
     else if (rays == "cpu") r.rays = RayDevice::Cpu;
     else if (rays == "gpu") r.rays = RayDevice::Gpu;
     else BadValue(config.Where("render.rays"), "render.rays", rays, "expected \"auto\", \"cpu\" or \"gpu\"");
+    // render.device: a string, or a device index as an integer (render.device = 1).
+    if (const toml::node* device = config.Has("render.device") ? config.GetNode("render.device") : nullptr) {
+        const auto* text = device->as_string();
+        const auto* index = device->as_integer();
+        if (text && !text->get().empty()) r.device = text->get();
+        else if (index && index->get() >= 0) r.device = fmt::format("{}", index->get());
+        else
+            BadValue(config.Where("render.device"), "render.device", text ? "\"\"" : index ? fmt::format("{}", index->get()) : "?",
+                     "expected \"auto\", a device index or part of a device name (holo info --devices)");
+    }
 
     SceneOptions& s = o.scene;
     s.file = ResolvePath(config, config.GetString("scene.file", ""));
@@ -391,6 +401,7 @@ std::string ToToml(const RunOptions& o) {
     t += fmt::format("backend = \"{}\"\n", r.backend == RenderBackend::Vulkan ? "vulkan" : "cpu");
     t += fmt::format("splat = \"{}\"\n", r.splat == SplatPath::Mesh ? "mesh" : "compute");
     t += fmt::format("rays = \"{}\"\n", r.rays == RayDevice::Gpu ? "gpu" : r.rays == RayDevice::Cpu ? "cpu" : "auto");
+    t += fmt::format("device = {}\n", TomlQuote(r.device));
     const SceneOptions& s = o.scene;
     t += "\n[scene]\n";
     if (!s.file.empty()) t += fmt::format("file = {}\n", TomlQuote(s.file));

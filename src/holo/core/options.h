@@ -113,6 +113,10 @@ struct RenderOptions {
     SplatPath splat = SplatPath::Compute;  // render.splat; the CPU backend has only its kernel
     // render.rays: "auto" | "cpu" | "gpu" (the occlusion rays so far; docs/gpu.md "Rays").
     RayDevice rays = RayDevice::Auto;
+    // render.device: which Vulkan device runs the backend and the rays: "auto" (a discrete GPU
+    // first; under an MPI launcher, the rank's share of them), an index into the list `holo info
+    // --devices` prints, or part of a device's name (docs/gpu.md "Choosing the device").
+    std::string device = "auto";
     // Parsed from `scatter`: the method, and K of "viewports:K".
     ScatterMethod scatterMethod = ScatterMethod::Raycast;
     int viewportGrid = 0;

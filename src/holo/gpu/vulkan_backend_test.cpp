@@ -14,11 +14,12 @@
 #include <cstdlib>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "holo/encode/lut.h"
-#include "holo/gpu/vulkan_cache_root.h"
+#include "holo/gpu/vulkan_run.h"
 #include "holo/holo.h"
 #include "holo/io/npy.h"
 #include "holo/io/png.h"
@@ -414,6 +415,53 @@ TEST(VulkanCli, UnknownBackendIsAnInputError) {
     const testing::CommandRun run = testing::RunHolo("render --backend metal --out /nonexistent/x");
     EXPECT_EQ(run.status, 2) << run.out;
     EXPECT_NE(run.out.find("render.backend"), std::string::npos) << run.out;
+}
+
+// render.device (docs/gpu.md "Choosing the device"): the device "auto" takes, named by its
+// index and by part of its name, runs the backend (timings.json names it); a value naming no
+// device exits 2 with one line naming the key and writes nothing, on the backend and on the
+// CPU backend's GPU rays; holo info --devices marks the device. In process: once the device
+// is made, "auto" and values naming it are accepted, one naming another device is refused.
+TEST(VulkanCli, DeviceChoice) {
+    HOLO_REQUIRE_VULKAN();
+    std::optional<std::size_t> chosen;
+    std::string why;
+    const std::vector<GpuDeviceInfo> devices = ListVulkanDevices("auto", chosen, why);
+    ASSERT_TRUE(chosen.has_value()) << why;
+    const std::string name = devices[*chosen].name;
+    const std::string part = name.substr(0, std::min<std::size_t>(name.size(), 6));
+    const testing::ScopedTempDir dir;
+    const std::string common = "render --points 500 --frames 1 --set slm.width=96 --set slm.height=64";
+    for (const std::string& value : {fmt::format("{}", *chosen), fmt::format("'\"{}\"'", part)}) {
+        const std::filesystem::path out = dir.Path() / fmt::format("run{}", value.size());
+        const testing::CommandRun run = testing::RunHolo(
+            fmt::format("{} --backend vulkan --set render.device={} --out {}", common, value, out.string()));
+        ASSERT_EQ(run.status, 0) << value << ": " << run.out;
+        EXPECT_NE(testing::ReadText((out / "timings.json").string()).find(fmt::format("\"device\": \"{}\"", name)),
+                  std::string::npos)
+            << value;
+    }
+    for (const char* backend : {"--backend vulkan", "--backend cpu --set render.rays='\"gpu\"'"}) {
+        const std::filesystem::path out = dir.Path() / "none";
+        const testing::CommandRun run = testing::RunHolo(fmt::format(
+            "{} {} --set render.device='\"no such device\"' --out {}", common, backend, out.string()));
+        EXPECT_EQ(run.status, 2) << backend << ": " << run.out;
+        EXPECT_NE(run.out.find("holo: render.device = \"no such device\": "), std::string::npos) << run.out;
+        EXPECT_EQ(std::count(run.out.begin(), run.out.end(), '\n'), 1) << run.out;
+        EXPECT_FALSE(std::filesystem::exists(out)) << backend;
+    }
+    const testing::CommandRun info = testing::RunHolo("info --devices");
+    EXPECT_EQ(info.status, 0) << info.out;
+    EXPECT_NE(info.out.find(fmt::format("* [{}] {}", *chosen, name)), std::string::npos) << info.out;
+
+    VulkanProblem();  // the process's device, made with "auto"
+    EXPECT_NO_THROW(SetVulkanDevice("auto"));
+    EXPECT_NO_THROW(SetVulkanDevice(fmt::format("{}", *chosen)));
+    EXPECT_THROW(SetVulkanDevice("no such device"), InputError);
+    for (std::size_t i = 0; i < devices.size(); ++i)
+        if (i != *chosen && devices[i].unusable.empty()) {
+            EXPECT_THROW(SetVulkanDevice(fmt::format("{}", i)), InputError);
+        }
 }
 
 // render.splat = "mesh" (docs/gpu.md "The mesh path"): tested where the device has

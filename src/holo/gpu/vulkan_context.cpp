@@ -11,8 +11,9 @@
 #include <type_traits>
 #include <vector>
 
+#include "holo/gpu/device_choice.h"
 #include "holo/gpu/gpu_disk.h"
-#include "holo/gpu/vulkan_cache_root.h"
+#include "holo/gpu/vulkan_run.h"
 #include "holo/gpu/vulkan_disk_cache.h"
 #include "holo/gpu/shaders/accumulate.spv.h"
 #include "holo/gpu/shaders/embed.spv.h"
@@ -71,24 +72,33 @@ void CheckVulkan(VkResult result, const char* what) {
     if (result != VK_SUCCESS) throw std::runtime_error(fmt::format("Vulkan: {} failed (VkResult {})", what, int(result)));
 }
 
-namespace {
-
 // Why no device could be made, so that later calls fail the same way without retrying.
-struct SharedState {
+struct VulkanSharedState {
     std::mutex mutex;
     std::unique_ptr<VulkanContext> context;
     std::string failure;
     // The propagate.cache_dir of the first run that reached the Vulkan side (SetVulkanCacheRoot).
     std::optional<std::string> cacheRoot;
+    std::string deviceChoice = "auto";  // render.device (SetVulkanDevice)
 };
-SharedState& State() {
-    static SharedState state;
+
+namespace {
+
+VulkanSharedState& State() {
+    static VulkanSharedState state;
     return state;
 }
 
 [[noreturn]] void NoDevice(const std::string& why) {
     throw InputError(fmt::format("render.backend = \"vulkan\": {}", why));
 }
+
+// A render.device that names no usable device: the user's value, not a missing driver, so it
+// is not kept as the reason that no device can be made.
+class DeviceChoiceError : public InputError {
+  public:
+    using InputError::InputError;
+};
 
 int DeviceRank(VkPhysicalDeviceType type) {
     switch (type) {
@@ -100,17 +110,78 @@ int DeviceRank(VkPhysicalDeviceType type) {
     }
 }
 
+// A Vulkan 1.3 instance; validation comes from VK_INSTANCE_LAYERS when asked for.
+VkResult MakeInstance(VkInstance* instance) {
+    VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
+    app.pApplicationName = "holo";
+    app.apiVersion = VK_API_VERSION_1_3;
+    VkInstanceCreateInfo instanceInfo{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
+    instanceInfo.pApplicationInfo = &app;
+    return vkCreateInstance(&instanceInfo, nullptr, instance);
+}
+
+std::string NoInstance(VkResult result) {
+    return fmt::format("no Vulkan 1.3 instance (VkResult {}): is a Vulkan driver installed? (docs/gpu.md)", int(result));
+}
+
+const char* const kNoDevices = "no Vulkan device found (docs/gpu.md: mesa-vulkan-drivers gives lavapipe)";
+
+// One device the loader lists: what the choice sees, and what the context takes from it.
+struct DeviceCandidate {
+    GpuDeviceInfo info;
+    VkPhysicalDevice physical = VK_NULL_HANDLE;
+    VkPhysicalDeviceProperties properties{};
+    uint32_t queueFamily = 0, timestampValidBits = 0;
+};
+
+// Every device in the loader's order, with why holo cannot use it: Vulkan 1.3, shaderFloat64
+// and a compute queue (its first) are needed.
+std::vector<DeviceCandidate> ListDevices(VkInstance instance) {
+    uint32_t count = 0;
+    vkEnumeratePhysicalDevices(instance, &count, nullptr);
+    std::vector<VkPhysicalDevice> devices(count);
+    vkEnumeratePhysicalDevices(instance, &count, devices.data());
+    std::vector<DeviceCandidate> out;
+    for (VkPhysicalDevice physical : devices) {
+        DeviceCandidate c;
+        c.physical = physical;
+        vkGetPhysicalDeviceProperties(physical, &c.properties);
+        c.info.name = c.properties.deviceName;
+        c.info.rank = DeviceRank(c.properties.deviceType);
+        VkPhysicalDeviceFeatures features;
+        vkGetPhysicalDeviceFeatures(physical, &features);
+        uint32_t families = 0;
+        vkGetPhysicalDeviceQueueFamilyProperties(physical, &families, nullptr);
+        std::vector<VkQueueFamilyProperties> familyProperties(families);
+        vkGetPhysicalDeviceQueueFamilyProperties(physical, &families, familyProperties.data());
+        bool compute = false;
+        for (uint32_t f = 0; f < families && !compute; ++f)
+            if (familyProperties[f].queueFlags & VK_QUEUE_COMPUTE_BIT) {
+                compute = true;
+                c.queueFamily = f;
+                c.timestampValidBits = familyProperties[f].timestampValidBits;
+            }
+        if (c.properties.apiVersion < VK_API_VERSION_1_3 || !features.shaderFloat64)
+            c.info.unusable = "needs Vulkan 1.3 and shaderFloat64";
+        else if (!compute)
+            c.info.unusable = "no compute queue";
+        out.push_back(std::move(c));
+    }
+    return out;
+}
+
 }  // namespace
 
-VulkanContext& VulkanContext::Shared() {
-    SharedState& state = State();
-    std::lock_guard<std::mutex> guard(state.mutex);
+// The shared context, made with the state's settings where it is not yet (the state locked).
+VulkanContext& VulkanContext::SharedLocked(VulkanSharedState& state) {
     if (state.context) return *state.context;
     if (!state.failure.empty()) NoDevice(state.failure);
     try {
         std::optional<std::string> cacheFolder;
         if (state.cacheRoot) cacheFolder = VulkanCacheFolder(*state.cacheRoot);
-        state.context.reset(new VulkanContext(cacheFolder));
+        state.context.reset(new VulkanContext(cacheFolder, state.deviceChoice, LauncherLocalRank()));
+    } catch (const DeviceChoiceError&) {
+        throw;
     } catch (const InputError& e) {
         state.failure = e.what();
         const std::string prefix = "render.backend = \"vulkan\": ";
@@ -123,72 +194,104 @@ VulkanContext& VulkanContext::Shared() {
     return *state.context;
 }
 
+VulkanContext& VulkanContext::Shared() {
+    VulkanSharedState& state = State();
+    std::lock_guard<std::mutex> guard(state.mutex);
+    return SharedLocked(state);
+}
+
 void SetVulkanCacheRoot(const std::string& cacheDir) {
-    SharedState& state = State();
+    VulkanSharedState& state = State();
     std::lock_guard<std::mutex> guard(state.mutex);
     if (state.cacheRoot) return;  // the pipeline cache stays in the first run's folder
     state.cacheRoot = cacheDir;
     if (state.context) state.context->LoadPipelineCache(VulkanCacheFolder(cacheDir));
 }
 
-VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder) {
-    // ---- Instance: Vulkan 1.3; validation comes from VK_INSTANCE_LAYERS when asked for.
-    VkApplicationInfo app{VK_STRUCTURE_TYPE_APPLICATION_INFO};
-    app.pApplicationName = "holo";
-    app.apiVersion = VK_API_VERSION_1_3;
-    VkInstanceCreateInfo instanceInfo{VK_STRUCTURE_TYPE_INSTANCE_CREATE_INFO};
-    instanceInfo.pApplicationInfo = &app;
-    VkResult result = vkCreateInstance(&instanceInfo, nullptr, &instance_);
-    if (result != VK_SUCCESS)
-        NoDevice(fmt::format("no Vulkan 1.3 instance (VkResult {}): is a Vulkan driver installed? (docs/gpu.md)",
-                             int(result)));
-
-    // ---- Physical device: a discrete GPU first, lavapipe last; compute queue and float64.
+void SetVulkanDevice(const std::string& choice) {
+    VulkanSharedState& state = State();
+    std::lock_guard<std::mutex> guard(state.mutex);
+    if (state.context) {
+        const VulkanContext& context = *state.context;
+        if (choice == "auto") return;  // whichever device the process has
+        const std::size_t wanted = *ChooseGpuDevice(context.Devices(), choice, LauncherLocalRank());
+        if (wanted != context.DeviceIndex())
+            ThrowInput("render.device = \"{}\": names [{}] {}, but this process already runs on [{}] {} (its first "
+                       "run's choice; one device per process)",
+                       choice, wanted, context.Devices()[wanted].name, context.DeviceIndex(), context.DeviceName());
+        return;
+    }
+    state.deviceChoice = choice;
+    if (choice == "auto" || !state.failure.empty()) return;
     try {
-        uint32_t count = 0;
-        vkEnumeratePhysicalDevices(instance_, &count, nullptr);
-        std::vector<VkPhysicalDevice> devices(count);
-        vkEnumeratePhysicalDevices(instance_, &count, devices.data());
-        int bestRank = 99;
-        std::string rejected;
-        for (VkPhysicalDevice candidate : devices) {
-            VkPhysicalDeviceProperties properties;
-            vkGetPhysicalDeviceProperties(candidate, &properties);
-            VkPhysicalDeviceFeatures features;
-            vkGetPhysicalDeviceFeatures(candidate, &features);
-            if (properties.apiVersion < VK_API_VERSION_1_3 || !features.shaderFloat64) {
-                rejected += fmt::format(" {} (needs Vulkan 1.3 and shaderFloat64);", properties.deviceName);
-                continue;
-            }
-            uint32_t families = 0;
-            vkGetPhysicalDeviceQueueFamilyProperties(candidate, &families, nullptr);
-            std::vector<VkQueueFamilyProperties> familyProperties(families);
-            vkGetPhysicalDeviceQueueFamilyProperties(candidate, &families, familyProperties.data());
-            for (uint32_t f = 0; f < families; ++f) {
-                if (!(familyProperties[f].queueFlags & VK_QUEUE_COMPUTE_BIT)) continue;
-                const int rank = DeviceRank(properties.deviceType);
-                if (rank < bestRank) {
-                    bestRank = rank;
-                    physical_ = candidate;
-                    queueFamily_ = f;
-                    deviceName_ = properties.deviceName;
-                    cpuDevice_ = properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
-                    deviceTag_ = DeviceCacheTag(properties);
-                    std::memcpy(pipelineCacheUuid_, properties.pipelineCacheUUID, VK_UUID_SIZE);
-                    vendorId_ = properties.vendorID;
-                    deviceId_ = properties.deviceID;
-                    timestampPeriod_ = properties.limits.timestampPeriod;
-                    maxStorageBufferRange_ = properties.limits.maxStorageBufferRange;
-                    timestampBits_ = properties.limits.timestampComputeAndGraphics
-                                         ? familyProperties[f].timestampValidBits
-                                         : 0;
-                }
-                break;
-            }
+        VulkanContext::SharedLocked(state);
+    } catch (const DeviceChoiceError&) {
+        throw;
+    } catch (const InputError&) {
+        // No device at all: kept in the state; the backend and the rays say so when they ask.
+    }
+}
+
+std::vector<GpuDeviceInfo> ListVulkanDevices(const std::string& choice, std::optional<std::size_t>& chosen,
+                                             std::string& why) {
+    std::vector<GpuDeviceInfo> devices;
+    {
+        VulkanSharedState& state = State();
+        std::lock_guard<std::mutex> guard(state.mutex);
+        if (state.context) devices = state.context->Devices();
+    }
+    if (devices.empty()) {
+        VkInstance instance = VK_NULL_HANDLE;
+        const VkResult result = MakeInstance(&instance);
+        if (result != VK_SUCCESS) {
+            why = NoInstance(result);
+            chosen = std::nullopt;
+            return {};
         }
-        if (physical_ == VK_NULL_HANDLE)
-            NoDevice(count == 0 ? std::string("no Vulkan device found (docs/gpu.md: mesa-vulkan-drivers gives lavapipe)")
-                                : fmt::format("no usable Vulkan device:{}", rejected));
+        for (DeviceCandidate& c : ListDevices(instance)) devices.push_back(std::move(c.info));
+        vkDestroyInstance(instance, nullptr);
+        if (devices.empty()) why = kNoDevices;
+    }
+    chosen = ChooseGpuDevice(devices, choice, LauncherLocalRank());
+    return devices;
+}
+
+VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder, const std::string& deviceChoice,
+                             int localRank) {
+    // ---- Instance: Vulkan 1.3.
+    VkResult result = MakeInstance(&instance_);
+    if (result != VK_SUCCESS) NoDevice(NoInstance(result));
+
+    // ---- Physical device: render.device (SetVulkanDevice), by default a discrete GPU first,
+    // lavapipe last; it needs Vulkan 1.3, float64 and a compute queue.
+    try {
+        const std::vector<DeviceCandidate> candidates = ListDevices(instance_);
+        for (const DeviceCandidate& c : candidates) devices_.push_back(c.info);
+        std::optional<std::size_t> chosen;
+        try {
+            chosen = ChooseGpuDevice(devices_, deviceChoice, localRank);
+        } catch (const InputError& e) {
+            throw DeviceChoiceError(e.what());
+        }
+        if (!chosen) {
+            std::string rejected;
+            for (const GpuDeviceInfo& d : devices_) rejected += fmt::format(" {} ({});", d.name, d.unusable);
+            NoDevice(devices_.empty() ? std::string(kNoDevices) : fmt::format("no usable Vulkan device:{}", rejected));
+        }
+        deviceIndex_ = *chosen;
+        const DeviceCandidate& c = candidates[*chosen];
+        const VkPhysicalDeviceProperties& properties = c.properties;
+        physical_ = c.physical;
+        queueFamily_ = c.queueFamily;
+        deviceName_ = properties.deviceName;
+        cpuDevice_ = properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+        deviceTag_ = DeviceCacheTag(properties);
+        std::memcpy(pipelineCacheUuid_, properties.pipelineCacheUUID, VK_UUID_SIZE);
+        vendorId_ = properties.vendorID;
+        deviceId_ = properties.deviceID;
+        timestampPeriod_ = properties.limits.timestampPeriod;
+        maxStorageBufferRange_ = properties.limits.maxStorageBufferRange;
+        timestampBits_ = properties.limits.timestampComputeAndGraphics ? c.timestampValidBits : 0;
         vkGetPhysicalDeviceMemoryProperties(physical_, &memory_);
         maxStorageBufferRange_ = std::min<VkDeviceSize>(maxStorageBufferRange_, VulkanMaxBufferBytes());
 

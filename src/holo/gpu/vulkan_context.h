@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "holo/gpu/device_choice.h"
+
 namespace holo {
 
 // A buffer and its own memory. `mapped` is set for host-visible memory (mapped for life).
@@ -106,6 +108,8 @@ struct RayTracingFunctions {
     PFN_vkCmdTraceRaysKHR cmdTraceRays = nullptr;
 };
 
+struct VulkanSharedState;  // vulkan_context.cpp: the shared context and the settings it is made with
+
 class VulkanContext {
   public:
     // The shared context; throws InputError naming render.backend when no usable device exists
@@ -123,6 +127,9 @@ class VulkanContext {
     uint32_t QueueFamily() const { return queueFamily_; }
     VkCommandPool CommandPool() const { return commandPool_; }
     const std::string& DeviceName() const { return deviceName_; }
+    // Every device the loader listed, and the index of this one (render.device).
+    const std::vector<GpuDeviceInfo>& Devices() const { return devices_; }
+    std::size_t DeviceIndex() const { return deviceIndex_; }
     float TimestampPeriodNs() const { return timestampPeriod_; }
     bool HasTimestamps() const { return timestampBits_ > 0; }
     // Disk caches (docs/gpu.md "Caches on disk"): the pipeline cache every pipeline is made
@@ -250,9 +257,13 @@ class VulkanContext {
 
   private:
     friend void SetVulkanCacheRoot(const std::string& cacheDir);
+    friend void SetVulkanDevice(const std::string& choice);
+    // Shared()'s work, with the shared state locked.
+    static VulkanContext& SharedLocked(VulkanSharedState& state);
     // `cacheFolder`: the pipeline cache's folder ("" for none), or nullopt before any run's
-    // options reached the Vulkan side (SetVulkanCacheRoot).
-    explicit VulkanContext(const std::optional<std::string>& cacheFolder);
+    // options reached the Vulkan side (SetVulkanCacheRoot); the device ChooseGpuDevice picks
+    // for `deviceChoice` (render.device) and `localRank`.
+    VulkanContext(const std::optional<std::string>& cacheFolder, const std::string& deviceChoice, int localRank);
     void Release();
     void CreatePipelineCache(const std::optional<std::string>& cacheFolder);
     void LoadPipelineCache(const std::string& cacheFolder);
@@ -281,6 +292,8 @@ class VulkanContext {
     VkCommandPool commandPool_ = VK_NULL_HANDLE;
     VkPhysicalDeviceMemoryProperties memory_{};
     std::string deviceName_;
+    std::vector<GpuDeviceInfo> devices_;
+    std::size_t deviceIndex_ = 0;
     std::string deviceTag_;
     uint32_t vendorId_ = 0, deviceId_ = 0;
     uint8_t pipelineCacheUuid_[VK_UUID_SIZE] = {};

@@ -14,7 +14,7 @@
 #include "holo/encode/phase.h"
 #include "holo/gpu/gpu_disk.h"
 #include "holo/gpu/gpu_rays.h"
-#include "holo/gpu/vulkan_cache_root.h"
+#include "holo/gpu/vulkan_run.h"
 #include "holo/gpu/vulkan_context.h"
 #include "holo/gpu/vulkan_disk_cache.h"
 #include "holo/gpu/vulkan_fft.h"
@@ -1047,6 +1047,7 @@ bool VulkanDeviceIsCpu() { return VulkanProblem().empty() && VulkanContext::Shar
 std::unique_ptr<FrameBackend> MakeVulkanFrameBackend(const RunOptions& options, const WrpLayout& layout,
                                                      const std::array<Lut, kChannels>& luts) {
     SetVulkanCacheRoot(options.propagate.cacheDir);  // before the context is made or used
+    SetVulkanDevice(options.render.device);
     return std::make_unique<VulkanFrameBackend>(options, layout, luts);
 }
 

@@ -10,7 +10,7 @@
 
 #include "holo/core/builtin_points.h"
 #include "holo/gpu/device_rays.h"
-#include "holo/gpu/vulkan_cache_root.h"
+#include "holo/gpu/vulkan_run.h"
 #include "holo/io/hologram_ply.h"
 #include "holo/pipeline/hologram.h"
 #include "holo/project/pipeline.h"
@@ -40,6 +40,15 @@ std::unique_ptr<DeviceRays> MakeDeviceRays(const Scene&, std::string& why) {
 }
 
 void SetVulkanCacheRoot(const std::string&) {}
+
+void SetVulkanDevice(const std::string&) {}
+
+std::vector<GpuDeviceInfo> ListVulkanDevices(const std::string&, std::optional<std::size_t>& chosen,
+                                             std::string& why) {
+    chosen = std::nullopt;
+    why = "this holo was built without the Vulkan backend (HOLO_VULKAN=OFF)";
+    return {};
+}
 #endif
 
 PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {

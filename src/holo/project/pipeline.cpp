@@ -7,7 +7,7 @@
 #include <cstdio>
 
 #include "holo/gpu/device_rays.h"
-#include "holo/gpu/vulkan_cache_root.h"
+#include "holo/gpu/vulkan_run.h"
 
 namespace holo {
 namespace {
@@ -24,6 +24,7 @@ std::shared_ptr<DeviceRays> ChooseGpuRays(const RunOptions& o, const Scene& scen
         return nullptr;
     std::string why;
     SetVulkanCacheRoot(o.propagate.cacheDir);  // the rays' pipelines may be the device's first
+    SetVulkanDevice(o.render.device);           // a value naming no device: exit 2, not Embree
     std::shared_ptr<DeviceRays> rays = MakeDeviceRays(scene, why);
     if (!rays)
         fmt::print(stderr, "holo: render.rays = \"{}\": {}; the rays run on the CPU (Embree)\n",
