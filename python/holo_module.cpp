@@ -29,6 +29,7 @@
 #include "holo/core/options.h"
 #include "holo/encode/lut.h"
 #include "holo/encode/phase.h"
+#include "holo/gpu/vulkan_run.h"
 #include "holo/io/hologram_ply.h"
 #include "holo/metrics/flip.h"
 #include "holo/metrics/quality.h"
@@ -767,6 +768,29 @@ values raise holo.Error with the CLI's message.)")
           "Laser powers (F, 3) from per-frame channel energies (F, 3), as channel_power.json's power.");
     m.def("points", &Points, py::arg("config") = py::none(), py::arg("frame") = 0,
           "The scattered, shaded, projected points of a scene, as holo points writes them.");
+    m.def(
+        "vulkan_devices",
+        [](const std::string& device) {
+            std::optional<std::size_t> chosen;
+            std::string why;
+            const std::vector<GpuDeviceInfo> devices = ListVulkanDevices(device, chosen, why);
+            static const char* const kinds[] = {"discrete GPU", "integrated GPU", "virtual GPU", "CPU", "other"};
+            py::list out;
+            for (std::size_t i = 0; i < devices.size(); ++i) {
+                py::dict d;
+                d["index"] = i;
+                d["name"] = devices[i].name;
+                d["kind"] = kinds[std::min(devices[i].rank, 4)];
+                d["usable"] = devices[i].unusable.empty();
+                d["why"] = devices[i].unusable;
+                d["chosen"] = chosen == i;
+                out.append(d);
+            }
+            return out;
+        },
+        py::arg("device") = "auto",
+        "The Vulkan devices as holo info --devices lists them (dicts: index, name, kind, usable, why, chosen), "
+        "`chosen` the one render.device = `device` takes; [] without a Vulkan driver or build.");
 
     py::module_ metrics = m.def_submodule("metrics", "Image quality: PSNR, SSIM, FLIP (docs/evaluation.md).");
     metrics.def("psnr", [](const py::object& image, const py::object& reference, double dataRange) {

@@ -15,11 +15,11 @@ holo.Error, a ValueError, with the CLI's one-line message.
 import atexit as _atexit
 
 from ._holo import (Config, Error, Renderer, __version__, channel_powers, decode_phase, encode_phase, point_field,
-                    points, propagate, reconstruct)
+                    points, propagate, reconstruct, vulkan_devices)
 from . import metrics
 
 __all__ = ["Config", "Error", "Renderer", "channel_powers", "decode_phase", "encode_phase", "metrics", "point_field",
-           "points", "propagate", "reconstruct", "__version__"]
+           "points", "propagate", "reconstruct", "vulkan_devices", "__version__"]
 
 # Computations run on worker threads (so that Ctrl-C interrupts a wait); they finish before the
 # interpreter goes.

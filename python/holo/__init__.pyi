@@ -79,3 +79,6 @@ def reconstruct(phase_maps: npt.ArrayLike, focus: Union[float, Sequence[float]],
     """float32 (H, W, 3) linear intensity; (K, H, W, 3) for a list of K focus distances."""
 def channel_powers(energy: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
 def points(config: ConfigLike = None, frame: int = 0) -> dict[str, np.ndarray]: ...
+def vulkan_devices(device: str = "auto") -> list[dict[str, Any]]:
+    """The Vulkan devices (index, name, kind, usable, why, chosen); raises holo.Error where
+    `device` (render.device) names none."""

@@ -116,3 +116,16 @@ def test_reconstruct_focal_stack(small):
     np.testing.assert_array_equal(stack[0], one)
     # Without a config: the defaults at the maps' size.
     np.testing.assert_array_equal(holo.reconstruct(maps, 5e-3), one)
+
+
+def test_vulkan_devices():
+    devices = holo.vulkan_devices()
+    if not devices:
+        pytest.skip("no Vulkan device here")
+    assert sum(d["chosen"] for d in devices) == 1
+    chosen = next(d for d in devices if d["chosen"])
+    assert chosen["usable"] and chosen["why"] == ""
+    by_index = holo.vulkan_devices(str(chosen["index"]))
+    assert [d["chosen"] for d in by_index] == [d["chosen"] for d in devices]
+    with pytest.raises(holo.Error, match='render.device = "no such device"'):
+        holo.vulkan_devices("no such device")
