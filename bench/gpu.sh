@@ -64,6 +64,8 @@ run)
     nvidia-smi --query-gpu=name,driver_version --format=csv,noheader || true
     out=${OUT:-/tmp/holo-gpu}
     mkdir -p "$out"
+    # The Vulkan devices the loader lists and the one the cases run on (render.device = "auto").
+    timeout 30 "$holo" info --devices 2>&1 | sed -n '/^Vulkan devices/,$p' | tee "$out/devices.txt" || true
     # The whole run fits the call's limit (HOLO_GPU_BUDGET_S seconds, default 450 of the 480 the
     # call gives): the cases run most important first, each under the time left, and those
     # that no longer fit say "skipped" instead of being cut off with the call.
