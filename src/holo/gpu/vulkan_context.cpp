@@ -170,6 +170,9 @@ std::vector<DeviceCandidate> ListDevices(VkInstance instance) {
     return out;
 }
 
+// The launcher's rank where the choice is "auto" (the only one that reads it), else 0.
+int ChoiceRank(const std::string& choice) { return choice == "auto" ? LauncherLocalRank() : 0; }
+
 }  // namespace
 
 // The shared context, made with the state's settings where it is not yet (the state locked).
@@ -179,7 +182,7 @@ VulkanContext& VulkanContext::SharedLocked(VulkanSharedState& state) {
     try {
         std::optional<std::string> cacheFolder;
         if (state.cacheRoot) cacheFolder = VulkanCacheFolder(*state.cacheRoot);
-        state.context.reset(new VulkanContext(cacheFolder, state.deviceChoice, LauncherLocalRank()));
+        state.context.reset(new VulkanContext(cacheFolder, state.deviceChoice, ChoiceRank(state.deviceChoice)));
     } catch (const DeviceChoiceError&) {
         throw;
     } catch (const InputError& e) {
@@ -214,7 +217,7 @@ void SetVulkanDevice(const std::string& choice) {
     if (state.context) {
         const VulkanContext& context = *state.context;
         if (choice == "auto") return;  // whichever device the process has
-        const std::size_t wanted = *ChooseGpuDevice(context.Devices(), choice, LauncherLocalRank());
+        const std::size_t wanted = *ChooseGpuDevice(context.Devices(), choice, 0);  // not "auto": no rank
         if (wanted != context.DeviceIndex())
             ThrowInput("render.device = \"{}\": names [{}] {}, but this process already runs on [{}] {} (its first "
                        "run's choice; one device per process)",
@@ -252,7 +255,7 @@ std::vector<GpuDeviceInfo> ListVulkanDevices(const std::string& choice, std::opt
         vkDestroyInstance(instance, nullptr);
         if (devices.empty()) why = kNoDevices;
     }
-    chosen = ChooseGpuDevice(devices, choice, LauncherLocalRank());
+    chosen = ChooseGpuDevice(devices, choice, ChoiceRank(choice));
     return devices;
 }
 
