@@ -178,6 +178,9 @@ run)
                 --points "$n" --set "hologram.wrp=$wrp" --set "propagate.padding=\"$padding\""
         done
     done
+    # Double-phase coding on the device (encode.comp's peak and coding passes: gpu_encode).
+    render_case "100000-double-phase" "n_p 100000, encode.double_phase" "$frame_keys" -- \
+        --points 100000 --set encode.double_phase=true
     # 5. Table 2 (n_p 1e4, 1e5; CPU and Vulkan side by side).
     limit=$(seconds_for 150)
     if ((limit == 0)); then echo "bench: skipped (the run's $budget s are spent)"
