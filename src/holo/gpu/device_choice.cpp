@@ -95,6 +95,7 @@ std::string DescribeGpuDevices(const std::vector<GpuDeviceInfo>& devices, std::o
         out += fmt::format("{} [{}] {} ({})", chosen == i ? "*" : " ", i, d.name, KindName(d.rank));
         if (!d.unusable.empty()) out += fmt::format(": unusable, {}", d.unusable);
         out += "\n";
+        if (!d.capabilities.empty()) out += fmt::format("      {}\n", d.capabilities);
     }
     return out;
 }

@@ -16,6 +16,7 @@ struct GpuDeviceInfo {
     // 0 discrete GPU, 1 integrated, 2 virtual, 3 a CPU (lavapipe: correct, slow), 4 other.
     int rank = 4;
     std::string unusable;  // why holo cannot run on it ("" when it can)
+    std::string capabilities;  // what of the backend runs there, for holo info (usable devices)
 };
 
 // The index in `devices` of the device that `choice` (render.device) names:
@@ -34,7 +35,8 @@ std::optional<std::size_t> ChooseGpuDevice(const std::vector<GpuDeviceInfo>& dev
 // integer is an InputError naming the variable.
 int LauncherLocalRank();
 
-// The devices one per line, "  [i] name (kind)" and why where unusable, `chosen` marked.
+// The devices one per line, "  [i] name (kind)" and why where unusable, `chosen` marked; each
+// usable device's capabilities on an indented line below it.
 std::string DescribeGpuDevices(const std::vector<GpuDeviceInfo>& devices, std::optional<std::size_t> chosen);
 
 }  // namespace holo

@@ -11,12 +11,13 @@ namespace {
 // A node as a launcher sees it: lavapipe first (the loader's order is the ICDs'), four GPUs
 // of which one lacks what holo needs, an integrated GPU.
 std::vector<GpuDeviceInfo> Node() {
-    return {{"llvmpipe (LLVM 15.0.6, 256 bits)", 3, ""},
-            {"NVIDIA H100 80GB HBM3", 0, ""},
-            {"NVIDIA H100 80GB HBM3", 0, ""},
-            {"Old GPU", 0, "needs Vulkan 1.3 and shaderFloat64"},
-            {"NVIDIA H100 80GB HBM3", 0, ""},
-            {"AMD Radeon Graphics (RADV)", 1, ""}};
+    const std::string h100 = "GPU rays (ray-tracing pipeline) yes, ray queries no, mesh splat yes";
+    return {{"llvmpipe (LLVM 15.0.6, 256 bits)", 3, "", "GPU rays (ray-tracing pipeline) yes"},
+            {"NVIDIA H100 80GB HBM3", 0, "", h100},
+            {"NVIDIA H100 80GB HBM3", 0, "", h100},
+            {"Old GPU", 0, "needs Vulkan 1.3 and shaderFloat64", ""},
+            {"NVIDIA H100 80GB HBM3", 0, "", h100},
+            {"AMD Radeon Graphics (RADV)", 1, "", "GPU rays (ray-tracing pipeline) yes"}};
 }
 
 TEST(GpuDeviceChoice, AutoTakesTheBestKindAndSpreadsTheRanks) {
@@ -73,7 +74,10 @@ TEST(GpuDeviceChoice, LauncherLocalRank) {
 
 TEST(GpuDeviceChoice, Description) {
     const std::string text = DescribeGpuDevices(Node(), 2);
-    EXPECT_NE(text.find("* [2] NVIDIA H100 80GB HBM3 (discrete GPU)\n"), std::string::npos) << text;
+    EXPECT_NE(text.find("* [2] NVIDIA H100 80GB HBM3 (discrete GPU)\n      GPU rays (ray-tracing pipeline) yes, ray "
+                        "queries no, mesh splat yes\n"),
+              std::string::npos)
+        << text;
     EXPECT_NE(text.find("  [0] llvmpipe (LLVM 15.0.6, 256 bits) (CPU)\n"), std::string::npos) << text;
     EXPECT_NE(text.find("  [3] Old GPU (discrete GPU): unusable, needs Vulkan 1.3 and shaderFloat64\n"),
               std::string::npos)

@@ -453,6 +453,11 @@ TEST(VulkanCli, DeviceChoice) {
     const testing::CommandRun info = testing::RunHolo("info --devices");
     EXPECT_EQ(info.status, 0) << info.out;
     EXPECT_NE(info.out.find(fmt::format("* [{}] {}", *chosen, name)), std::string::npos) << info.out;
+    // Its capabilities as the context found them (the mesh splat's checks and shaderInt64).
+    EXPECT_NE(info.out.find(fmt::format("mesh splat {}, shaderInt64 {}", VulkanMeshProblem().empty() ? "yes" : "no",
+                                        VulkanDevicePrepareProblem().empty() ? "yes" : "no")),
+              std::string::npos)
+        << info.out;
 
     VulkanProblem();  // the process's device, made with "auto"
     EXPECT_NO_THROW(SetVulkanDevice("auto"));

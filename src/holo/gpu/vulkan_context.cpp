@@ -126,6 +126,109 @@ std::string NoInstance(VkResult result) {
 
 const char* const kNoDevices = "no Vulkan device found (docs/gpu.md: mesa-vulkan-drivers gives lavapipe)";
 
+// Whether the physical device offers each of `names`: the ones it lacks, space-separated.
+std::string MissingExtensions(VkPhysicalDevice physical, std::initializer_list<const char*> names) {
+    uint32_t count = 0;
+    vkEnumerateDeviceExtensionProperties(physical, nullptr, &count, nullptr);
+    std::vector<VkExtensionProperties> extensions(count);
+    vkEnumerateDeviceExtensionProperties(physical, nullptr, &count, extensions.data());
+    std::string missing;
+    for (const char* name : names) {
+        bool found = false;
+        for (const VkExtensionProperties& e : extensions) found = found || std::string(e.extensionName) == name;
+        if (!found) missing += fmt::format(" {}", name);
+    }
+    return missing;
+}
+
+// Why the mesh splat cannot run on `physical` ("" when it can).
+std::string MeshShaderSupport(VkPhysicalDevice physical, const std::string& name) {
+    if (!MissingExtensions(physical, {VK_EXT_MESH_SHADER_EXTENSION_NAME}).empty()) return fmt::format("the Vulkan device {} has no {}", name, VK_EXT_MESH_SHADER_EXTENSION_NAME);
+    VkPhysicalDeviceMeshShaderFeaturesEXT mesh{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MESH_SHADER_FEATURES_EXT};
+    VkPhysicalDeviceVulkan13Features features13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
+    features13.pNext = &mesh;
+    VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+    features.pNext = &features13;
+    vkGetPhysicalDeviceFeatures2(physical, &features);
+    VkPhysicalDeviceMeshShaderPropertiesEXT limits{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MESH_SHADER_PROPERTIES_EXT};
+    VkPhysicalDeviceProperties2 properties{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
+    properties.pNext = &limits;
+    vkGetPhysicalDeviceProperties2(physical, &properties);
+    VkFormatProperties format;
+    vkGetPhysicalDeviceFormatProperties(physical, VK_FORMAT_R32G32_SFLOAT, &format);
+    const VkFormatFeatureFlags blend = VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT | VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BLEND_BIT;
+    std::string missing;
+    auto need = [&](bool ok, const char* what) {
+        if (!ok) missing += fmt::format("{}{}", missing.empty() ? "" : ", ", what);
+    };
+    need(mesh.meshShader && mesh.taskShader, "the meshShader and taskShader features");
+    need(features13.dynamicRendering, "dynamicRendering");
+    need(features.features.fragmentStoresAndAtomics, "fragmentStoresAndAtomics");
+    need((format.optimalTilingFeatures & blend) == blend, "blending into R32G32_SFLOAT");
+    // diskfan.mesh: 80 invocations, 240 vertices, 80 triangles per workgroup.
+    need(limits.maxMeshWorkGroupInvocations >= 80 && limits.maxMeshOutputVertices >= 240 &&
+             limits.maxMeshOutputPrimitives >= 80,
+         "80 mesh invocations, 240 vertices and 80 primitives per workgroup");
+    if (!missing.empty()) return fmt::format("the Vulkan device {} lacks {}", name, missing);
+    return "";
+}
+
+// Why the GPU's rays cannot run on `physical` ("" when they can).
+std::string RayTracingMissing(VkPhysicalDevice physical, const std::string& name) {
+    if (VulkanSwitchOn("HOLO_VULKAN_NO_RAY_TRACING"))
+        return "ray tracing switched off by HOLO_VULKAN_NO_RAY_TRACING";
+    std::string missing = MissingExtensions(physical, {VK_KHR_ACCELERATION_STRUCTURE_EXTENSION_NAME,
+                                                        VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME,
+                                                        VK_KHR_DEFERRED_HOST_OPERATIONS_EXTENSION_NAME});
+    if (!missing.empty()) return fmt::format("{} lacks{}", name, missing);
+    VkPhysicalDeviceVulkan12Features vulkan12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+    VkPhysicalDeviceAccelerationStructureFeaturesKHR accel{
+        VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
+    VkPhysicalDeviceRayTracingPipelineFeaturesKHR ray{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
+    vulkan12.pNext = &accel;
+    accel.pNext = &ray;
+    VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+    features.pNext = &vulkan12;
+    vkGetPhysicalDeviceFeatures2(physical, &features);
+    if (!accel.accelerationStructure) missing += " accelerationStructure";
+    if (!ray.rayTracingPipeline) missing += " rayTracingPipeline";
+    if (!vulkan12.bufferDeviceAddress) missing += " bufferDeviceAddress";
+    if (!features.features.shaderInt64) missing += " shaderInt64";
+    return missing.empty() ? std::string() : fmt::format("{} lacks the features{}", name, missing);
+}
+
+// Why ray queries cannot run on `physical` ("" when they can).
+std::string RayQueryMissing(VkPhysicalDevice physical, const std::string& name) {
+    if (VulkanSwitchOn("HOLO_VULKAN_NO_RAY_QUERY"))
+        return "ray queries switched off by HOLO_VULKAN_NO_RAY_QUERY";
+    if (!MissingExtensions(physical, {VK_KHR_RAY_QUERY_EXTENSION_NAME}).empty())
+        return fmt::format("{} lacks {}", name, VK_KHR_RAY_QUERY_EXTENSION_NAME);
+    VkPhysicalDeviceRayQueryFeaturesKHR query{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
+    VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+    features.pNext = &query;
+    vkGetPhysicalDeviceFeatures2(physical, &features);
+    return query.rayQuery ? std::string() : fmt::format("{} lacks the rayQuery feature", name);
+}
+
+
+// What of the backend runs on a usable device, as the context will find it (the same checks,
+// HOLO_VULKAN_NO_RAY_TRACING and HOLO_VULKAN_NO_RAY_QUERY included) and its memory.
+std::string Capabilities(VkPhysicalDevice physical, const std::string& name, const VkPhysicalDeviceFeatures& features) {
+    VkPhysicalDeviceMemoryProperties memory;
+    vkGetPhysicalDeviceMemoryProperties(physical, &memory);
+    VkDeviceSize local = 0;
+    for (uint32_t h = 0; h < memory.memoryHeapCount; ++h)
+        if (memory.memoryHeaps[h].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)
+            local = std::max(local, memory.memoryHeaps[h].size);
+    const bool rays = RayTracingMissing(physical, name).empty();
+    const bool queries = rays && RayQueryMissing(physical, name).empty();  // the context asks both
+    const auto yes = [](bool ok) { return ok ? "yes" : "no"; };
+    return fmt::format("GPU rays (ray-tracing pipeline) {}, ray queries {}, mesh splat {}, shaderInt64 {}; "
+                       "{:.1f} GiB device-local",
+                       yes(rays), yes(queries), yes(MeshShaderSupport(physical, name).empty()),
+                       yes(features.shaderInt64), double(local) / double(1ull << 30));
+}
+
 // One device the loader lists: what the choice sees, and what the context takes from it.
 struct DeviceCandidate {
     GpuDeviceInfo info;
@@ -165,6 +268,8 @@ std::vector<DeviceCandidate> ListDevices(VkInstance instance) {
             c.info.unusable = "needs Vulkan 1.3 and shaderFloat64";
         else if (!compute)
             c.info.unusable = "no compute queue";
+        else
+            c.info.capabilities = Capabilities(physical, c.info.name, features);
         out.push_back(std::move(c));
     }
     return out;
@@ -322,7 +427,7 @@ VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder, cons
         std::vector<const char*> extensions;
         VkPhysicalDeviceMeshShaderFeaturesEXT meshFeatures{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MESH_SHADER_FEATURES_EXT};
         VkPhysicalDeviceVulkan13Features features13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
-        meshProblem_ = MeshShaderSupport();
+        meshProblem_ = MeshShaderSupport(physical_, deviceName_);
         if (meshProblem_.empty()) {
             meshFeatures.meshShader = meshFeatures.taskShader = VK_TRUE;
             features13.dynamicRendering = VK_TRUE;
@@ -338,7 +443,7 @@ VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder, cons
         VkPhysicalDeviceRayTracingPipelineFeaturesKHR rayFeatures{
             VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
         VkPhysicalDeviceRayQueryFeaturesKHR queryFeatures{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
-        rayTracingProblem_ = RayTracingMissing();
+        rayTracingProblem_ = RayTracingMissing(physical_, deviceName_);
         if (rayTracingProblem_.empty()) {
             vulkan12.bufferDeviceAddress = VK_TRUE;
             accelFeatures.accelerationStructure = VK_TRUE;
@@ -351,7 +456,7 @@ VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder, cons
                                      VK_KHR_DEFERRED_HOST_OPERATIONS_EXTENSION_NAME})
                 extensions.push_back(name);
             features.shaderInt64 = VK_TRUE;
-            rayQueryProblem_ = RayQueryMissing();
+            rayQueryProblem_ = RayQueryMissing(physical_, deviceName_);
             if (rayQueryProblem_.empty()) {
                 queryFeatures.rayQuery = VK_TRUE;
                 queryFeatures.pNext = const_cast<void*>(deviceInfo.pNext);
@@ -418,89 +523,6 @@ VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder, cons
 }
 
 VulkanContext::~VulkanContext() { Release(); }
-
-namespace {
-// Whether the physical device offers each of `names`: the ones it lacks, space-separated.
-std::string MissingExtensions(VkPhysicalDevice physical, std::initializer_list<const char*> names) {
-    uint32_t count = 0;
-    vkEnumerateDeviceExtensionProperties(physical, nullptr, &count, nullptr);
-    std::vector<VkExtensionProperties> extensions(count);
-    vkEnumerateDeviceExtensionProperties(physical, nullptr, &count, extensions.data());
-    std::string missing;
-    for (const char* name : names) {
-        bool found = false;
-        for (const VkExtensionProperties& e : extensions) found = found || std::string(e.extensionName) == name;
-        if (!found) missing += fmt::format(" {}", name);
-    }
-    return missing;
-}
-}  // namespace
-
-std::string VulkanContext::MeshShaderSupport() const {
-    if (!MissingExtensions(physical_, {VK_EXT_MESH_SHADER_EXTENSION_NAME}).empty()) return fmt::format("the Vulkan device {} has no {}", deviceName_, VK_EXT_MESH_SHADER_EXTENSION_NAME);
-    VkPhysicalDeviceMeshShaderFeaturesEXT mesh{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MESH_SHADER_FEATURES_EXT};
-    VkPhysicalDeviceVulkan13Features features13{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
-    features13.pNext = &mesh;
-    VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
-    features.pNext = &features13;
-    vkGetPhysicalDeviceFeatures2(physical_, &features);
-    VkPhysicalDeviceMeshShaderPropertiesEXT limits{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_MESH_SHADER_PROPERTIES_EXT};
-    VkPhysicalDeviceProperties2 properties{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_PROPERTIES_2};
-    properties.pNext = &limits;
-    vkGetPhysicalDeviceProperties2(physical_, &properties);
-    VkFormatProperties format;
-    vkGetPhysicalDeviceFormatProperties(physical_, VK_FORMAT_R32G32_SFLOAT, &format);
-    const VkFormatFeatureFlags blend = VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BIT | VK_FORMAT_FEATURE_COLOR_ATTACHMENT_BLEND_BIT;
-    std::string missing;
-    auto need = [&](bool ok, const char* what) {
-        if (!ok) missing += fmt::format("{}{}", missing.empty() ? "" : ", ", what);
-    };
-    need(mesh.meshShader && mesh.taskShader, "the meshShader and taskShader features");
-    need(features13.dynamicRendering, "dynamicRendering");
-    need(features.features.fragmentStoresAndAtomics, "fragmentStoresAndAtomics");
-    need((format.optimalTilingFeatures & blend) == blend, "blending into R32G32_SFLOAT");
-    // diskfan.mesh: 80 invocations, 240 vertices, 80 triangles per workgroup.
-    need(limits.maxMeshWorkGroupInvocations >= 80 && limits.maxMeshOutputVertices >= 240 &&
-             limits.maxMeshOutputPrimitives >= 80,
-         "80 mesh invocations, 240 vertices and 80 primitives per workgroup");
-    if (!missing.empty()) return fmt::format("the Vulkan device {} lacks {}", deviceName_, missing);
-    return "";
-}
-
-std::string VulkanContext::RayTracingMissing() const {
-    if (VulkanSwitchOn("HOLO_VULKAN_NO_RAY_TRACING"))
-        return "ray tracing switched off by HOLO_VULKAN_NO_RAY_TRACING";
-    std::string missing = MissingExtensions(physical_, {VK_KHR_ACCELERATION_STRUCTURE_EXTENSION_NAME,
-                                                        VK_KHR_RAY_TRACING_PIPELINE_EXTENSION_NAME,
-                                                        VK_KHR_DEFERRED_HOST_OPERATIONS_EXTENSION_NAME});
-    if (!missing.empty()) return fmt::format("{} lacks{}", deviceName_, missing);
-    VkPhysicalDeviceVulkan12Features vulkan12{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
-    VkPhysicalDeviceAccelerationStructureFeaturesKHR accel{
-        VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_ACCELERATION_STRUCTURE_FEATURES_KHR};
-    VkPhysicalDeviceRayTracingPipelineFeaturesKHR ray{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_TRACING_PIPELINE_FEATURES_KHR};
-    vulkan12.pNext = &accel;
-    accel.pNext = &ray;
-    VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
-    features.pNext = &vulkan12;
-    vkGetPhysicalDeviceFeatures2(physical_, &features);
-    if (!accel.accelerationStructure) missing += " accelerationStructure";
-    if (!ray.rayTracingPipeline) missing += " rayTracingPipeline";
-    if (!vulkan12.bufferDeviceAddress) missing += " bufferDeviceAddress";
-    if (!features.features.shaderInt64) missing += " shaderInt64";
-    return missing.empty() ? std::string() : fmt::format("{} lacks the features{}", deviceName_, missing);
-}
-
-std::string VulkanContext::RayQueryMissing() const {
-    if (VulkanSwitchOn("HOLO_VULKAN_NO_RAY_QUERY"))
-        return "ray queries switched off by HOLO_VULKAN_NO_RAY_QUERY";
-    if (!MissingExtensions(physical_, {VK_KHR_RAY_QUERY_EXTENSION_NAME}).empty())
-        return fmt::format("{} lacks {}", deviceName_, VK_KHR_RAY_QUERY_EXTENSION_NAME);
-    VkPhysicalDeviceRayQueryFeaturesKHR query{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_RAY_QUERY_FEATURES_KHR};
-    VkPhysicalDeviceFeatures2 features{VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
-    features.pNext = &query;
-    vkGetPhysicalDeviceFeatures2(physical_, &features);
-    return query.rayQuery ? std::string() : fmt::format("{} lacks the rayQuery feature", deviceName_);
-}
 
 const ComputeKernel& VulkanContext::OccludeKernel() {
     HOLO_CHECK(HasRayQuery());

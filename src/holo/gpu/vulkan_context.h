@@ -272,15 +272,12 @@ class VulkanContext {
     ComputeKernel MakeKernel(const uint32_t* code, std::size_t bytes, int bindings, uint32_t pushBytes,
                              bool sceneBinding = false);
     void DestroyKernel(ComputeKernel& kernel);
-    std::string RayTracingMissing() const;
-    std::string RayQueryMissing() const;
     RayKernel MakeRayKernel(const uint32_t* raygen, std::size_t raygenBytes, const uint32_t* miss,
                             std::size_t missBytes, int bindings, const uint32_t* closestHit = nullptr,
                             std::size_t closestHitBytes = 0);
     void DestroyRayKernel(RayKernel& kernel);
     uint32_t MemoryType(uint32_t allowed, MemoryUse use) const;
     std::vector<uint32_t> MemoryTypes(uint32_t allowed, MemoryUse use, VkDeviceSize bytes) const;
-    std::string MeshShaderSupport() const;
     VkCommandBuffer BeginOneOff();
     void EndOneOff(VkCommandBuffer commands);
 
