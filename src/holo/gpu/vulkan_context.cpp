@@ -210,7 +210,6 @@ std::string RayQueryMissing(VkPhysicalDevice physical, const std::string& name) 
     return query.rayQuery ? std::string() : fmt::format("{} lacks the rayQuery feature", name);
 }
 
-
 // What of the backend runs on a usable device, as the context will find it (the same checks,
 // HOLO_VULKAN_NO_RAY_TRACING and HOLO_VULKAN_NO_RAY_QUERY included) and its memory.
 std::string Capabilities(VkPhysicalDevice physical, const std::string& name, const VkPhysicalDeviceFeatures& features) {
