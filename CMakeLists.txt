@@ -74,6 +74,11 @@ target_compile_definitions(holo_core PUBLIC HOLO_SOURCE_DIR="${CMAKE_CURRENT_SOU
                                             HOLO_VERSION="${PROJECT_VERSION}")
 target_link_libraries(holo_core PUBLIC holo::fftw3f holo::hwy TBB::tbb PNG::PNG fmt::fmt
                                        tomlplusplus::tomlplusplus Threads::Threads)
+# Double-phase coding's row loop vectorises once sqrt need not set errno (its arguments are
+# never negative): 8.2 ms against 16.7 ms a 1920 x 1080 channel (docs/gpu.md "Double-phase
+# coding on the device").
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/holo/encode/double_phase.cpp PROPERTIES
+  COMPILE_OPTIONS -fno-math-errno)
 # OpenEXR's headers for the EXR writer only (the other sources compile as before); nlohmann-json
 # is header-only, in the default include path, for util/json.cpp.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/src/holo/io/exr.cpp PROPERTIES

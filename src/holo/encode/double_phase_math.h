@@ -8,15 +8,27 @@
 #define HOLO_ENCODE_DOUBLE_PHASE_MATH_H
 
 #ifdef __cplusplus
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #define HOLO_DP_FN inline
 #define HOLO_DP_PRECISE
 #define HOLO_DP_SQRT(x) std::sqrt(x)
+// c ? a : b without a branch: GCC does not if-convert float selects under its default
+// -ftrapping-math, and a branch on a random phase's sign is mispredicted half the time.
+#define HOLO_DP_SELECT(c, a, b) ::holo::detail::DoublePhaseSelect(c, a, b)
 namespace holo {
+namespace detail {
+inline float DoublePhaseSelect(bool c, float a, float b) {
+    const uint32_t mask = 0u - uint32_t(c);
+    return std::bit_cast<float>((std::bit_cast<uint32_t>(a) & mask) | (std::bit_cast<uint32_t>(b) & ~mask));
+}
+}  // namespace detail
 #else
 #define HOLO_DP_FN
 #define HOLO_DP_PRECISE precise
 #define HOLO_DP_SQRT(x) sqrt(x)
+#define HOLO_DP_SELECT(c, a, b) ((c) ? (a) : (b))
 #endif
 
 // 2 pi rounded to float (float(kTwoPi)).
@@ -56,11 +68,11 @@ HOLO_DP_FN float DoublePhaseAcos(float x) {
 // (an amplitude or an argument) codes as amplitude 1 or phase 0, never undefined behaviour.
 HOLO_DP_FN float DoublePhaseAt(float arg, float norm, float inverseScale, bool odd) {
     const float amplitude = HOLO_DP_SQRT(norm) * inverseScale;
-    const float offset = DoublePhaseAcos(amplitude < 1.0f ? amplitude : 1.0f);
+    const float offset = DoublePhaseAcos(HOLO_DP_SELECT(amplitude < 1.0f, amplitude, 1.0f));
     // theta lies in [-3 pi / 2, 3 pi / 2]: one turn added to negative values wraps it.
-    float theta = arg + (odd ? -offset : offset);
-    theta = theta < 0.0f ? theta + HOLO_DP_TWO_PI : theta;
-    return theta < HOLO_DP_TWO_PI ? theta : 0.0f;  // float rounding up to 2 pi, NaN
+    float theta = arg + HOLO_DP_SELECT(odd, -offset, offset);
+    theta = HOLO_DP_SELECT(theta < 0.0f, theta + HOLO_DP_TWO_PI, theta);
+    return HOLO_DP_SELECT(theta < HOLO_DP_TWO_PI, theta, 0.0f);  // float rounding up to 2 pi, NaN
 }
 
 #ifdef __cplusplus
