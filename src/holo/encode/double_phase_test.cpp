@@ -115,6 +115,23 @@ TEST(EncodeDoublePhase, CheckerboardOfTheTwoPhases) {
     EXPECT_NEAR(std::abs(mean - flat.data[0]), 0.0f, 1e-6f);
 }
 
+// EncodeDoublePhase codes and looks up in one pass, a batch of a row at a time: the same
+// levels as the phase plane through EncodeWrappedPhase, on rows longer than a batch (1037
+// pixels: two batches and a remainder, odd, so the checkerboard's parity crosses them), with the
+// peak's scale and a fixed one, NaN pixels among them.
+TEST(EncodeDoublePhase, OnePassEqualsThePhasePlaneThroughTheLut) {
+    ComplexPlane field(1037, 5);
+    uint32_t state = 12345u;
+    auto next = [&] { return float((state = state * 1664525u + 1013904223u) >> 8) / float(1u << 24); };
+    for (Complex& v : field.data) v = std::polar(2.0f * next(), float(kTwoPi) * next());
+    field.data[700] = Complex(std::nanf(""), 0.0f);
+    const Lut lut = Lut::Linear();
+    for (float scale : {0.0f, 1.5f}) {
+        const std::vector<uint8_t> levels = EncodeDoublePhase(field, lut, {.amplitudeScale = scale});
+        EXPECT_EQ(levels, EncodeWrappedPhase(DoublePhase(field, {.amplitudeScale = scale}), lut)) << scale;
+    }
+}
+
 TEST(EncodeDoublePhase, NormalisesByMaxAmplitude) {
     ComplexPlane field(2, 1);
     field.data[0] = Complex(4.0f, 0.0f), field.data[1] = Complex(0.0f, 2.0f);
