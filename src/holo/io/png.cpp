@@ -1,10 +1,14 @@
 #include "holo/io/png.h"
 
 #include <png.h>
+#include <tbb/parallel_for.h>
+#include <zlib.h>
 
+#include <algorithm>
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
+#include <vector>
 
 #include "holo/io/cleanup.h"
 #include "holo/io/file.h"
@@ -146,6 +150,114 @@ bool Encode(std::FILE* stream, const Image* image, const PngWriteOptions* option
     return true;
 }
 
+// ---- The parallel encoder: 8-bit samples without row filters (the phase maps' options), the
+// zlib stream cut into bands of rows that are compressed side by side. Each band is a raw
+// deflate stream ended by a sync flush (byte-aligned, not final; the last band's ends the
+// stream), so that the bands concatenated are one deflate stream; each becomes its own IDAT
+// chunk (the PNG's IDAT chunks together hold the zlib stream), its CRC computed with it; the
+// zlib header and the Adler-32 of the whole (the bands' combined, adler32_combine) are IDAT
+// chunks of their own.
+
+// Raw bytes a band aims at: big enough that the deflate state's set-up and the lost matches at
+// the band's start cost nothing, small enough that a 1920 x 1080 grey map makes 8 bands.
+constexpr std::size_t kBandBytes = std::size_t(1) << 18;
+
+void PutBigEndian(std::vector<uint8_t>& out, uint32_t v) {
+    for (int shift = 24; shift >= 0; shift -= 8) out.push_back(uint8_t(v >> shift));
+}
+
+// A chunk: length, type, data, CRC-32 of type and data.
+void AppendChunk(std::vector<uint8_t>& out, const char* type, const uint8_t* data, std::size_t size) {
+    PutBigEndian(out, uint32_t(size));
+    const std::size_t start = out.size();
+    out.insert(out.end(), type, type + 4);
+    if (size) out.insert(out.end(), data, data + size);
+    PutBigEndian(out, uint32_t(crc32(0L, out.data() + start, uInt(out.size() - start))));
+}
+
+struct Band {
+    std::vector<uint8_t> chunk;  // the IDAT chunk, whole
+    uLong adler = 1;             // of the band's raw bytes
+    std::size_t rawBytes = 0;
+    bool ok = false;
+};
+
+// Rows [first, last) with their filter bytes (0: none), deflated as described above.
+void EncodeBand(const Image& image, int first, int last, bool final, int level, Band& band) {
+    const std::size_t rowBytes = std::size_t(image.width) * std::size_t(image.channels);
+    std::vector<uint8_t> raw((rowBytes + 1) * std::size_t(last - first));
+    for (int j = first; j < last; ++j) {
+        uint8_t* row = raw.data() + (rowBytes + 1) * std::size_t(j - first);
+        row[0] = 0;
+        std::memcpy(row + 1, image.data8.data() + rowBytes * std::size_t(j), rowBytes);
+    }
+    band.rawBytes = raw.size();
+    band.adler = adler32(adler32(0L, Z_NULL, 0), raw.data(), uInt(raw.size()));
+    z_stream zs{};
+    if (deflateInit2(&zs, level, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) != Z_OK) return;
+    const std::size_t bound = deflateBound(&zs, uLong(raw.size())) + 64;  // + the sync flush's marker
+    std::vector<uint8_t> packed(bound);
+    zs.next_in = raw.data();
+    zs.avail_in = uInt(raw.size());
+    zs.next_out = packed.data();
+    zs.avail_out = uInt(packed.size());
+    const int result = deflate(&zs, final ? Z_FINISH : Z_SYNC_FLUSH);
+    const bool done = final ? result == Z_STREAM_END : (result == Z_OK && zs.avail_in == 0 && zs.avail_out > 0);
+    const std::size_t size = packed.size() - zs.avail_out;
+    deflateEnd(&zs);
+    if (!done) return;
+    band.chunk.reserve(size + 12);
+    AppendChunk(band.chunk, "IDAT", packed.data(), size);
+    band.ok = true;
+}
+
+// Whether the parallel encoder writes this image (else libpng does, one thread).
+bool WritesInBands(const Image& image, const PngWriteOptions& options) {
+    const std::size_t rowBytes = std::size_t(image.width) * std::size_t(image.channels);
+    return !options.adaptiveFilter && !options.srgbChunk && image.bitDepth == 8 &&
+           (rowBytes + 1) * std::size_t(image.height) >= 2 * kBandBytes;
+}
+
+// False with status.message on a failed write or deflate.
+bool EncodeInBands(std::FILE* stream, const Image& image, int level, PngStatus* status) {
+    const std::size_t rowBytes = std::size_t(image.width) * std::size_t(image.channels);
+    const int rowsPerBand = int(std::max<std::size_t>(1, kBandBytes / (rowBytes + 1)));
+    const int bands = (image.height + rowsPerBand - 1) / rowsPerBand;
+    std::vector<Band> encoded(static_cast<std::size_t>(bands));
+    tbb::parallel_for(0, bands, [&](int b) {
+        const int first = b * rowsPerBand, last = std::min(image.height, first + rowsPerBand);
+        EncodeBand(image, first, last, b + 1 == bands, level, encoded[std::size_t(b)]);
+    });
+    uLong adler = encoded[0].adler;
+    for (std::size_t b = 0; b < encoded.size(); ++b) {
+        if (!encoded[b].ok) {
+            std::snprintf(status->message, sizeof status->message, "deflate failed");
+            return false;
+        }
+        if (b > 0) adler = adler32_combine(adler, encoded[b].adler, z_off_t(encoded[b].rawBytes));
+    }
+    static constexpr uint8_t kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    static constexpr uint8_t kColorTypes[5] = {0, 0, 4, 2, 6};  // grey, grey+alpha, RGB, RGBA
+    std::vector<uint8_t> head(kSignature, kSignature + 8);
+    std::vector<uint8_t> ihdr;
+    PutBigEndian(ihdr, uint32_t(image.width));
+    PutBigEndian(ihdr, uint32_t(image.height));
+    ihdr.insert(ihdr.end(), {uint8_t(8), kColorTypes[image.channels], 0, 0, 0});
+    AppendChunk(head, "IHDR", ihdr.data(), ihdr.size());
+    const uint8_t zlibHeader[2] = {0x78, 0x01};  // deflate, 32 KiB window; (0x78 * 256 + 0x01) % 31 == 0
+    AppendChunk(head, "IDAT", zlibHeader, 2);
+    std::vector<uint8_t> tail, trailer;
+    PutBigEndian(trailer, uint32_t(adler));
+    AppendChunk(tail, "IDAT", trailer.data(), trailer.size());
+    AppendChunk(tail, "IEND", nullptr, 0);
+    bool written = std::fwrite(head.data(), 1, head.size(), stream) == head.size();
+    for (const Band& band : encoded)
+        written = written && std::fwrite(band.chunk.data(), 1, band.chunk.size(), stream) == band.chunk.size();
+    written = written && std::fwrite(tail.data(), 1, tail.size(), stream) == tail.size();
+    if (!written) std::snprintf(status->message, sizeof status->message, "write failed");
+    return written;
+}
+
 }  // namespace
 
 void WritePng(const std::string& path, const Image& image, const PngWriteOptions& options) {
@@ -166,8 +278,9 @@ void WritePng(const std::string& path, const Image& image, const PngWriteOptions
                 : reinterpret_cast<png_bytep>(const_cast<uint16_t*>(image.data16.data() + j * rowSamples));
     AtomicFile file(path);
     PngStatus status;
-    if (!Encode(file.Stream(), &image, &options, &rows, &status))
-        ThrowInput("{}: cannot write PNG ({})", UserPath(path), status.message);
+    const bool encoded = WritesInBands(image, options) ? EncodeInBands(file.Stream(), image, options.compressionLevel, &status)
+                                                       : Encode(file.Stream(), &image, &options, &rows, &status);
+    if (!encoded) ThrowInput("{}: cannot write PNG ({})", UserPath(path), status.message);
     file.Commit();
 }
 
