@@ -774,13 +774,12 @@ values raise holo.Error with the CLI's message.)")
             std::optional<std::size_t> chosen;
             std::string why;
             const std::vector<GpuDeviceInfo> devices = ListVulkanDevices(device, chosen, why);
-            static const char* const kinds[] = {"discrete GPU", "integrated GPU", "virtual GPU", "CPU", "other"};
             py::list out;
             for (std::size_t i = 0; i < devices.size(); ++i) {
                 py::dict d;
                 d["index"] = i;
                 d["name"] = devices[i].name;
-                d["kind"] = kinds[std::min(devices[i].rank, 4)];
+                d["kind"] = GpuDeviceKind(devices[i].rank);
                 d["usable"] = devices[i].unusable.empty();
                 d["why"] = devices[i].unusable;
                 d["chosen"] = chosen == i;

@@ -13,16 +13,6 @@ namespace holo {
 
 namespace {
 
-const char* KindName(int rank) {
-    switch (rank) {
-        case 0: return "discrete GPU";
-        case 1: return "integrated GPU";
-        case 2: return "virtual GPU";
-        case 3: return "CPU";
-        default: return "other";
-    }
-}
-
 std::string Lower(std::string s) {
     std::transform(s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
     return s;
@@ -48,6 +38,16 @@ std::optional<std::size_t> Digits(const std::string& s) {
 }
 
 }  // namespace
+
+const char* GpuDeviceKind(int rank) {
+    switch (rank) {
+        case 0: return "discrete GPU";
+        case 1: return "integrated GPU";
+        case 2: return "virtual GPU";
+        case 3: return "CPU";
+        default: return "other";
+    }
+}
 
 std::optional<std::size_t> ChooseGpuDevice(const std::vector<GpuDeviceInfo>& devices, const std::string& choice,
                                            int localRank) {
@@ -92,7 +92,7 @@ std::string DescribeGpuDevices(const std::vector<GpuDeviceInfo>& devices, std::o
     std::string out;
     for (std::size_t i = 0; i < devices.size(); ++i) {
         const GpuDeviceInfo& d = devices[i];
-        out += fmt::format("{} [{}] {} ({})", chosen == i ? "*" : " ", i, d.name, KindName(d.rank));
+        out += fmt::format("{} [{}] {} ({})", chosen == i ? "*" : " ", i, d.name, GpuDeviceKind(d.rank));
         if (!d.unusable.empty()) out += fmt::format(": unusable, {}", d.unusable);
         out += "\n";
         if (!d.capabilities.empty()) out += fmt::format("      {}\n", d.capabilities);

@@ -16,8 +16,11 @@ struct GpuDeviceInfo {
     // 0 discrete GPU, 1 integrated, 2 virtual, 3 a CPU (lavapipe: correct, slow), 4 other.
     int rank = 4;
     std::string unusable;  // why holo cannot run on it ("" when it can)
-    std::string capabilities;  // what of the backend runs there, for holo info (usable devices)
+    std::string capabilities;  // what of the backend runs there: ListVulkanDevices only (holo info)
 };
+
+// The kind a rank names: "discrete GPU", "integrated GPU", "virtual GPU", "CPU", "other".
+const char* GpuDeviceKind(int rank);
 
 // The index in `devices` of the device that `choice` (render.device) names:
 //  - "auto": among the usable devices of the best rank, the localRank-th modulo their count

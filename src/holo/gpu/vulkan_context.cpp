@@ -237,8 +237,8 @@ struct DeviceCandidate {
 };
 
 // Every device in the loader's order, with why holo cannot use it: Vulkan 1.3, shaderFloat64
-// and a compute queue (its first) are needed.
-std::vector<DeviceCandidate> ListDevices(VkInstance instance) {
+// and a compute queue (its first) are needed; `capabilities`: each usable one's (holo info).
+std::vector<DeviceCandidate> ListDevices(VkInstance instance, bool capabilities) {
     uint32_t count = 0;
     vkEnumeratePhysicalDevices(instance, &count, nullptr);
     std::vector<VkPhysicalDevice> devices(count);
@@ -267,7 +267,7 @@ std::vector<DeviceCandidate> ListDevices(VkInstance instance) {
             c.info.unusable = "needs Vulkan 1.3 and shaderFloat64";
         else if (!compute)
             c.info.unusable = "no compute queue";
-        else
+        else if (capabilities)
             c.info.capabilities = Capabilities(physical, c.info.name, features);
         out.push_back(std::move(c));
     }
@@ -341,24 +341,18 @@ void SetVulkanDevice(const std::string& choice) {
 
 std::vector<GpuDeviceInfo> ListVulkanDevices(const std::string& choice, std::optional<std::size_t>& chosen,
                                              std::string& why) {
+    // An instance of its own: the loader lists the devices in the same order as for the context.
+    VkInstance instance = VK_NULL_HANDLE;
+    const VkResult result = MakeInstance(&instance);
+    if (result != VK_SUCCESS) {
+        why = NoInstance(result);
+        chosen = std::nullopt;
+        return {};
+    }
     std::vector<GpuDeviceInfo> devices;
-    {
-        VulkanSharedState& state = State();
-        std::lock_guard<std::mutex> guard(state.mutex);
-        if (state.context) devices = state.context->Devices();
-    }
-    if (devices.empty()) {
-        VkInstance instance = VK_NULL_HANDLE;
-        const VkResult result = MakeInstance(&instance);
-        if (result != VK_SUCCESS) {
-            why = NoInstance(result);
-            chosen = std::nullopt;
-            return {};
-        }
-        for (DeviceCandidate& c : ListDevices(instance)) devices.push_back(std::move(c.info));
-        vkDestroyInstance(instance, nullptr);
-        if (devices.empty()) why = kNoDevices;
-    }
+    for (DeviceCandidate& c : ListDevices(instance, true)) devices.push_back(std::move(c.info));
+    vkDestroyInstance(instance, nullptr);
+    if (devices.empty()) why = kNoDevices;
     chosen = ChooseGpuDevice(devices, choice, ChoiceRank(choice));
     return devices;
 }
@@ -372,7 +366,7 @@ VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder, cons
     // ---- Physical device: render.device (SetVulkanDevice), by default a discrete GPU first,
     // lavapipe last; it needs Vulkan 1.3, float64 and a compute queue.
     try {
-        const std::vector<DeviceCandidate> candidates = ListDevices(instance_);
+        const std::vector<DeviceCandidate> candidates = ListDevices(instance_, false);
         for (const DeviceCandidate& c : candidates) devices_.push_back(c.info);
         std::optional<std::size_t> chosen;
         try {

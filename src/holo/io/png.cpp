@@ -269,17 +269,20 @@ void WritePng(const std::string& path, const Image& image, const PngWriteOptions
         uint32_t(image.height) > kMaxDimension)
         ThrowInput("{}: cannot write a {} x {} PNG", UserPath(path), image.width, image.height);
 
-    std::vector<png_bytep> rows(image.height);
-    const std::size_t rowSamples = std::size_t(image.width) * image.channels;
-    for (int j = 0; j < image.height; ++j)
-        rows[j] =
-            image.bitDepth == 8
-                ? const_cast<png_bytep>(image.data8.data() + j * rowSamples)
-                : reinterpret_cast<png_bytep>(const_cast<uint16_t*>(image.data16.data() + j * rowSamples));
     AtomicFile file(path);
     PngStatus status;
-    const bool encoded = WritesInBands(image, options) ? EncodeInBands(file.Stream(), image, options.compressionLevel, &status)
-                                                       : Encode(file.Stream(), &image, &options, &rows, &status);
+    bool encoded = false;
+    if (WritesInBands(image, options)) {
+        encoded = EncodeInBands(file.Stream(), image, options.compressionLevel, &status);
+    } else {
+        std::vector<png_bytep> rows(image.height);
+        const std::size_t rowSamples = std::size_t(image.width) * image.channels;
+        for (int j = 0; j < image.height; ++j)
+            rows[j] = image.bitDepth == 8
+                          ? const_cast<png_bytep>(image.data8.data() + j * rowSamples)
+                          : reinterpret_cast<png_bytep>(const_cast<uint16_t*>(image.data16.data() + j * rowSamples));
+        encoded = Encode(file.Stream(), &image, &options, &rows, &status);
+    }
     if (!encoded) ThrowInput("{}: cannot write PNG ({})", UserPath(path), status.message);
     file.Commit();
 }
