@@ -140,6 +140,7 @@ bool Encode(std::FILE* stream, const Image* image, const PngWriteOptions* option
                  kColorTypes[image->channels], PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                  PNG_FILTER_TYPE_DEFAULT);
     png_set_compression_level(png, options->compressionLevel);
+    if (options->runsOnly) png_set_compression_strategy(png, Z_RLE);
     if (!options->adaptiveFilter) png_set_filter(png, PNG_FILTER_TYPE_BASE, PNG_FILTER_NONE);
     if (options->srgbChunk) png_set_sRGB_gAMA_and_cHRM(png, info, PNG_sRGB_INTENT_PERCEPTUAL);
     png_write_info(png, info);
@@ -182,19 +183,111 @@ struct Band {
     bool ok = false;
 };
 
-// Rows [first, last) with their filter bytes (0: none), deflated as described above.
-void EncodeBand(const Image& image, int first, int last, bool final, int level, Band& band) {
-    const std::size_t rowBytes = std::size_t(image.width) * std::size_t(image.channels);
-    std::vector<uint8_t> raw((rowBytes + 1) * std::size_t(last - first));
-    for (int j = first; j < last; ++j) {
-        uint8_t* row = raw.data() + (rowBytes + 1) * std::size_t(j - first);
-        row[0] = 0;
-        std::memcpy(row + 1, image.data8.data() + rowBytes * std::size_t(j), rowBytes);
+// The raw bytes of rows [first, last): each row's filter byte (0: none), then its samples.
+class BandRows {
+  public:
+    BandRows(const Image& image, int first, int last)
+        : samples_(image.data8.data()),
+          rowBytes_(std::size_t(image.width) * std::size_t(image.channels)),
+          first_(std::size_t(first)),
+          size_((rowBytes_ + 1) * std::size_t(last - first)) {}
+    std::size_t Size() const { return size_; }
+    // Copies the `n` raw bytes from `at` to `out`.
+    void Copy(std::size_t at, std::size_t n, uint8_t* out) const {
+        while (n > 0) {
+            const std::size_t row = at / (rowBytes_ + 1), column = at % (rowBytes_ + 1);
+            const std::size_t take = std::min(n, rowBytes_ + 1 - column);
+            if (column == 0) {
+                *out = 0;
+                if (take > 1) std::memcpy(out + 1, Row(row), take - 1);
+            } else {
+                std::memcpy(out, Row(row) + (column - 1), take);
+            }
+            out += take;
+            at += take;
+            n -= take;
+        }
     }
-    band.rawBytes = raw.size();
-    band.adler = adler32(adler32(0L, Z_NULL, 0), raw.data(), uInt(raw.size()));
+    uLong Adler() const {
+        static constexpr Bytef kFilter = 0;
+        uLong adler = adler32(0L, Z_NULL, 0);
+        for (std::size_t row = 0; row < size_ / (rowBytes_ + 1); ++row)
+            adler = adler32(adler32(adler, &kFilter, 1), Row(row), uInt(rowBytes_));
+        return adler;
+    }
+
+  private:
+    const uint8_t* Row(std::size_t row) const { return samples_ + rowBytes_ * (first_ + row); }
+    const uint8_t* samples_;
+    std::size_t rowBytes_, first_, size_;
+};
+
+// Whether deflate at `level` gains enough on a band to be worth its time: kProbes slices of
+// kProbeBytes spread over the band, deflated as one sample; a band whose sample shrinks by less
+// than a 32nd is stored instead (StoreBand, at the speed of a copy). The phase maps of a lit
+// scene are noise to deflate (level 1 made a 1080p map 0.04% larger than its rows, at 19 ms a
+// map on 2 cores); their dark, flat parts compress, and keep being compressed.
+constexpr std::size_t kProbes = 4;
+constexpr std::size_t kProbeBytes = 4096;
+
+bool WorthDeflating(const BandRows& rows, int level, int strategy) {
+    if (level == 0 || rows.Size() < 4 * kProbes * kProbeBytes) return level != 0;
+    std::vector<uint8_t> sample(kProbes * kProbeBytes);
+    for (std::size_t p = 0; p < kProbes; ++p)
+        rows.Copy(p * (rows.Size() - kProbeBytes) / (kProbes - 1), kProbeBytes,
+                  sample.data() + p * kProbeBytes);
     z_stream zs{};
-    if (deflateInit2(&zs, level, Z_DEFLATED, -15, 8, Z_DEFAULT_STRATEGY) != Z_OK) return;
+    if (deflateInit2(&zs, level, Z_DEFLATED, -15, 8, strategy) != Z_OK) return true;
+    std::vector<uint8_t> packed(deflateBound(&zs, uLong(sample.size())));
+    zs.next_in = sample.data();
+    zs.avail_in = uInt(sample.size());
+    zs.next_out = packed.data();
+    zs.avail_out = uInt(packed.size());
+    const bool ended = deflate(&zs, Z_FINISH) == Z_STREAM_END;
+    const std::size_t size = packed.size() - zs.avail_out;
+    deflateEnd(&zs);
+    return !ended || size < sample.size() - sample.size() / 32;
+}
+
+// The band as stored deflate blocks (RFC 1951 3.2.4), written straight into its IDAT chunk:
+// each block of at most 65535 raw bytes a header byte (BFINAL on the image's last block, BTYPE
+// 00; the band starts on a byte boundary, so its padding bits are that byte's), LEN and NLEN
+// little-endian, the bytes. Stored blocks end on a byte boundary too, as a sync flush would.
+void StoreBand(const BandRows& rows, bool final, Band& band) {
+    constexpr std::size_t kBlock = 65535;
+    const std::size_t blocks = std::max<std::size_t>(1, (rows.Size() + kBlock - 1) / kBlock);
+    const std::size_t data = rows.Size() + 5 * blocks;
+    band.chunk.resize(data + 12);
+    uint8_t* out = band.chunk.data();
+    for (int shift = 24; shift >= 0; shift -= 8) *out++ = uint8_t(data >> shift);
+    std::memcpy(out, "IDAT", 4);
+    out += 4;
+    for (std::size_t b = 0, at = 0; b < blocks; ++b) {
+        const std::size_t n = std::min(kBlock, rows.Size() - at);
+        *out++ = final && b + 1 == blocks ? 1 : 0;
+        *out++ = uint8_t(n);
+        *out++ = uint8_t(n >> 8);
+        *out++ = uint8_t(~n);
+        *out++ = uint8_t(~n >> 8);
+        rows.Copy(at, n, out);
+        out += n;
+        at += n;
+    }
+    const uint32_t crc = uint32_t(crc32(0L, band.chunk.data() + 4, uInt(data + 4)));
+    for (int shift = 24; shift >= 0; shift -= 8) *out++ = uint8_t(crc >> shift);
+    band.ok = true;
+}
+
+// Rows [first, last), deflated as described above, or stored where deflate gains too little.
+void EncodeBand(const Image& image, int first, int last, bool final, int level, int strategy, Band& band) {
+    const BandRows rows(image, first, last);
+    band.rawBytes = rows.Size();
+    band.adler = rows.Adler();
+    if (!WorthDeflating(rows, level, strategy)) return StoreBand(rows, final, band);
+    std::vector<uint8_t> raw(rows.Size());
+    rows.Copy(0, raw.size(), raw.data());
+    z_stream zs{};
+    if (deflateInit2(&zs, level, Z_DEFLATED, -15, 8, strategy) != Z_OK) return;
     const std::size_t bound = deflateBound(&zs, uLong(raw.size())) + 64;  // + the sync flush's marker
     std::vector<uint8_t> packed(bound);
     zs.next_in = raw.data();
@@ -202,7 +295,8 @@ void EncodeBand(const Image& image, int first, int last, bool final, int level, 
     zs.next_out = packed.data();
     zs.avail_out = uInt(packed.size());
     const int result = deflate(&zs, final ? Z_FINISH : Z_SYNC_FLUSH);
-    const bool done = final ? result == Z_STREAM_END : (result == Z_OK && zs.avail_in == 0 && zs.avail_out > 0);
+    const bool done =
+        final ? result == Z_STREAM_END : (result == Z_OK && zs.avail_in == 0 && zs.avail_out > 0);
     const std::size_t size = packed.size() - zs.avail_out;
     deflateEnd(&zs);
     if (!done) return;
@@ -219,14 +313,14 @@ bool WritesInBands(const Image& image, const PngWriteOptions& options) {
 }
 
 // False with status.message on a failed write or deflate.
-bool EncodeInBands(std::FILE* stream, const Image& image, int level, PngStatus* status) {
+bool EncodeInBands(std::FILE* stream, const Image& image, int level, int strategy, PngStatus* status) {
     const std::size_t rowBytes = std::size_t(image.width) * std::size_t(image.channels);
     const int rowsPerBand = int(std::max<std::size_t>(1, kBandBytes / (rowBytes + 1)));
     const int bands = (image.height + rowsPerBand - 1) / rowsPerBand;
     std::vector<Band> encoded(static_cast<std::size_t>(bands));
     tbb::parallel_for(0, bands, [&](int b) {
         const int first = b * rowsPerBand, last = std::min(image.height, first + rowsPerBand);
-        EncodeBand(image, first, last, b + 1 == bands, level, encoded[std::size_t(b)]);
+        EncodeBand(image, first, last, b + 1 == bands, level, strategy, encoded[std::size_t(b)]);
     });
     uLong adler = encoded[0].adler;
     for (std::size_t b = 0; b < encoded.size(); ++b) {
@@ -273,7 +367,8 @@ void WritePng(const std::string& path, const Image& image, const PngWriteOptions
     PngStatus status;
     bool encoded = false;
     if (WritesInBands(image, options)) {
-        encoded = EncodeInBands(file.Stream(), image, options.compressionLevel, &status);
+        encoded = EncodeInBands(file.Stream(), image, options.compressionLevel,
+                                options.runsOnly ? Z_RLE : Z_DEFAULT_STRATEGY, &status);
     } else {
         std::vector<png_bytep> rows(image.height);
         const std::size_t rowSamples = std::size_t(image.width) * image.channels;

@@ -12,6 +12,8 @@ struct PngWriteOptions {
     int compressionLevel = 6;    // zlib 0..9
     bool adaptiveFilter = true;  // false: no row filter (faster for phase maps, which are noise-like)
     bool srgbChunk = false;      // tag the file as sRGB (for reconstructions, never for phase maps)
+    bool runsOnly = false;       // deflate looks for runs of one byte only (zlib's Z_RLE): the phase
+                                 // maps' one redundancy (the level of a zero field), at half the time
 };
 
 // Writes 8- or 16-bit grey (1 channel), grey+alpha (2), RGB (3) or RGBA (4) samples exactly

@@ -48,53 +48,91 @@ TEST(Png, RoundTrip8And16BitGreyAndRgb) {
             ExpectSame(ReadPng(path), image);
             WritePng(path, image, {.compressionLevel = 1, .adaptiveFilter = false, .srgbChunk = true});
             ExpectSame(ReadPng(path), image);
+            WritePng(path, image, {.compressionLevel = 1, .adaptiveFilter = false, .runsOnly = true});
+            ExpectSame(ReadPng(path), image);
         }
     EXPECT_EQ(dir.Entries(), std::vector<std::string>{"img.png"});
 }
 
+// The PNG's IDAT chunks concatenated (the zlib stream), every chunk's CRC checked; `idat`
+// counts them.
+std::vector<uint8_t> IdatStream(const std::string& path, int* idat) {
+    const std::vector<uint8_t> bytes = testing::ReadBytes(path);
+    std::vector<uint8_t> stream;
+    *idat = 0;
+    for (std::size_t at = 8; at + 12 <= bytes.size();) {
+        const uint32_t n = uint32_t(bytes[at]) << 24 | uint32_t(bytes[at + 1]) << 16 |
+                           uint32_t(bytes[at + 2]) << 8 | bytes[at + 3];
+        const std::string type(bytes.begin() + std::ptrdiff_t(at + 4),
+                               bytes.begin() + std::ptrdiff_t(at + 8));
+        const uint32_t crc = uint32_t(bytes[at + 8 + n]) << 24 | uint32_t(bytes[at + 9 + n]) << 16 |
+                             uint32_t(bytes[at + 10 + n]) << 8 | bytes[at + 11 + n];
+        EXPECT_EQ(crc, uint32_t(crc32(0L, bytes.data() + at + 4, n + 4))) << type;
+        if (type == "IDAT") {
+            stream.insert(stream.end(), bytes.begin() + std::ptrdiff_t(at + 8),
+                          bytes.begin() + std::ptrdiff_t(at + 8 + n));
+            ++*idat;
+        }
+        at += 12 + n;
+    }
+    return stream;
+}
+
 // Large 8-bit images without row filters (the phase maps' options) are written in bands
-// compressed side by side (png.cpp "The parallel encoder"): libpng reads them back sample for
-// sample (checking every chunk's CRC and the stream's Adler-32), and so does the test's own
-// reading (the IDAT chunks concatenated, inflated by zlib, each row's filter byte 0), for a
-// 1920 x 1080 grey map (8 bands), an odd RGB size and rows wider than a band; at levels 1 and 6.
+// compressed side by side (png.cpp "The parallel encoder"), each band deflated or, where a
+// sample of it deflates by less than a 32nd, stored: libpng reads them back sample for sample
+// (checking every chunk's CRC and the stream's Adler-32), and so does the test's own reading
+// (the IDAT chunks concatenated, inflated by zlib, each row's filter byte 0), for a 1920 x 1080
+// grey map (8 bands), an odd RGB size and rows wider than a band; at levels 1 and 6; noise (every
+// band stored: the file at most the rows, 5 bytes a 64 KiB block and the chunks' 12 more), a
+// gradient (every band deflated: under a tenth of the rows) and the two halves of an image one
+// of each (between the two); zlib's default strategy and runs only (PngWriteOptions::runsOnly).
 TEST(Png, LargeUnfilteredImagesInBands) {
     ScopedTempDir dir;
-    for (const auto& [w, h, c] : {std::array{1920, 1080, 1}, std::array{1037, 311, 3}, std::array{65536, 9, 1}})
-        for (int level : {1, 6}) {
-            const Image image = Pattern(w, h, c, 8);
-            const std::string path = dir.File("bands.png");
-            WritePng(path, image, {.compressionLevel = level, .adaptiveFilter = false});
-            ExpectSame(ReadPng(path), image);
-            const std::vector<uint8_t> bytes = testing::ReadBytes(path);
-            std::vector<uint8_t> stream;
-            int idat = 0;
-            for (std::size_t at = 8; at + 12 <= bytes.size();) {
-                const uint32_t n = uint32_t(bytes[at]) << 24 | uint32_t(bytes[at + 1]) << 16 |
-                                   uint32_t(bytes[at + 2]) << 8 | bytes[at + 3];
-                const std::string type(bytes.begin() + std::ptrdiff_t(at + 4), bytes.begin() + std::ptrdiff_t(at + 8));
-                const uint32_t crc = uint32_t(bytes[at + 8 + n]) << 24 | uint32_t(bytes[at + 9 + n]) << 16 |
-                                     uint32_t(bytes[at + 10 + n]) << 8 | bytes[at + 11 + n];
-                EXPECT_EQ(crc, uint32_t(crc32(0L, bytes.data() + at + 4, n + 4))) << type;
-                if (type == "IDAT") {
-                    stream.insert(stream.end(), bytes.begin() + std::ptrdiff_t(at + 8),
-                                  bytes.begin() + std::ptrdiff_t(at + 8 + n));
-                    ++idat;
+    enum class Content { Noise, Gradient, Halves };
+    for (const auto& [w, h, c] :
+         {std::array{1920, 1080, 1}, std::array{1037, 311, 3}, std::array{65536, 9, 1}})
+        for (int level : {1, 6})
+            for (Content content : {Content::Noise, Content::Gradient, Content::Halves})
+                for (bool runs : {false, true}) {
+                    Image image = Pattern(w, h, c, 8);
+                    const std::size_t rowBytes = std::size_t(w) * std::size_t(c);
+                    for (int j = 0; j < h; ++j)
+                        if (content == Content::Gradient || (content == Content::Halves && j >= h / 2))
+                            for (std::size_t i = 0; i < rowBytes; ++i)
+                                image.data8[rowBytes * std::size_t(j) + i] =
+                                    uint8_t((i / 97 + std::size_t(j) / 5) & 0xff);
+                    const std::string path = dir.File("bands.png");
+                    WritePng(path, image,
+                             {.compressionLevel = level, .adaptiveFilter = false, .runsOnly = runs});
+                    ExpectSame(ReadPng(path), image);
+                    int idat = 0;
+                    const std::vector<uint8_t> stream = IdatStream(path, &idat);
+                    EXPECT_GT(idat, 3) << w << " x " << h;  // header, two bands at least, trailer
+                    std::vector<uint8_t> raw((rowBytes + 1) * std::size_t(h));
+                    uLongf size = uLongf(raw.size());
+                    ASSERT_EQ(uncompress(raw.data(), &size, stream.data(), uLong(stream.size())), Z_OK);
+                    ASSERT_EQ(size, raw.size());
+                    for (int j = 0; j < h; ++j) {
+                        ASSERT_EQ(raw[(rowBytes + 1) * std::size_t(j)], 0) << j;
+                        ASSERT_EQ(0, std::memcmp(&raw[(rowBytes + 1) * std::size_t(j) + 1],
+                                                 &image.data8[rowBytes * std::size_t(j)], rowBytes))
+                            << j;
+                    }
+                    const double file = double(testing::ReadBytes(path).size()), rows = double(raw.size());
+                    const std::string what = std::to_string(w) + " x " + std::to_string(h) + " level " +
+                                             std::to_string(level) + " content " +
+                                             std::to_string(int(content)) + (runs ? " runs only" : "");
+                    if (content == Content::Noise) {
+                        EXPECT_GE(file, rows) << what;
+                        EXPECT_LE(file, rows + 5 * (rows / 65535 + 2 * idat) + 12 * idat + 60) << what;
+                    } else if (content == Content::Gradient) {
+                        EXPECT_LT(file, rows / 10) << what;
+                    } else {
+                        EXPECT_GT(file, 0.45 * rows) << what;
+                        EXPECT_LT(file, 0.6 * rows) << what;
+                    }
                 }
-                at += 12 + n;
-            }
-            EXPECT_GT(idat, 3) << w << " x " << h;  // header, two bands at least, trailer
-            const std::size_t rowBytes = std::size_t(w) * std::size_t(c);
-            std::vector<uint8_t> raw((rowBytes + 1) * std::size_t(h));
-            uLongf size = uLongf(raw.size());
-            ASSERT_EQ(uncompress(raw.data(), &size, stream.data(), uLong(stream.size())), Z_OK);
-            ASSERT_EQ(size, raw.size());
-            for (int j = 0; j < h; ++j) {
-                ASSERT_EQ(raw[(rowBytes + 1) * std::size_t(j)], 0) << j;
-                ASSERT_EQ(0, std::memcmp(&raw[(rowBytes + 1) * std::size_t(j) + 1], &image.data8[rowBytes * std::size_t(j)],
-                                         rowBytes))
-                    << j;
-            }
-        }
 }
 
 // Files written by another encoder (Pillow 9.4), so that byte order and the conversions are

@@ -26,6 +26,7 @@ void WritePhaseFrame(StagedDirectory& out, int frame, const std::array<std::vect
     PngWriteOptions png;
     png.adaptiveFilter = false;  // phase maps are noise-like: filters cost time, gain nothing
     png.compressionLevel = 1;
+    png.runsOnly = true;  // their one redundancy: runs of a zero field's level
     // StagedDirectory::File remembers each name: ask for them all before the parallel writes.
     std::array<std::string, kChannels + 1> names;
     std::array<std::string, kChannels> fieldNames;
