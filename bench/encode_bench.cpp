@@ -67,5 +67,33 @@ void BM_WritePhasePng(benchmark::State& state) {
 }
 BENCHMARK(BM_WritePhasePng)->Args({6, 1})->Args({1, 0})->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// A reconstruction as holo reconstruct writes it: 1920 x 1080 RGB, sRGB, adaptive filters,
+// level 6. The image: a dim smooth scene times speckle (exponentially distributed
+// intensities, each pixel two thirds its own draw and a third its left neighbour's), which
+// deflates to about 0.8 of its rows (the demo's reconstructions: 0.86 to 0.94).
+void BM_WriteReconstructionPng(benchmark::State& state) {
+    std::vector<RealPlane> planes(3, RealPlane(kWidth, kHeight));
+    uint64_t seed = 11;
+    auto exponential = [&seed] {
+        seed = seed * 6364136223846793005ull + 1442695040888963407ull;
+        return -std::log((double(seed >> 11) + 0.5) * 0x1.0p-53);
+    };
+    for (int c = 0; c < 3; ++c) {
+        RealPlane draws(kWidth, kHeight);
+        for (float& v : draws.data) v = float(exponential());
+        for (int j = 0; j < kHeight; ++j)
+            for (int i = 0; i < kWidth; ++i) {
+                const double x = double(i) / kWidth, y = double(j) / kHeight;
+                const double scene = 0.02 + 0.12 * std::exp(-((x - 0.4) * (x - 0.4) + (y - 0.5) * (y - 0.5)) * 12.0);
+                const double grain = (2.0 * draws(i, j) + draws(i > 0 ? i - 1 : i, j)) / 3.0;
+                planes[std::size_t(c)](i, j) = float(scene * (1.0 - 0.2 * c) * grain);
+            }
+    }
+    const Image image = ImageFromPlanes(planes, 8, Transfer::Srgb);
+    const std::string path = (std::filesystem::temp_directory_path() / "holo_bench_reconstruction.png").string();
+    for (auto _ : state) WritePng(path, image, {.srgbChunk = true});
+}
+BENCHMARK(BM_WriteReconstructionPng)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 }  // namespace
 }  // namespace holo

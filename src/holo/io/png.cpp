@@ -5,6 +5,7 @@
 #include <zlib.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
@@ -151,8 +152,9 @@ bool Encode(std::FILE* stream, const Image* image, const PngWriteOptions* option
     return true;
 }
 
-// ---- The parallel encoder: 8-bit samples without row filters (the phase maps' options), the
-// zlib stream cut into bands of rows that are compressed side by side. Each band is a raw
+// ---- The parallel encoder: 8-bit samples (the phase maps and the reconstructions), the rows
+// filtered band by band where asked (FilterRows), the zlib stream cut into bands of rows that
+// are compressed side by side. Each band is a raw
 // deflate stream ended by a sync flush (byte-aligned, not final; the last band's ends the
 // stream), so that the bands concatenated are one deflate stream; each becomes its own IDAT
 // chunk (the PNG's IDAT chunks together hold the zlib stream), its CRC computed with it; the
@@ -183,7 +185,8 @@ struct Band {
     bool ok = false;
 };
 
-// The raw bytes of rows [first, last): each row's filter byte (0: none), then its samples.
+// The raw bytes of a band: rows [first, last) of the image, each row's filter byte (0: none)
+// then its samples, or rows already filtered into a buffer (FilterRows).
 class BandRows {
   public:
     BandRows(const Image& image, int first, int last)
@@ -191,9 +194,14 @@ class BandRows {
           rowBytes_(std::size_t(image.width) * std::size_t(image.channels)),
           first_(std::size_t(first)),
           size_((rowBytes_ + 1) * std::size_t(last - first)) {}
+    explicit BandRows(const std::vector<uint8_t>& filtered) : filtered_(filtered.data()), size_(filtered.size()) {}
     std::size_t Size() const { return size_; }
     // Copies the `n` raw bytes from `at` to `out`.
     void Copy(std::size_t at, std::size_t n, uint8_t* out) const {
+        if (filtered_) {
+            std::memcpy(out, filtered_ + at, n);
+            return;
+        }
         while (n > 0) {
             const std::size_t row = at / (rowBytes_ + 1), column = at % (rowBytes_ + 1);
             const std::size_t take = std::min(n, rowBytes_ + 1 - column);
@@ -209,8 +217,9 @@ class BandRows {
         }
     }
     uLong Adler() const {
-        static constexpr Bytef kFilter = 0;
         uLong adler = adler32(0L, Z_NULL, 0);
+        if (filtered_) return adler32(adler, filtered_, uInt(size_));
+        static constexpr Bytef kFilter = 0;
         for (std::size_t row = 0; row < size_ / (rowBytes_ + 1); ++row)
             adler = adler32(adler32(adler, &kFilter, 1), Row(row), uInt(rowBytes_));
         return adler;
@@ -218,9 +227,53 @@ class BandRows {
 
   private:
     const uint8_t* Row(std::size_t row) const { return samples_ + rowBytes_ * (first_ + row); }
-    const uint8_t* samples_;
-    std::size_t rowBytes_, first_, size_;
+    const uint8_t* samples_ = nullptr;
+    const uint8_t* filtered_ = nullptr;
+    std::size_t rowBytes_ = 0, first_ = 0, size_;
 };
+
+// PNG's five row filters (the specification's section 9): each byte x of a row less a
+// prediction from a, the byte `bpp` to its left, b, the byte above it (the previous row
+// unfiltered; 0 on the first row), and c, above its left; 0 where a or c lies left of the row.
+uint8_t Paeth(int a, int b, int c) {
+    const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+    return uint8_t(pa <= pb && pa <= pc ? a : pb <= pc ? b : c);
+}
+
+void ApplyFilter(int type, const uint8_t* x, const uint8_t* above, std::size_t n, std::size_t bpp, uint8_t* out) {
+    for (std::size_t i = 0; i < n; ++i) {
+        const int a = i >= bpp ? x[i - bpp] : 0, b = above ? above[i] : 0;
+        const int c = above && i >= bpp ? above[i - bpp] : 0;
+        const int prediction = type == 1 ? a : type == 2 ? b : type == 3 ? (a + b) / 2 : type == 4 ? Paeth(a, b, c) : 0;
+        out[i] = uint8_t(x[i] - prediction);
+    }
+}
+
+// Rows [first, last) filtered row by row as libpng chooses by default: of the five filters the
+// one whose filtered bytes, taken as signed, have the least sum of magnitudes (the first such
+// in filter order on a tie); each row preceded by its filter's byte.
+void FilterRows(const Image& image, int first, int last, std::vector<uint8_t>& filtered) {
+    const std::size_t rowBytes = std::size_t(image.width) * std::size_t(image.channels);
+    const std::size_t bpp = std::size_t(image.channels);
+    filtered.resize((rowBytes + 1) * std::size_t(last - first));
+    std::vector<uint8_t> trial(rowBytes);
+    for (int j = first; j < last; ++j) {
+        const uint8_t* x = image.data8.data() + rowBytes * std::size_t(j);
+        const uint8_t* above = j > 0 ? x - rowBytes : nullptr;
+        uint8_t* out = filtered.data() + (rowBytes + 1) * std::size_t(j - first);
+        uint64_t least = ~uint64_t(0);
+        for (int type = 0; type < 5; ++type) {
+            ApplyFilter(type, x, above, rowBytes, bpp, trial.data());
+            uint64_t sum = 0;
+            for (std::size_t i = 0; i < rowBytes; ++i) sum += trial[i] < 128 ? trial[i] : 256 - trial[i];
+            if (sum < least) {
+                least = sum;
+                out[0] = uint8_t(type);
+                std::memcpy(out + 1, trial.data(), rowBytes);
+            }
+        }
+    }
+}
 
 // Whether deflate at `level` gains enough on a band to be worth its time: kProbes slices of
 // kProbeBytes spread over the band, deflated as one sample; a band whose sample shrinks by less
@@ -279,8 +332,11 @@ void StoreBand(const BandRows& rows, bool final, Band& band) {
 }
 
 // Rows [first, last), deflated as described above, or stored where deflate gains too little.
-void EncodeBand(const Image& image, int first, int last, bool final, int level, int strategy, Band& band) {
-    const BandRows rows(image, first, last);
+void EncodeBand(const Image& image, int first, int last, bool final, int level, int strategy, bool adaptive,
+                Band& band) {
+    std::vector<uint8_t> filtered;
+    if (adaptive) FilterRows(image, first, last, filtered);
+    const BandRows rows = adaptive ? BandRows(filtered) : BandRows(image, first, last);
     band.rawBytes = rows.Size();
     band.adler = rows.Adler();
     if (!WorthDeflating(rows, level, strategy)) return StoreBand(rows, final, band);
@@ -306,21 +362,35 @@ void EncodeBand(const Image& image, int first, int last, bool final, int level, 
 }
 
 // Whether the parallel encoder writes this image (else libpng does, one thread).
-bool WritesInBands(const Image& image, const PngWriteOptions& options) {
+bool WritesInBands(const Image& image) {
     const std::size_t rowBytes = std::size_t(image.width) * std::size_t(image.channels);
-    return !options.adaptiveFilter && !options.srgbChunk && image.bitDepth == 8 &&
-           (rowBytes + 1) * std::size_t(image.height) >= 2 * kBandBytes;
+    return image.bitDepth == 8 && (rowBytes + 1) * std::size_t(image.height) >= 2 * kBandBytes;
+}
+
+// The chunks png_set_sRGB_gAMA_and_cHRM has libpng write: sRGB (perceptual intent), gAMA
+// 1/2.2 and cHRM the sRGB primaries and D65 white, each times 100000.
+void AppendSrgbChunks(std::vector<uint8_t>& out) {
+    const uint8_t intent = 0;
+    AppendChunk(out, "sRGB", &intent, 1);
+    std::vector<uint8_t> data;
+    PutBigEndian(data, 45455);
+    AppendChunk(out, "gAMA", data.data(), data.size());
+    data.clear();
+    for (uint32_t v : {31270u, 32900u, 64000u, 33000u, 30000u, 60000u, 15000u, 6000u}) PutBigEndian(data, v);
+    AppendChunk(out, "cHRM", data.data(), data.size());
 }
 
 // False with status.message on a failed write or deflate.
-bool EncodeInBands(std::FILE* stream, const Image& image, int level, int strategy, PngStatus* status) {
+bool EncodeInBands(std::FILE* stream, const Image& image, const PngWriteOptions& options, PngStatus* status) {
+    const int level = options.compressionLevel, strategy = options.runsOnly ? Z_RLE : Z_DEFAULT_STRATEGY;
     const std::size_t rowBytes = std::size_t(image.width) * std::size_t(image.channels);
     const int rowsPerBand = int(std::max<std::size_t>(1, kBandBytes / (rowBytes + 1)));
     const int bands = (image.height + rowsPerBand - 1) / rowsPerBand;
     std::vector<Band> encoded(static_cast<std::size_t>(bands));
     tbb::parallel_for(0, bands, [&](int b) {
         const int first = b * rowsPerBand, last = std::min(image.height, first + rowsPerBand);
-        EncodeBand(image, first, last, b + 1 == bands, level, strategy, encoded[std::size_t(b)]);
+        EncodeBand(image, first, last, b + 1 == bands, level, strategy, options.adaptiveFilter,
+                   encoded[std::size_t(b)]);
     });
     uLong adler = encoded[0].adler;
     for (std::size_t b = 0; b < encoded.size(); ++b) {
@@ -338,7 +408,12 @@ bool EncodeInBands(std::FILE* stream, const Image& image, int level, int strateg
     PutBigEndian(ihdr, uint32_t(image.height));
     ihdr.insert(ihdr.end(), {uint8_t(8), kColorTypes[image.channels], 0, 0, 0});
     AppendChunk(head, "IHDR", ihdr.data(), ihdr.size());
-    const uint8_t zlibHeader[2] = {0x78, 0x01};  // deflate, 32 KiB window; (0x78 * 256 + 0x01) % 31 == 0
+    if (options.srgbChunk) AppendSrgbChunks(head);
+    // Deflate with a 32 KiB window, FLEVEL saying how hard it tried (RFC 1950), and FCHECK
+    // making the two bytes a multiple of 31.
+    const unsigned flevel = level < 2 ? 0 : level < 6 ? 1 : level == 6 ? 2 : 3;
+    const unsigned cmfFlg = 0x78u << 8 | flevel << 6;
+    const uint8_t zlibHeader[2] = {0x78, uint8_t((cmfFlg + (31 - cmfFlg % 31) % 31) & 0xff)};
     AppendChunk(head, "IDAT", zlibHeader, 2);
     std::vector<uint8_t> tail, trailer;
     PutBigEndian(trailer, uint32_t(adler));
@@ -366,9 +441,8 @@ void WritePng(const std::string& path, const Image& image, const PngWriteOptions
     AtomicFile file(path);
     PngStatus status;
     bool encoded = false;
-    if (WritesInBands(image, options)) {
-        encoded = EncodeInBands(file.Stream(), image, options.compressionLevel,
-                                options.runsOnly ? Z_RLE : Z_DEFAULT_STRATEGY, &status);
+    if (WritesInBands(image)) {
+        encoded = EncodeInBands(file.Stream(), image, options, &status);
     } else {
         std::vector<png_bytep> rows(image.height);
         const std::size_t rowSamples = std::size_t(image.width) * image.channels;

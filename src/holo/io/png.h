@@ -1,5 +1,7 @@
-// PNG through libpng: holo's phase maps (8-bit grey and packed RGB, DESIGN.md "Encoding and
-// output"), sRGB reconstructions, and users' reference images.
+// PNG: holo's phase maps (8-bit grey and packed RGB, DESIGN.md "Encoding and output"), sRGB
+// reconstructions, and users' reference images. Read through libpng; written by holo's own
+// encoder on every core where the image is 8-bit and large (docs/formats.md "PNG"), else by
+// libpng.
 #pragma once
 
 #include <string>
@@ -10,7 +12,8 @@ namespace holo {
 
 struct PngWriteOptions {
     int compressionLevel = 6;    // zlib 0..9
-    bool adaptiveFilter = true;  // false: no row filter (faster for phase maps, which are noise-like)
+    bool adaptiveFilter = true;  // each row's filter chosen as libpng chooses; false: no filter
+                                 // (faster for phase maps, which are noise-like)
     bool srgbChunk = false;      // tag the file as sRGB (for reconstructions, never for phase maps)
     bool runsOnly = false;       // deflate looks for runs of one byte only (zlib's Z_RLE): the phase
                                  // maps' one redundancy (the level of a zero field), at half the time

@@ -3,9 +3,12 @@
 #include <gtest/gtest.h>
 #include <zlib.h>
 
+#include <algorithm>
 #include <array>
+#include <cstdlib>
 #include <cstring>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "holo/io/test_support.h"
@@ -133,6 +136,108 @@ TEST(Png, LargeUnfilteredImagesInBands) {
                         EXPECT_LT(file, 0.6 * rows) << what;
                     }
                 }
+}
+
+// Every chunk of a PNG file: type and data, in file order.
+std::vector<std::pair<std::string, std::vector<uint8_t>>> Chunks(const std::string& path) {
+    const std::vector<uint8_t> bytes = testing::ReadBytes(path);
+    std::vector<std::pair<std::string, std::vector<uint8_t>>> chunks;
+    for (std::size_t at = 8; at + 12 <= bytes.size();) {
+        const uint32_t n = uint32_t(bytes[at]) << 24 | uint32_t(bytes[at + 1]) << 16 | uint32_t(bytes[at + 2]) << 8 |
+                           bytes[at + 3];
+        chunks.emplace_back(std::string(bytes.begin() + std::ptrdiff_t(at + 4), bytes.begin() + std::ptrdiff_t(at + 8)),
+                            std::vector<uint8_t>(bytes.begin() + std::ptrdiff_t(at + 8),
+                                                 bytes.begin() + std::ptrdiff_t(at + 8 + n)));
+        at += 12 + n;
+    }
+    return chunks;
+}
+
+// Large 8-bit images with adaptive row filters and the sRGB chunks (the reconstructions'
+// options) are written in bands too: libpng reads them back sample for sample, and so does the
+// test's own reading: the stream inflated by zlib, each row unfiltered here (PNG specification
+// section 9, written out again), each row's filter the one of least sum of magnitudes of its
+// bytes taken as signed (the first on a tie), as libpng chooses; the sRGB, gAMA and cHRM chunks
+// before the first IDAT byte for byte as libpng writes them (a small image, which libpng
+// writes); a smooth image takes Sub, Up, Average or Paeth and ends up smaller than unfiltered.
+TEST(Png, LargeFilteredImagesInBands) {
+    // Filter `type`'s prediction of a byte from a (left), b (above) and c (above left).
+    auto Predict = [](int type, int a, int b, int c) {
+        const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+        const int paeth = pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+        return std::array<int, 5>{0, a, b, (a + b) / 2, paeth}[std::size_t(type)];
+    };
+    ScopedTempDir dir;
+    WritePng(dir.File("small.png"), Pattern(5, 4, 3, 8), {.srgbChunk = true});
+    std::vector<std::pair<std::string, std::vector<uint8_t>>> libpngColour;
+    for (const auto& chunk : Chunks(dir.File("small.png")))
+        if (chunk.first == "sRGB" || chunk.first == "gAMA" || chunk.first == "cHRM") libpngColour.push_back(chunk);
+    ASSERT_EQ(libpngColour.size(), 3u);
+    std::sort(libpngColour.begin(), libpngColour.end());
+    for (const auto& [w, h, c] : {std::array{1920, 1080, 3}, std::array{1037, 311, 1}, std::array{65536, 9, 1}})
+        for (int level : {1, 6})
+            for (bool srgb : {false, true}) {
+                Image image = Pattern(w, h, c, 8);
+                const std::size_t rowBytes = std::size_t(w) * std::size_t(c), bpp = std::size_t(c);
+                // Smooth above, noise in the last quarter of the rows.
+                for (int j = 0; j < h - h / 4; ++j)
+                    for (std::size_t i = 0; i < rowBytes; ++i)
+                        image.data8[rowBytes * std::size_t(j) + i] =
+                            uint8_t((i / bpp * 3 + std::size_t(j) * 5 + (i % bpp) * 40 + (i / bpp) * (i / bpp) / 4096) & 0xff);
+                const std::string what =
+                    std::to_string(w) + " x " + std::to_string(h) + " level " + std::to_string(level);
+                const std::string path = dir.File("filtered.png"), plain = dir.File("plain.png");
+                WritePng(path, image, {.compressionLevel = level, .srgbChunk = srgb});
+                WritePng(plain, image, {.compressionLevel = level, .adaptiveFilter = false});
+                ExpectSame(ReadPng(path), image);
+                EXPECT_LT(testing::ReadBytes(path).size(), testing::ReadBytes(plain).size()) << what;
+
+                const auto chunks = Chunks(path);
+                std::vector<std::pair<std::string, std::vector<uint8_t>>> colour;
+                for (const auto& chunk : chunks) {
+                    if (chunk.first == "IDAT") break;
+                    if (chunk.first == "sRGB" || chunk.first == "gAMA" || chunk.first == "cHRM") colour.push_back(chunk);
+                }
+                std::sort(colour.begin(), colour.end());
+                if (srgb)
+                    EXPECT_EQ(colour, libpngColour) << what;
+                else
+                    EXPECT_TRUE(colour.empty()) << what;
+
+                int idat = 0;
+                const std::vector<uint8_t> stream = IdatStream(path, &idat);
+                EXPECT_GT(idat, 3) << what;
+                std::vector<uint8_t> raw((rowBytes + 1) * std::size_t(h));
+                uLongf size = uLongf(raw.size());
+                ASSERT_EQ(uncompress(raw.data(), &size, stream.data(), uLong(stream.size())), Z_OK);
+                ASSERT_EQ(size, raw.size());
+                std::vector<uint8_t> row(rowBytes), previous(rowBytes, 0);
+                std::array<int, 5> used{};
+                for (int j = 0; j < h; ++j) {
+                    const uint8_t type = raw[(rowBytes + 1) * std::size_t(j)];
+                    ASSERT_LE(type, 4) << j;
+                    ++used[type];
+                    const uint8_t* f = &raw[(rowBytes + 1) * std::size_t(j) + 1];
+                    std::array<uint64_t, 5> sums{};
+                    for (std::size_t i = 0; i < rowBytes; ++i) {
+                        row[i] = uint8_t(f[i] + Predict(type, i >= bpp ? row[i - bpp] : 0, previous[i],
+                                                        i >= bpp ? previous[i - bpp] : 0));
+                        // The row's raw byte (known only now, for this i) under each filter.
+                        const int x = image.data8[rowBytes * std::size_t(j) + i];
+                        const int ra = i >= bpp ? image.data8[rowBytes * std::size_t(j) + i - bpp] : 0;
+                        const int rb = j > 0 ? image.data8[rowBytes * std::size_t(j - 1) + i] : 0;
+                        const int rc = j > 0 && i >= bpp ? image.data8[rowBytes * std::size_t(j - 1) + i - bpp] : 0;
+                        for (int t = 0; t < 5; ++t) {
+                            const uint8_t v = uint8_t(x - Predict(t, ra, rb, rc));
+                            sums[t] += v < 128 ? v : 256 - v;
+                        }
+                    }
+                    ASSERT_EQ(0, std::memcmp(row.data(), &image.data8[rowBytes * std::size_t(j)], rowBytes)) << what << " row " << j;
+                    ASSERT_EQ(std::min_element(sums.begin(), sums.end()) - sums.begin(), type) << what << " row " << j;
+                    previous = row;
+                }
+                EXPECT_GT(used[1] + used[2] + used[3] + used[4], h / 2) << what;
+            }
 }
 
 // Files written by another encoder (Pillow 9.4), so that byte order and the conversions are
