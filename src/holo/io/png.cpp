@@ -14,6 +14,7 @@
 #include "holo/io/cleanup.h"
 #include "holo/io/file.h"
 #include "holo/util/error.h"
+#include "holo/util/huge_pages.h"
 
 // libpng reports errors by longjmp. Each function below that calls setjmp keeps all state
 // that changes after it in objects owned by its caller, so nothing local is indeterminate
@@ -178,12 +179,34 @@ void AppendChunk(std::vector<uint8_t>& out, const char* type, const uint8_t* dat
     PutBigEndian(out, uint32_t(crc32(0L, out.data() + start, uInt(out.size() - start))));
 }
 
+// A band's slot in the image's output (one buffer on 2 MiB pages: on the 2-core VM each band's
+// own fresh buffers cost a first touch of 16 us a 4 KiB page, a 1080p map's first write 8 ms
+// where a later one took 2.3), and what was written there.
 struct Band {
-    std::vector<uint8_t> chunk;  // the IDAT chunk, whole
-    uLong adler = 1;             // of the band's raw bytes
+    std::size_t offset = 0, capacity = 0;  // the slot, in the output buffer
+    std::size_t chunkBytes = 0;            // the IDAT chunk written at the slot's start, whole
+    uLong adler = 1;                       // of the band's raw bytes
     std::size_t rawBytes = 0;
     bool ok = false;
 };
+
+// The room a band of `rawBytes` needs, stored or deflated: zlib's compressBound (which holds
+// deflateBound's for holo's window and memory level, whatever the strategy), the sync flush's
+// marker, the chunk's 12 bytes; at least the stored blocks' 5 bytes per 65535.
+std::size_t BandCapacity(std::size_t rawBytes) {
+    return std::max<std::size_t>(compressBound(uLong(rawBytes)) + 64, rawBytes + 5 * (rawBytes / 65535 + 1)) + 12;
+}
+
+// The chunk's length and type before the data at `slot` + 8, its CRC after.
+std::size_t FinishChunk(uint8_t* slot, std::size_t data) {
+    uint8_t* out = slot;
+    for (int shift = 24; shift >= 0; shift -= 8) *out++ = uint8_t(data >> shift);
+    std::memcpy(out, "IDAT", 4);
+    const uint32_t crc = uint32_t(crc32(0L, slot + 4, uInt(data + 4)));
+    out = slot + 8 + data;
+    for (int shift = 24; shift >= 0; shift -= 8) *out++ = uint8_t(crc >> shift);
+    return data + 12;
+}
 
 // The raw bytes of a band: rows [first, last) of the image, each row's filter byte (0: none)
 // then its samples, or rows already filtered into a buffer (FilterRows).
@@ -306,15 +329,12 @@ bool WorthDeflating(const BandRows& rows, int level, int strategy) {
 // each block of at most 65535 raw bytes a header byte (BFINAL on the image's last block, BTYPE
 // 00; the band starts on a byte boundary, so its padding bits are that byte's), LEN and NLEN
 // little-endian, the bytes. Stored blocks end on a byte boundary too, as a sync flush would.
-void StoreBand(const BandRows& rows, bool final, Band& band) {
+void StoreBand(const BandRows& rows, bool final, uint8_t* slot, Band& band) {
     constexpr std::size_t kBlock = 65535;
     const std::size_t blocks = std::max<std::size_t>(1, (rows.Size() + kBlock - 1) / kBlock);
     const std::size_t data = rows.Size() + 5 * blocks;
-    band.chunk.resize(data + 12);
-    uint8_t* out = band.chunk.data();
-    for (int shift = 24; shift >= 0; shift -= 8) *out++ = uint8_t(data >> shift);
-    std::memcpy(out, "IDAT", 4);
-    out += 4;
+    HOLO_CHECK(data + 12 <= band.capacity);
+    uint8_t* out = slot + 8;
     for (std::size_t b = 0, at = 0; b < blocks; ++b) {
         const std::size_t n = std::min(kBlock, rows.Size() - at);
         *out++ = final && b + 1 == blocks ? 1 : 0;
@@ -326,38 +346,40 @@ void StoreBand(const BandRows& rows, bool final, Band& band) {
         out += n;
         at += n;
     }
-    const uint32_t crc = uint32_t(crc32(0L, band.chunk.data() + 4, uInt(data + 4)));
-    for (int shift = 24; shift >= 0; shift -= 8) *out++ = uint8_t(crc >> shift);
+    band.chunkBytes = FinishChunk(slot, data);
     band.ok = true;
 }
 
 // Rows [first, last), deflated as described above, or stored where deflate gains too little.
+// The band's bytes go into `slot` (band.capacity of them). Its work buffers are its thread's,
+// kept from band to band, so that a band touches no fresh memory but its slot.
 void EncodeBand(const Image& image, int first, int last, bool final, int level, int strategy, bool adaptive,
-                Band& band) {
-    std::vector<uint8_t> filtered;
+                uint8_t* slot, Band& band) {
+    thread_local std::vector<uint8_t> filtered, raw;
     if (adaptive) FilterRows(image, first, last, filtered);
     const BandRows rows = adaptive ? BandRows(filtered) : BandRows(image, first, last);
     band.rawBytes = rows.Size();
     band.adler = rows.Adler();
-    if (!WorthDeflating(rows, level, strategy)) return StoreBand(rows, final, band);
-    std::vector<uint8_t> raw(rows.Size());
-    rows.Copy(0, raw.size(), raw.data());
+    if (!WorthDeflating(rows, level, strategy)) return StoreBand(rows, final, slot, band);
+    const uint8_t* input = filtered.data();
+    if (!adaptive) {
+        raw.resize(rows.Size());
+        rows.Copy(0, raw.size(), raw.data());
+        input = raw.data();
+    }
     z_stream zs{};
     if (deflateInit2(&zs, level, Z_DEFLATED, -15, 8, strategy) != Z_OK) return;
-    const std::size_t bound = deflateBound(&zs, uLong(raw.size())) + 64;  // + the sync flush's marker
-    std::vector<uint8_t> packed(bound);
-    zs.next_in = raw.data();
-    zs.avail_in = uInt(raw.size());
-    zs.next_out = packed.data();
-    zs.avail_out = uInt(packed.size());
+    zs.next_in = const_cast<Bytef*>(input);
+    zs.avail_in = uInt(rows.Size());
+    zs.next_out = slot + 8;
+    zs.avail_out = uInt(band.capacity - 12);
     const int result = deflate(&zs, final ? Z_FINISH : Z_SYNC_FLUSH);
     const bool done =
         final ? result == Z_STREAM_END : (result == Z_OK && zs.avail_in == 0 && zs.avail_out > 0);
-    const std::size_t size = packed.size() - zs.avail_out;
+    const std::size_t size = band.capacity - 12 - zs.avail_out;
     deflateEnd(&zs);
     if (!done) return;
-    band.chunk.reserve(size + 12);
-    AppendChunk(band.chunk, "IDAT", packed.data(), size);
+    band.chunkBytes = FinishChunk(slot, size);
     band.ok = true;
 }
 
@@ -387,10 +409,21 @@ bool EncodeInBands(std::FILE* stream, const Image& image, const PngWriteOptions&
     const int rowsPerBand = int(std::max<std::size_t>(1, kBandBytes / (rowBytes + 1)));
     const int bands = (image.height + rowsPerBand - 1) / rowsPerBand;
     std::vector<Band> encoded(static_cast<std::size_t>(bands));
+    std::size_t total = 0;
+    for (int b = 0; b < bands; ++b) {
+        const int first = b * rowsPerBand, last = std::min(image.height, first + rowsPerBand);
+        Band& band = encoded[std::size_t(b)];
+        band.offset = total;
+        band.capacity = BandCapacity((rowBytes + 1) * std::size_t(last - first));
+        total += band.capacity;
+    }
+    AlignedVector<uint8_t> output;
+    ResizeOnHugePages(output, total);
     tbb::parallel_for(0, bands, [&](int b) {
         const int first = b * rowsPerBand, last = std::min(image.height, first + rowsPerBand);
+        Band& band = encoded[std::size_t(b)];
         EncodeBand(image, first, last, b + 1 == bands, level, strategy, options.adaptiveFilter,
-                   encoded[std::size_t(b)]);
+                   output.data() + band.offset, band);
     });
     uLong adler = encoded[0].adler;
     for (std::size_t b = 0; b < encoded.size(); ++b) {
@@ -421,7 +454,7 @@ bool EncodeInBands(std::FILE* stream, const Image& image, const PngWriteOptions&
     AppendChunk(tail, "IEND", nullptr, 0);
     bool written = std::fwrite(head.data(), 1, head.size(), stream) == head.size();
     for (const Band& band : encoded)
-        written = written && std::fwrite(band.chunk.data(), 1, band.chunk.size(), stream) == band.chunk.size();
+        written = written && std::fwrite(output.data() + band.offset, 1, band.chunkBytes, stream) == band.chunkBytes;
     written = written && std::fwrite(tail.data(), 1, tail.size(), stream) == tail.size();
     if (!written) std::snprintf(status->message, sizeof status->message, "write failed");
     return written;
