@@ -9,6 +9,7 @@
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
+#include <span>
 #include <vector>
 
 #include "holo/io/cleanup.h"
@@ -208,15 +209,48 @@ std::size_t FinishChunk(uint8_t* slot, std::size_t data) {
     return data + 12;
 }
 
+// An 8-bit image's rows as the encoder reads them: interleaved samples in place (an Image), or
+// separate planes, one per channel (PlanarImage8), interleaved row by row into a buffer.
+class RowSource {
+  public:
+    explicit RowSource(const Image& image)
+        : width_(image.width), height_(image.height), channels_(image.channels), samples_(image.data8.data()) {}
+    explicit RowSource(const PlanarImage8& image)
+        : width_(image.width), height_(image.height), channels_(int(image.planes.size())), planes_(&image.planes) {}
+    int Width() const { return width_; }
+    int Height() const { return height_; }
+    int Channels() const { return channels_; }
+    std::size_t RowBytes() const { return std::size_t(width_) * std::size_t(channels_); }
+    // Row j's samples: where they lie, or interleaved into `scratch` (RowBytes() of them).
+    const uint8_t* Row(int j, uint8_t* scratch) const {
+        const std::size_t w = std::size_t(width_), start = w * std::size_t(j);
+        if (samples_) return samples_ + RowBytes() * std::size_t(j);
+        if (channels_ == 1) return (*planes_)[0].data() + start;
+        for (int c = 0; c < channels_; ++c) {
+            const uint8_t* plane = (*planes_)[std::size_t(c)].data() + start;
+            for (std::size_t i = 0; i < w; ++i) scratch[i * std::size_t(channels_) + std::size_t(c)] = plane[i];
+        }
+        return scratch;
+    }
+
+  private:
+    int width_, height_, channels_;
+    const uint8_t* samples_ = nullptr;
+    const std::vector<std::span<const uint8_t>>* planes_ = nullptr;
+};
+
 // The raw bytes of a band: rows [first, last) of the image, each row's filter byte (0: none)
 // then its samples, or rows already filtered into a buffer (FilterRows).
 class BandRows {
   public:
-    BandRows(const Image& image, int first, int last)
-        : samples_(image.data8.data()),
-          rowBytes_(std::size_t(image.width) * std::size_t(image.channels)),
-          first_(std::size_t(first)),
-          size_((rowBytes_ + 1) * std::size_t(last - first)) {}
+    BandRows(const RowSource& source, int first, int last, std::vector<uint8_t>& scratch)
+        : source_(&source),
+          rowBytes_(source.RowBytes()),
+          first_(first),
+          size_((rowBytes_ + 1) * std::size_t(last - first)),
+          scratch_(&scratch) {
+        scratch.resize(rowBytes_);
+    }
     explicit BandRows(const std::vector<uint8_t>& filtered) : filtered_(filtered.data()), size_(filtered.size()) {}
     std::size_t Size() const { return size_; }
     // Copies the `n` raw bytes from `at` to `out`.
@@ -239,20 +273,15 @@ class BandRows {
             n -= take;
         }
     }
-    uLong Adler() const {
-        uLong adler = adler32(0L, Z_NULL, 0);
-        if (filtered_) return adler32(adler, filtered_, uInt(size_));
-        static constexpr Bytef kFilter = 0;
-        for (std::size_t row = 0; row < size_ / (rowBytes_ + 1); ++row)
-            adler = adler32(adler32(adler, &kFilter, 1), Row(row), uInt(rowBytes_));
-        return adler;
-    }
 
   private:
-    const uint8_t* Row(std::size_t row) const { return samples_ + rowBytes_ * (first_ + row); }
-    const uint8_t* samples_ = nullptr;
+    const uint8_t* Row(std::size_t row) const { return source_->Row(first_ + int(row), scratch_->data()); }
+    const RowSource* source_ = nullptr;
     const uint8_t* filtered_ = nullptr;
-    std::size_t rowBytes_ = 0, first_ = 0, size_;
+    std::size_t rowBytes_ = 0;
+    int first_ = 0;
+    std::size_t size_;
+    std::vector<uint8_t>* scratch_ = nullptr;
 };
 
 // PNG's five row filters (the specification's section 9): each byte x of a row less a
@@ -263,26 +292,44 @@ uint8_t Paeth(int a, int b, int c) {
     return uint8_t(pa <= pb && pa <= pc ? a : pb <= pc ? b : c);
 }
 
+// `above` is never null (the first row's is a row of zeros). One loop per filter, the first
+// pixel's bytes (no left neighbour) apart, so that each loop vectorises.
 void ApplyFilter(int type, const uint8_t* x, const uint8_t* above, std::size_t n, std::size_t bpp, uint8_t* out) {
-    for (std::size_t i = 0; i < n; ++i) {
-        const int a = i >= bpp ? x[i - bpp] : 0, b = above ? above[i] : 0;
-        const int c = above && i >= bpp ? above[i - bpp] : 0;
-        const int prediction = type == 1 ? a : type == 2 ? b : type == 3 ? (a + b) / 2 : type == 4 ? Paeth(a, b, c) : 0;
-        out[i] = uint8_t(x[i] - prediction);
+    const std::size_t head = std::min(bpp, n);
+    for (std::size_t i = 0; i < head; ++i) {
+        const int b = above[i];
+        out[i] = uint8_t(x[i] - (type == 2 ? b : type == 3 ? b / 2 : type == 4 ? Paeth(0, b, 0) : 0));
+    }
+    switch (type) {
+        case 0: std::memcpy(out + head, x + head, n - head); break;
+        case 1:
+            for (std::size_t i = head; i < n; ++i) out[i] = uint8_t(x[i] - x[i - bpp]);
+            break;
+        case 2:
+            for (std::size_t i = head; i < n; ++i) out[i] = uint8_t(x[i] - above[i]);
+            break;
+        case 3:
+            for (std::size_t i = head; i < n; ++i) out[i] = uint8_t(x[i] - ((int(x[i - bpp]) + int(above[i])) >> 1));
+            break;
+        default:
+            for (std::size_t i = head; i < n; ++i) out[i] = uint8_t(x[i] - Paeth(x[i - bpp], above[i], above[i - bpp]));
+            break;
     }
 }
 
 // Rows [first, last) filtered row by row as libpng chooses by default: of the five filters the
 // one whose filtered bytes, taken as signed, have the least sum of magnitudes (the first such
 // in filter order on a tie); each row preceded by its filter's byte.
-void FilterRows(const Image& image, int first, int last, std::vector<uint8_t>& filtered) {
-    const std::size_t rowBytes = std::size_t(image.width) * std::size_t(image.channels);
-    const std::size_t bpp = std::size_t(image.channels);
+void FilterRows(const RowSource& source, int first, int last, std::vector<uint8_t>& filtered) {
+    const std::size_t rowBytes = source.RowBytes(), bpp = std::size_t(source.Channels());
     filtered.resize((rowBytes + 1) * std::size_t(last - first));
-    std::vector<uint8_t> trial(rowBytes);
+    thread_local std::vector<uint8_t> trial, rowScratch, aboveScratch;
+    trial.resize(rowBytes);
+    rowScratch.resize(rowBytes);
+    aboveScratch.assign(rowBytes, 0);
+    const uint8_t* above = first > 0 ? source.Row(first - 1, aboveScratch.data()) : aboveScratch.data();
     for (int j = first; j < last; ++j) {
-        const uint8_t* x = image.data8.data() + rowBytes * std::size_t(j);
-        const uint8_t* above = j > 0 ? x - rowBytes : nullptr;
+        const uint8_t* x = source.Row(j, rowScratch.data());
         uint8_t* out = filtered.data() + (rowBytes + 1) * std::size_t(j - first);
         uint64_t least = ~uint64_t(0);
         for (int type = 0; type < 5; ++type) {
@@ -294,6 +341,13 @@ void FilterRows(const Image& image, int first, int last, std::vector<uint8_t>& f
                 out[0] = uint8_t(type);
                 std::memcpy(out + 1, trial.data(), rowBytes);
             }
+        }
+        // This row is the next one's above: where it was interleaved, keep it.
+        if (x == rowScratch.data()) {
+            std::swap(rowScratch, aboveScratch);
+            above = aboveScratch.data();
+        } else {
+            above = x;
         }
     }
 }
@@ -343,6 +397,7 @@ void StoreBand(const BandRows& rows, bool final, uint8_t* slot, Band& band) {
         *out++ = uint8_t(~n);
         *out++ = uint8_t(~n >> 8);
         rows.Copy(at, n, out);
+        band.adler = adler32(band.adler, out, uInt(n));  // of the copy: each row read once
         out += n;
         at += n;
     }
@@ -353,13 +408,13 @@ void StoreBand(const BandRows& rows, bool final, uint8_t* slot, Band& band) {
 // Rows [first, last), deflated as described above, or stored where deflate gains too little.
 // The band's bytes go into `slot` (band.capacity of them). Its work buffers are its thread's,
 // kept from band to band, so that a band touches no fresh memory but its slot.
-void EncodeBand(const Image& image, int first, int last, bool final, int level, int strategy, bool adaptive,
+void EncodeBand(const RowSource& source, int first, int last, bool final, int level, int strategy, bool adaptive,
                 uint8_t* slot, Band& band) {
-    thread_local std::vector<uint8_t> filtered, raw;
-    if (adaptive) FilterRows(image, first, last, filtered);
-    const BandRows rows = adaptive ? BandRows(filtered) : BandRows(image, first, last);
+    thread_local std::vector<uint8_t> filtered, raw, scratch;
+    if (adaptive) FilterRows(source, first, last, filtered);
+    const BandRows rows = adaptive ? BandRows(filtered) : BandRows(source, first, last, scratch);
     band.rawBytes = rows.Size();
-    band.adler = rows.Adler();
+    band.adler = adler32(0L, Z_NULL, 0);
     if (!WorthDeflating(rows, level, strategy)) return StoreBand(rows, final, slot, band);
     const uint8_t* input = filtered.data();
     if (!adaptive) {
@@ -367,6 +422,7 @@ void EncodeBand(const Image& image, int first, int last, bool final, int level, 
         rows.Copy(0, raw.size(), raw.data());
         input = raw.data();
     }
+    band.adler = adler32(band.adler, input, uInt(rows.Size()));
     z_stream zs{};
     if (deflateInit2(&zs, level, Z_DEFLATED, -15, 8, strategy) != Z_OK) return;
     zs.next_in = const_cast<Bytef*>(input);
@@ -384,9 +440,8 @@ void EncodeBand(const Image& image, int first, int last, bool final, int level, 
 }
 
 // Whether the parallel encoder writes this image (else libpng does, one thread).
-bool WritesInBands(const Image& image) {
-    const std::size_t rowBytes = std::size_t(image.width) * std::size_t(image.channels);
-    return image.bitDepth == 8 && (rowBytes + 1) * std::size_t(image.height) >= 2 * kBandBytes;
+bool LargeEnoughForBands(std::size_t rowBytes, int height) {
+    return (rowBytes + 1) * std::size_t(height) >= 2 * kBandBytes;
 }
 
 // The chunks png_set_sRGB_gAMA_and_cHRM has libpng write: sRGB (perceptual intent), gAMA
@@ -403,15 +458,16 @@ void AppendSrgbChunks(std::vector<uint8_t>& out) {
 }
 
 // False with status.message on a failed write or deflate.
-bool EncodeInBands(std::FILE* stream, const Image& image, const PngWriteOptions& options, PngStatus* status) {
+bool EncodeInBands(std::FILE* stream, const RowSource& image, const PngWriteOptions& options, PngStatus* status) {
     const int level = options.compressionLevel, strategy = options.runsOnly ? Z_RLE : Z_DEFAULT_STRATEGY;
-    const std::size_t rowBytes = std::size_t(image.width) * std::size_t(image.channels);
+    const std::size_t rowBytes = image.RowBytes();
+    const int height = image.Height();
     const int rowsPerBand = int(std::max<std::size_t>(1, kBandBytes / (rowBytes + 1)));
-    const int bands = (image.height + rowsPerBand - 1) / rowsPerBand;
+    const int bands = (height + rowsPerBand - 1) / rowsPerBand;
     std::vector<Band> encoded(static_cast<std::size_t>(bands));
     std::size_t total = 0;
     for (int b = 0; b < bands; ++b) {
-        const int first = b * rowsPerBand, last = std::min(image.height, first + rowsPerBand);
+        const int first = b * rowsPerBand, last = std::min(height, first + rowsPerBand);
         Band& band = encoded[std::size_t(b)];
         band.offset = total;
         band.capacity = BandCapacity((rowBytes + 1) * std::size_t(last - first));
@@ -420,7 +476,7 @@ bool EncodeInBands(std::FILE* stream, const Image& image, const PngWriteOptions&
     AlignedVector<uint8_t> output;
     ResizeOnHugePages(output, total);
     tbb::parallel_for(0, bands, [&](int b) {
-        const int first = b * rowsPerBand, last = std::min(image.height, first + rowsPerBand);
+        const int first = b * rowsPerBand, last = std::min(height, first + rowsPerBand);
         Band& band = encoded[std::size_t(b)];
         EncodeBand(image, first, last, b + 1 == bands, level, strategy, options.adaptiveFilter,
                    output.data() + band.offset, band);
@@ -437,9 +493,9 @@ bool EncodeInBands(std::FILE* stream, const Image& image, const PngWriteOptions&
     static constexpr uint8_t kColorTypes[5] = {0, 0, 4, 2, 6};  // grey, grey+alpha, RGB, RGBA
     std::vector<uint8_t> head(kSignature, kSignature + 8);
     std::vector<uint8_t> ihdr;
-    PutBigEndian(ihdr, uint32_t(image.width));
-    PutBigEndian(ihdr, uint32_t(image.height));
-    ihdr.insert(ihdr.end(), {uint8_t(8), kColorTypes[image.channels], 0, 0, 0});
+    PutBigEndian(ihdr, uint32_t(image.Width()));
+    PutBigEndian(ihdr, uint32_t(height));
+    ihdr.insert(ihdr.end(), {uint8_t(8), kColorTypes[image.Channels()], 0, 0, 0});
     AppendChunk(head, "IHDR", ihdr.data(), ihdr.size());
     if (options.srgbChunk) AppendSrgbChunks(head);
     // Deflate with a 32 KiB window, FLEVEL saying how hard it tried (RFC 1950), and FCHECK
@@ -462,31 +518,62 @@ bool EncodeInBands(std::FILE* stream, const Image& image, const PngWriteOptions&
 
 }  // namespace
 
+namespace {
+
+void CheckWritable(const std::string& path, int width, int height, const PngWriteOptions& options) {
+    HOLO_CHECK(options.compressionLevel >= 0 && options.compressionLevel <= 9);
+    if (width < 1 || height < 1 || uint32_t(width) > kMaxDimension || uint32_t(height) > kMaxDimension)
+        ThrowInput("{}: cannot write a {} x {} PNG", UserPath(path), width, height);
+}
+
+void WriteInBands(const std::string& path, const RowSource& rows, const PngWriteOptions& options) {
+    AtomicFile file(path);
+    PngStatus status;
+    if (!EncodeInBands(file.Stream(), rows, options, &status))
+        ThrowInput("{}: cannot write PNG ({})", UserPath(path), status.message);
+    file.Commit();
+}
+
+}  // namespace
+
 void WritePng(const std::string& path, const Image& image, const PngWriteOptions& options) {
     HOLO_CHECK(image.channels >= 1 && image.channels <= 4);
     HOLO_CHECK(image.bitDepth == 8 || image.bitDepth == 16);
     HOLO_CHECK((image.bitDepth == 8 ? image.data8.size() : image.data16.size()) == image.SampleCount());
-    HOLO_CHECK(options.compressionLevel >= 0 && options.compressionLevel <= 9);
-    if (image.width < 1 || image.height < 1 || uint32_t(image.width) > kMaxDimension ||
-        uint32_t(image.height) > kMaxDimension)
-        ThrowInput("{}: cannot write a {} x {} PNG", UserPath(path), image.width, image.height);
+    CheckWritable(path, image.width, image.height, options);
+    if (image.bitDepth == 8 && LargeEnoughForBands(std::size_t(image.width) * std::size_t(image.channels), image.height))
+        return WriteInBands(path, RowSource(image), options);
 
     AtomicFile file(path);
     PngStatus status;
-    bool encoded = false;
-    if (WritesInBands(image)) {
-        encoded = EncodeInBands(file.Stream(), image, options, &status);
-    } else {
-        std::vector<png_bytep> rows(image.height);
-        const std::size_t rowSamples = std::size_t(image.width) * image.channels;
-        for (int j = 0; j < image.height; ++j)
-            rows[j] = image.bitDepth == 8
-                          ? const_cast<png_bytep>(image.data8.data() + j * rowSamples)
-                          : reinterpret_cast<png_bytep>(const_cast<uint16_t*>(image.data16.data() + j * rowSamples));
-        encoded = Encode(file.Stream(), &image, &options, &rows, &status);
-    }
-    if (!encoded) ThrowInput("{}: cannot write PNG ({})", UserPath(path), status.message);
+    std::vector<png_bytep> rows(image.height);
+    const std::size_t rowSamples = std::size_t(image.width) * image.channels;
+    for (int j = 0; j < image.height; ++j)
+        rows[j] = image.bitDepth == 8
+                      ? const_cast<png_bytep>(image.data8.data() + j * rowSamples)
+                      : reinterpret_cast<png_bytep>(const_cast<uint16_t*>(image.data16.data() + j * rowSamples));
+    if (!Encode(file.Stream(), &image, &options, &rows, &status))
+        ThrowInput("{}: cannot write PNG ({})", UserPath(path), status.message);
     file.Commit();
+}
+
+void WritePng(const std::string& path, const PlanarImage8& image, const PngWriteOptions& options) {
+    HOLO_CHECK(!image.planes.empty() && image.planes.size() <= 4);
+    for (const std::span<const uint8_t>& plane : image.planes)
+        HOLO_CHECK(plane.size() == std::size_t(std::max(image.width, 0)) * std::size_t(std::max(image.height, 0)));
+    CheckWritable(path, image.width, image.height, options);
+    const int channels = int(image.planes.size());
+    if (LargeEnoughForBands(std::size_t(image.width) * std::size_t(channels), image.height))
+        return WriteInBands(path, RowSource(image), options);
+    // Small: interleaved into an Image for libpng.
+    Image interleaved(image.width, image.height, channels, 8);
+    const RowSource rows(image);
+    for (int j = 0; j < image.height; ++j) {
+        uint8_t* row = interleaved.data8.data() + rows.RowBytes() * std::size_t(j);
+        const uint8_t* samples = rows.Row(j, row);
+        if (samples != row) std::memcpy(row, samples, rows.RowBytes());
+    }
+    WritePng(path, interleaved, options);
 }
 
 Image ReadPng(const std::string& path) {

@@ -4,7 +4,9 @@
 // libpng.
 #pragma once
 
+#include <span>
 #include <string>
+#include <vector>
 
 #include "holo/io/image.h"
 
@@ -22,6 +24,17 @@ struct PngWriteOptions {
 // Writes 8- or 16-bit grey (1 channel), grey+alpha (2), RGB (3) or RGBA (4) samples exactly
 // as stored, atomically (io/file.h). Throws InputError naming the file on failure.
 void WritePng(const std::string& path, const Image& image, const PngWriteOptions& options = {});
+
+// 8-bit samples held as separate planes, one per channel (1: grey, 2: grey+alpha, 3: RGB, 4:
+// RGBA), each width x height row-major: a phase map's levels, or the three channels' maps that
+// the packed RGB file holds, written without first interleaving them into an Image.
+struct PlanarImage8 {
+    int width = 0, height = 0;
+    std::vector<std::span<const uint8_t>> planes;
+};
+
+// The same file as WritePng of the interleaved Image, byte for byte.
+void WritePng(const std::string& path, const PlanarImage8& image, const PngWriteOptions& options = {});
 
 // Reads a PNG as grey (1 channel) or RGB (3) at 8 or 16 bits, samples exactly as stored (no
 // gamma or colour conversion): palette images become RGB, 1/2/4-bit grey becomes 8-bit, an

@@ -240,6 +240,31 @@ TEST(Png, LargeFilteredImagesInBands) {
             }
 }
 
+// Separate planes (a phase map's levels, the three maps the packed RGB file holds) make the
+// same file, byte for byte, as the Image they interleave into: large ones through the band
+// encoder (reading each row interleaved, the filters' row above too), small ones through libpng.
+TEST(Png, PlanesWriteTheInterleavedImagesFile) {
+    ScopedTempDir dir;
+    for (const auto& [w, h] : {std::array{1920, 1080}, std::array{37, 21}, std::array{1037, 311}})
+        for (int channels : {1, 2, 3})
+            for (bool adaptive : {false, true}) {
+                const Image image = Pattern(w, h, channels, 8);
+                std::vector<std::vector<uint8_t>> planes(std::size_t(channels),
+                                                         std::vector<uint8_t>(std::size_t(w) * std::size_t(h)));
+                for (std::size_t k = 0; k < planes[0].size(); ++k)
+                    for (int c = 0; c < channels; ++c)
+                        planes[std::size_t(c)][k] = image.data8[k * std::size_t(channels) + std::size_t(c)];
+                PlanarImage8 planar{w, h, {}};
+                for (const auto& plane : planes) planar.planes.emplace_back(plane);
+                const PngWriteOptions options{.compressionLevel = 1, .adaptiveFilter = adaptive, .runsOnly = !adaptive};
+                WritePng(dir.File("image.png"), image, options);
+                WritePng(dir.File("planes.png"), planar, options);
+                EXPECT_EQ(testing::ReadBytes(dir.File("planes.png")), testing::ReadBytes(dir.File("image.png")))
+                    << w << " x " << h << " x " << channels << (adaptive ? " adaptive" : "");
+                if (channels != 2) ExpectSame(ReadPng(dir.File("planes.png")), image);  // reading drops alpha
+            }
+}
+
 // Files written by another encoder (Pillow 9.4), so that byte order and the conversions are
 // checked against an independent writer, not only against our own.
 TEST(Png, ReadsForeignPaletteAlphaAndLowBitDepth) {

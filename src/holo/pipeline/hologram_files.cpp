@@ -37,10 +37,10 @@ void WritePhaseFrame(StagedDirectory& out, int frame, const std::array<std::vect
     if (set.packed) names[kChannels] = out.File(FrameFileName("phase_rgb", -1, frame, "png"));
     tbb::parallel_for(0, kChannels + 1, [&](int c) {
         if (c == kChannels) {
-            if (set.packed) WritePng(names[c], PackPhaseRgb(levels[0], levels[1], levels[2], width, height), png);
+            if (set.packed) WritePng(names[c], PlanarImage8{width, height, {levels[0], levels[1], levels[2]}}, png);
             return;
         }
-        if (set.perChannel) WritePng(names[c], PhaseImage(levels[c], width, height), png);
+        if (set.perChannel) WritePng(names[c], PlanarImage8{width, height, {levels[c]}}, png);
         if (fields) WriteNpy(fieldNames[c], (*fields)[c]);
     });
 }
