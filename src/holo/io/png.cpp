@@ -9,6 +9,7 @@
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -171,13 +172,24 @@ void PutBigEndian(std::vector<uint8_t>& out, uint32_t v) {
     for (int shift = 24; shift >= 0; shift -= 8) out.push_back(uint8_t(v >> shift));
 }
 
-// A chunk: length, type, data, CRC-32 of type and data.
+// Completes the chunk whose `data` bytes lie at `slot` + 8: its length and type before them,
+// the CRC-32 of type and data after; returns the chunk's size.
+std::size_t FinishChunk(uint8_t* slot, const char* type, std::size_t data) {
+    uint8_t* out = slot;
+    for (int shift = 24; shift >= 0; shift -= 8) *out++ = uint8_t(data >> shift);
+    std::memcpy(out, type, 4);
+    const uint32_t crc = uint32_t(crc32(0L, slot + 4, uInt(data + 4)));
+    out = slot + 8 + data;
+    for (int shift = 24; shift >= 0; shift -= 8) *out++ = uint8_t(crc >> shift);
+    return data + 12;
+}
+
+// A chunk (length, type, data, CRC-32 of type and data) appended to `out`.
 void AppendChunk(std::vector<uint8_t>& out, const char* type, const uint8_t* data, std::size_t size) {
-    PutBigEndian(out, uint32_t(size));
     const std::size_t start = out.size();
-    out.insert(out.end(), type, type + 4);
-    if (size) out.insert(out.end(), data, data + size);
-    PutBigEndian(out, uint32_t(crc32(0L, out.data() + start, uInt(out.size() - start))));
+    out.resize(start + size + 12);
+    if (size) std::memcpy(out.data() + start + 8, data, size);
+    FinishChunk(out.data() + start, type, size);
 }
 
 // A band's slot in the image's output (one buffer on 2 MiB pages: on the 2-core VM each band's
@@ -196,17 +208,6 @@ struct Band {
 // marker, the chunk's 12 bytes; at least the stored blocks' 5 bytes per 65535.
 std::size_t BandCapacity(std::size_t rawBytes) {
     return std::max<std::size_t>(compressBound(uLong(rawBytes)) + 64, rawBytes + 5 * (rawBytes / 65535 + 1)) + 12;
-}
-
-// The chunk's length and type before the data at `slot` + 8, its CRC after.
-std::size_t FinishChunk(uint8_t* slot, std::size_t data) {
-    uint8_t* out = slot;
-    for (int shift = 24; shift >= 0; shift -= 8) *out++ = uint8_t(data >> shift);
-    std::memcpy(out, "IDAT", 4);
-    const uint32_t crc = uint32_t(crc32(0L, slot + 4, uInt(data + 4)));
-    out = slot + 8 + data;
-    for (int shift = 24; shift >= 0; shift -= 8) *out++ = uint8_t(crc >> shift);
-    return data + 12;
 }
 
 // An 8-bit image's rows as the encoder reads them: interleaved samples in place (an Image), or
@@ -352,6 +353,25 @@ void FilterRows(const RowSource& source, int first, int last, std::vector<uint8_
     }
 }
 
+// `n` bytes deflated in one call as a raw stream (no zlib header) into `out`: ended where
+// `final`, else closed by a sync flush (byte-aligned, so that the next band's stream follows
+// on). The compressed size, or nothing where zlib failed or `capacity` was too small.
+std::optional<std::size_t> DeflateRaw(const uint8_t* in, std::size_t n, int level, int strategy, bool final,
+                                      uint8_t* out, std::size_t capacity) {
+    z_stream zs{};
+    if (deflateInit2(&zs, level, Z_DEFLATED, -15, 8, strategy) != Z_OK) return std::nullopt;
+    zs.next_in = const_cast<Bytef*>(in);
+    zs.avail_in = uInt(n);
+    zs.next_out = out;
+    zs.avail_out = uInt(capacity);
+    const int result = deflate(&zs, final ? Z_FINISH : Z_SYNC_FLUSH);
+    const bool done = final ? result == Z_STREAM_END : (result == Z_OK && zs.avail_in == 0 && zs.avail_out > 0);
+    const std::size_t size = capacity - zs.avail_out;
+    deflateEnd(&zs);
+    if (!done) return std::nullopt;
+    return size;
+}
+
 // Whether deflate at `level` gains enough on a band to be worth its time: kProbes slices of
 // kProbeBytes spread over the band, deflated as one sample; a band whose sample shrinks by less
 // than a 32nd is stored instead (StoreBand, at the speed of a copy). The phase maps of a lit
@@ -366,17 +386,10 @@ bool WorthDeflating(const BandRows& rows, int level, int strategy) {
     for (std::size_t p = 0; p < kProbes; ++p)
         rows.Copy(p * (rows.Size() - kProbeBytes) / (kProbes - 1), kProbeBytes,
                   sample.data() + p * kProbeBytes);
-    z_stream zs{};
-    if (deflateInit2(&zs, level, Z_DEFLATED, -15, 8, strategy) != Z_OK) return true;
-    std::vector<uint8_t> packed(deflateBound(&zs, uLong(sample.size())));
-    zs.next_in = sample.data();
-    zs.avail_in = uInt(sample.size());
-    zs.next_out = packed.data();
-    zs.avail_out = uInt(packed.size());
-    const bool ended = deflate(&zs, Z_FINISH) == Z_STREAM_END;
-    const std::size_t size = packed.size() - zs.avail_out;
-    deflateEnd(&zs);
-    return !ended || size < sample.size() - sample.size() / 32;
+    std::vector<uint8_t> packed(BandCapacity(sample.size()));
+    const std::optional<std::size_t> size =
+        DeflateRaw(sample.data(), sample.size(), level, strategy, true, packed.data(), packed.size());
+    return !size || *size < sample.size() - sample.size() / 32;
 }
 
 // The band as stored deflate blocks (RFC 1951 3.2.4), written straight into its IDAT chunk:
@@ -401,7 +414,7 @@ void StoreBand(const BandRows& rows, bool final, uint8_t* slot, Band& band) {
         out += n;
         at += n;
     }
-    band.chunkBytes = FinishChunk(slot, data);
+    band.chunkBytes = FinishChunk(slot, "IDAT", data);
     band.ok = true;
 }
 
@@ -423,19 +436,10 @@ void EncodeBand(const RowSource& source, int first, int last, bool final, int le
         input = raw.data();
     }
     band.adler = adler32(band.adler, input, uInt(rows.Size()));
-    z_stream zs{};
-    if (deflateInit2(&zs, level, Z_DEFLATED, -15, 8, strategy) != Z_OK) return;
-    zs.next_in = const_cast<Bytef*>(input);
-    zs.avail_in = uInt(rows.Size());
-    zs.next_out = slot + 8;
-    zs.avail_out = uInt(band.capacity - 12);
-    const int result = deflate(&zs, final ? Z_FINISH : Z_SYNC_FLUSH);
-    const bool done =
-        final ? result == Z_STREAM_END : (result == Z_OK && zs.avail_in == 0 && zs.avail_out > 0);
-    const std::size_t size = band.capacity - 12 - zs.avail_out;
-    deflateEnd(&zs);
-    if (!done) return;
-    band.chunkBytes = FinishChunk(slot, size);
+    const std::optional<std::size_t> size =
+        DeflateRaw(input, rows.Size(), level, strategy, final, slot + 8, band.capacity - 12);
+    if (!size) return;
+    band.chunkBytes = FinishChunk(slot, "IDAT", *size);
     band.ok = true;
 }
 

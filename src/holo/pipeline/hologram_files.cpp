@@ -6,7 +6,6 @@
 
 #include <cmath>
 
-#include "holo/encode/phase.h"
 #include "holo/io/file.h"
 #include "holo/io/npy.h"
 #include "holo/io/png.h"
