@@ -195,6 +195,14 @@ run)
                 --points "$n" --set hologram.wrp=2
         done
     done
+    # the device's preparation joined to the frame's submission (the default from the second
+    # frame on) against its own submission every frame, the host waiting for its totals
+    # (HOLO_VULKAN_PREPARE_WAIT=1, docs/gpu.md "Joined to the frame");
+    for wait in 0 1; do
+        render_case "100000-prepare-wait$wait" "n_p 100000, hologram.wrp 2, HOLO_VULKAN_PREPARE_WAIT=$wait" \
+            'splat_prepare_waits|gpu_prepare|gpu_splat|gpu_total|splat|total' "HOLO_VULKAN_PREPARE_WAIT=$wait" -- \
+            --points 100000 --set hologram.wrp=2
+    done
     # the hologram points and masks left on the device after the first frame against their
     # read-back every frame with the projection (HOLO_VULKAN_HOST_POINTS=1, docs/gpu.md
     # "Hologram points on the device");

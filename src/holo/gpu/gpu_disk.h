@@ -63,6 +63,10 @@ struct GpuPrepareFrame {
     HOLO_GPU_UINT visibilityWeight;
     // 1: the mesh path's draw lists instead of the tile bins (prepare.comp)
     HOLO_GPU_UINT drawLists;
+    // The tile bins' buffer, in indices: pass 1 writes none beyond it (the joined preparation's
+    // frame may outgrow it; its host records the frame again, grown: vulkan_frame.cpp).
+    HOLO_GPU_UINT binCapacity;
+    HOLO_GPU_UINT padding;
     // The colour balance's tan(theta_max) per channel (SlmOptions::TanThetaMax, as
     // EstimateWrpEnergy takes it), for each workgroup's sum of PointWrpEnergy (assign_math.h).
     double energyTanThetaMax[3];
@@ -98,7 +102,7 @@ static_assert(sizeof(GpuDisk) == 128, "GpuDisk must match the std430 layout of s
 #endif
 #ifdef __cplusplus
 static_assert(sizeof(GpuDiskOptics) == 48, "GpuDiskOptics must match the std430 layout of prepare.comp");
-static_assert(sizeof(GpuPrepareFrame) == 344, "GpuPrepareFrame must match the std430 layout of prepare.comp");
+static_assert(sizeof(GpuPrepareFrame) == 352, "GpuPrepareFrame must match the std430 layout of prepare.comp");
 }  // namespace holo
 #endif
 #undef HOLO_GPU_UINT

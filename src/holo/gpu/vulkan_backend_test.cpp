@@ -119,6 +119,8 @@ Frame RunBackend(FrameBackend& backend, const TestPoints& t, bool propagate, con
     if (options) f.energy = backend.WrpEnergy(t.points, t.masks.data(), *options);
     if (propagate) backend.Propagate();
     backend.Encode(f.levels, &f.fields, f.stats);
+    // A joined preparation's colour balance comes with the frame (as FrameRenderer::Finish takes it).
+    if (const auto energy = backend.EncodedWrpEnergy(); options && energy) f.energy = *energy;
     return f;
 }
 
@@ -662,9 +664,78 @@ TEST(VulkanPrepareOnDevice, LongBinsSortInTheBuffer) {
     ComparePreparations(*host, *device, t, "long_bins_rgb", options);
 }
 
+// The joined preparation (docs/gpu.md "Preparation on the device"): the first frame on its
+// planes prepares in its own submission and sizes the tile bins (splat_prepare_waits 1); the
+// next ones record the preparation into the frame's command buffer and wait for nothing before
+// the splat (0). A frame whose bins outgrow their buffer (HOLO_VULKAN_BIN_CAPACITY bounds them
+// here to 1000 of the frame's 45,000 and more) is recorded again from the scan on, grown
+// (splat_recorded_again 1); a frame that accumulates prepares in its own submission (it would
+// otherwise be added twice). Every one of them gives the host preparation's fields, colour
+// balance and kernel figures (ComparePreparations: the same bits on lavapipe).
+TEST(VulkanPrepareOnDevice, JoinedPreparationAndFramesRecordedAgain) {
+    HOLO_REQUIRE_DEVICE_PREPARE();
+    const RunOptions options = Options(96, 64);
+    const WrpLayout layout = ChooseWrpLayout(options);
+    const std::array<Lut, kChannels> luts{Lut::Linear(), Lut::Linear(), Lut::Linear()};
+    TestPoints t;
+    testing::Lcg random(23);
+    const double p = options.slm.pitch;
+    for (int n = 0; n < 5000; ++n) {
+        const double x = (random.Uniform() - 0.5) * 60 * p, y = (random.Uniform() - 0.5) * 40 * p;
+        t.points.push_back(x, y, options.hologram.dMax * (0.1 + 0.2 * random.Uniform()),
+                           float(0.5 + random.Uniform()), float(6.283185307179586 * random.Uniform()),
+                           uint8_t(n % kChannels));
+        t.masks.push_back(uint16_t(random.Uniform() < 0.2 ? 0x0FF0 : kAllSegments));
+    }
+    std::unique_ptr<FrameBackend> host = VulkanBackendPreparedOn("host", options, layout, luts);
+    std::unique_ptr<FrameBackend> device = VulkanBackendPreparedOn("gpu", options, layout, luts);
+    host->UsePlanes(PaperPlanes());
+    device->UsePlanes(PaperPlanes());
+    const auto counter = [](const Frame& f, const char* name) {
+        const auto at = f.stats.counters.find(name);
+        return at == f.stats.counters.end() ? int64_t(-1) : at->second;
+    };
+    const Frame first = RunBackend(*device, t, true, &options);
+    EXPECT_EQ(counter(first, "splat_prepare_waits"), 1);
+    EXPECT_GE(first.kernel.diskTiles, 45000u);
+    const Frame joined = RunBackend(*device, t, true, &options);
+    EXPECT_EQ(counter(joined, "splat_prepare_waits"), 0);
+    EXPECT_EQ(counter(joined, "splat_recorded_again"), -1);
+    EXPECT_EQ(joined.kernel.diskTiles, first.kernel.diskTiles);
+    ComparePreparations(*host, *device, t, "joined", options);
+    {
+        setenv("HOLO_VULKAN_BIN_CAPACITY", "1000", 1);
+        const Frame again = RunBackend(*device, t, true, &options);
+        EXPECT_EQ(counter(again, "splat_prepare_waits"), 0);
+        EXPECT_EQ(counter(again, "splat_recorded_again"), 1);
+        EXPECT_EQ(again.kernel.diskTiles, first.kernel.diskTiles);
+        EXPECT_EQ(again.kernel.fragments, first.kernel.fragments);
+        ComparePreparations(*host, *device, t, "recorded_again", options);
+        setenv("HOLO_VULKAN_BIN_CAPACITY", "x", 1);
+        EXPECT_THROW(RunBackend(*device, t, true, &options), InputError);
+        unsetenv("HOLO_VULKAN_BIN_CAPACITY");
+    }
+    // Accumulated: its own submission, then the same fields as the host's accumulation.
+    Frame accumulated[2];
+    FrameBackend* backends[2] = {host.get(), device.get()};
+    for (int b = 0; b < 2; ++b) {
+        backends[b]->NextSplatAccumulates();
+        backends[b]->Splat(t.points, t.masks.data(), accumulated[b].kernel);
+        backends[b]->Accumulate(true);
+        backends[b]->Propagate();
+        backends[b]->Encode(accumulated[b].levels, &accumulated[b].fields, accumulated[b].stats);
+    }
+    EXPECT_EQ(counter(accumulated[1], "splat_prepare_waits"), 1);
+    for (int c = 0; c < kChannels; ++c) {
+        const double error = RelativeL2(accumulated[1].fields[c], accumulated[0].fields[c]);
+        EXPECT_LE(error, VulkanDeviceIsCpu() ? 0.0 : 1e-4) << "accumulated channel " << c;
+    }
+}
+
 // `holo render --backend vulkan` with HOLO_VULKAN_PREPARE=gpu and =host: the same phase maps
 // (byte for byte on lavapipe; within one step for 99% of pixels anywhere), timings.json names
-// where the preparation ran and has its device time; an unknown value is an input error.
+// where the preparation ran and has its device time and how often the host waited for it; an
+// unknown value is an input error.
 TEST(VulkanCli, RenderPreparedOnTheDeviceAndTheHost) {
     HOLO_REQUIRE_DEVICE_PREPARE();
     const std::filesystem::path root = testing::TestTempRoot() / "vulkan_prepare";
@@ -681,6 +752,8 @@ TEST(VulkanCli, RenderPreparedOnTheDeviceAndTheHost) {
     EXPECT_NE(timings.find("\"splat_prepare\""), std::string::npos) << timings;
     EXPECT_NE(testing::ReadText((root / "host" / "timings.json").string()).find("\"splat_prepare\": \"cpu\""),
               std::string::npos);
+    // One wait for the preparation over the two frames: the first's (the second joins its frame).
+    EXPECT_NE(timings.find("\"splat_prepare_waits\": 1,"), std::string::npos) << timings;
     for (const char* frame : {"000", "001"})
         for (const char* channel : {"r", "g", "b"}) {
             const std::string png = fmt::format("phase_{}_{}.png", channel, frame);

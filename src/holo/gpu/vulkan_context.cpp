@@ -506,7 +506,7 @@ VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder, cons
         accumulate_ = MakeKernel(kAccumulateSpirv, sizeof(kAccumulateSpirv), 2, 8);
         if (hasInt64_) prepare_ = MakeKernel(kPrepareSpirv, sizeof(kPrepareSpirv), 11, 4);
         if (hasInt64_) {
-            scan_ = MakeKernel(kScanSpirv, sizeof(kScanSpirv), 4, 8);
+            scan_ = MakeKernel(kScanSpirv, sizeof(kScanSpirv), 4, sizeof(ScanPush));
             sort_ = MakeKernel(kSortSpirv, sizeof(kSortSpirv), 2, 4);
         }
     } catch (...) {
@@ -949,6 +949,18 @@ void VulkanContext::BeginCommands(CommandSlot& slot) {
     begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
     CheckVulkan(vkBeginCommandBuffer(slot.commands, &begin), "vkBeginCommandBuffer");
     if (slot.queries) vkCmdResetQueryPool(slot.commands, slot.queries, 0, slot.timestamps);
+    // After every command submitted before on the queue (an execution dependency, which is
+    // all a later write needs): the frame's joined preparation may still read the points this
+    // submission's rays overwrite (HoldFramePointsReader).
+    vkCmdPipelineBarrier(slot.commands, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, 0, 0,
+                         nullptr, 0, nullptr, 0, nullptr);
+}
+
+void VulkanContext::WaitForFramePointsReader() {
+    std::lock_guard<std::mutex> guard(framePointsMutex_);
+    if (framePointsReader_)
+        CheckVulkan(vkWaitForFences(device_, 1, &framePointsReader_, VK_TRUE, UINT64_MAX), "vkWaitForFences");
+    framePointsReader_ = VK_NULL_HANDLE;
 }
 
 void VulkanContext::SubmitCommands(CommandSlot& slot) {

@@ -78,6 +78,14 @@ struct DeviceFramePoints {
     VkBuffer masks = VK_NULL_HANDLE;   // the occlusion rays' masks of these points, a uint32 each, once cast
 };
 
+// scan.comp's push constants: the values scanned, the pass (0, 1, 2), the bound on the offsets
+// (the tile bins' buffer of a joined preparation; ~0: none).
+struct ScanPush {
+    uint32_t count = 0;
+    uint32_t pass = 0;
+    uint32_t capacity = ~0u;
+};
+
 // HOLO_VULKAN_HOST_POINTS=1: the points the projection left on the device are not read there
 // (the occlusion rays and the splat's preparation take the host's, packed and uploaded), the
 // hand-off before, for comparisons.
@@ -242,6 +250,20 @@ class VulkanContext {
         std::lock_guard<std::mutex> guard(framePointsMutex_);
         use(static_cast<const DeviceFramePoints&>(framePoints_));
     }
+    // A submission that reads the published points after `use` returned (the frame's joined
+    // preparation: docs/gpu.md "Preparation on the device"): its fence, from its submission
+    // until its owner has waited for it (ReleaseFramePointsReader, before the fence is reset).
+    // The rays overwrite those buffers only in later submissions, which BeginCommands orders
+    // after it on the queue; before they free them they wait for it (WaitForFramePointsReader).
+    void HoldFramePointsReader(VkFence fence) {
+        std::lock_guard<std::mutex> guard(framePointsMutex_);
+        framePointsReader_ = fence;
+    }
+    void ReleaseFramePointsReader(VkFence fence) {
+        std::lock_guard<std::mutex> guard(framePointsMutex_);
+        if (framePointsReader_ == fence) framePointsReader_ = VK_NULL_HANDLE;
+    }
+    void WaitForFramePointsReader();
     // The most bytes one storage-buffer binding spans (VkPhysicalDeviceLimits), or less by
     // HOLO_VULKAN_MAX_BUFFER_BYTES (to rehearse a smaller device).
     VkDeviceSize MaxStorageBufferRange() const { return maxStorageBufferRange_; }
@@ -309,6 +331,7 @@ class VulkanContext {
     VkDeviceSize maxStorageBufferRange_ = 0;
     std::mutex framePointsMutex_;
     DeviceFramePoints framePoints_;
+    VkFence framePointsReader_ = VK_NULL_HANDLE;
     std::string rayTracingProblem_ = "not asked";
     RayTracingFunctions rt_;
     VkPhysicalDeviceRayTracingPipelinePropertiesKHR rayProperties_{};

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdlib>
 #include <cstring>
 #include <string>
@@ -52,7 +53,9 @@ static_assert(HOLO_PREPARE_GROUP == kWrpEnergyBlock);
 static_assert(3 * HOLO_PREPARE_MAX_PLANES <= HOLO_PREPARE_GROUP);
 
 // Timestamps: before the splat, after it, after propagation, after encoding.
-enum Timestamp : uint32_t { kStart, kSplatDone, kPropagateDone, kEncodeDone, kTimestamps };
+// kPrepared: the joined preparation's end (docs/gpu.md "Preparation on the device"); elsewhere
+// right after kStart.
+enum Timestamp : uint32_t { kStart, kPrepared, kSplatDone, kPropagateDone, kEncodeDone, kTimestamps };
 
 // ForEachDiskTile (psf.h) on the splat's 16 x 16 tiles, as the CPU's tile kernel bins.
 template <class Visit>
@@ -102,6 +105,24 @@ bool PrepareOnDevice(const VulkanContext& context) {
     return !context.IsCpuDevice();
 }
 
+// HOLO_VULKAN_PREPARE_WAIT=1: the device's preparation is its own submission every frame, the
+// host waiting for its totals (the bins' size, the colour balance) before it records the splat,
+// as before the joined preparation (for comparisons).
+bool PrepareWaitForced() { return VulkanSwitchOn("HOLO_VULKAN_PREPARE_WAIT"); }
+
+// HOLO_VULKAN_BIN_CAPACITY=N: a joined frame's tile bins hold at most N indices (however large
+// their buffer), so that tests see a frame outgrow them and be recorded again. Unset: no bound.
+uint32_t BinCapacityBound() {
+    const char* value = std::getenv("HOLO_VULKAN_BIN_CAPACITY");
+    if (!value || !*value) return ~0u;
+    char* end = nullptr;
+    const unsigned long long n = std::strtoull(value, &end, 10);
+    if (*end != '\0' || n == 0 || n >= ~0u || value[0] == '-')
+        ThrowInput("HOLO_VULKAN_BIN_CAPACITY = \"{}\": expected a whole number of bin entries from 1 to {}", value,
+                   ~0u - 1);
+    return uint32_t(n);
+}
+
 uint32_t Groups(std::size_t count, uint32_t cap) {
     return std::max<uint32_t>(1, std::min<uint32_t>(uint32_t((count + 255) / 256), cap));
 }
@@ -127,10 +148,19 @@ class VulkanFrameBackend final : public FrameBackend {
 
     std::array<double, kChannels> WrpEnergy(const HologramPoints& points, const uint16_t* masks,
                                             const RunOptions& options) override {
-        // Prepared on the device: the preparation summed it there, in the host's order.
+        // Prepared on the device: the preparation summed it there, in the host's order; a
+        // joined preparation's comes back with the frame (EncodedWrpEnergy).
+        if (joined_) return {};
         if (energyOnDevice_) return deviceEnergy_;
         return FrameBackend::WrpEnergy(points, masks, options);
     }
+
+    std::optional<std::array<double, kChannels>> EncodedWrpEnergy() override {
+        if (!joinedEncoded_) return std::nullopt;
+        return deviceEnergy_;
+    }
+
+    void NextSplatAccumulates() override { nextAccumulates_ = true; }
 
     void UseDevicePoints(const DevicePoints& points) override { devicePoints_ = points; }
 
@@ -152,13 +182,19 @@ class VulkanFrameBackend final : public FrameBackend {
         // Points on the device only were checked there (the projection's flags).
         HOLO_CHECK(!devicePoints_.deviceOnly || (devicePrepare_ && points.empty() && !masks));
         if (!devicePoints_.deviceOnly) CheckHologramPoints(points);
+        // The preparation joins the frame's command buffer where the bins' buffer was sized by
+        // an earlier frame (a frame that outgrows it is recorded again, Encode) and nothing
+        // will be accumulated onto the planes (which a second recording would add twice).
+        joined_ = devicePrepare_ && !mesh_ && binsMeasured_ && !std::exchange(nextAccumulates_, false) &&
+                  !PrepareWaitForced();
+        readsFramePoints_ = false;
         if (devicePrepare_)
             PrepareDevice(points, masks, kernel);
         else
             PrepareHost(points, masks, kernel);
         devicePoints_ = DevicePoints{};
         pendingKernel_ = &kernel;  // its fragments arrive with the frame, in Encode()
-        RecordSplat();
+        RecordSplat(joined_ ? kPrepareAll : kPrepareNone);
     }
 
     // The preparation on the device (docs/gpu.md "Preparation on the device"): the points and
@@ -193,8 +229,13 @@ class VulkanFrameBackend final : public FrameBackend {
             } else {
                 UploadPoints(points, hostMasks);
             }
-            RunPreparation(n, masks ? (read ? kMasksWords : kMasksHalves) : kNoMasks, read && weighted,
-                           read ? prepareDeviceSet_ : prepareSet_, kernel);
+            readsFramePoints_ = read;
+            preparePointsSet_ = read ? prepareDeviceSet_ : prepareSet_;
+            WritePrepareFrame(n, masks ? (read ? kMasksWords : kMasksHalves) : kNoMasks, read && weighted);
+            binOnDevice_ = n != 0;
+            prepareWaits_ = 0;
+            prepareMs_ = 0.0;
+            if (!joined_) RunPreparation(kernel);
         });
     }
 
@@ -211,10 +252,9 @@ class VulkanFrameBackend final : public FrameBackend {
         uploadedPoints_ = n;
     }
 
-    // prepare.comp pass 0 and the scan on `set`'s points, then the wait for the totals.
+    // The frame's constants for prepare.comp (GpuPrepareFrame) over n points, and its launch.
     // visibilityWeight: the shader weights the amplitudes (GpuPrepareFrame::visibilityWeight).
-    void RunPreparation(std::size_t n, uint32_t maskLayout, bool visibilityWeight, VkDescriptorSet set,
-                        KernelStats& kernel) {
+    void WritePrepareFrame(std::size_t n, uint32_t maskLayout, bool visibilityWeight) {
         GpuPrepareFrame frame{};
         for (int c = 0; c < kChannels; ++c) {
             const DiskOptics& o = optics_[std::size_t(c)];
@@ -235,41 +275,66 @@ class VulkanFrameBackend final : public FrameBackend {
         frame.hasMasks = maskLayout;
         frame.visibilityWeight = uint32_t(visibilityWeight);
         frame.drawLists = mesh_ ? 1u : 0u;
+        // Joined: the bins hold what their buffer does (a frame beyond it is recorded again);
+        // otherwise the buffer is grown to the frame's total before pass 1 (SetBinCapacity).
+        binCapacity_ = joined_ ? JoinedBinCapacity() : ~0u;
+        frame.binCapacity = binCapacity_;
         for (int c = 0; c < kChannels; ++c) frame.energyTanThetaMax[c] = options_.slm.TanThetaMax(c);
         frame.launchWidth = PrepareLaunchWidth(n);
         std::memcpy(prepareFrame_.mapped, &frame, sizeof(frame));
         prepareGroups_[0] = (frame.launchWidth + HOLO_PREPARE_GROUP - 1) / HOLO_PREPARE_GROUP;
         prepareGroups_[1] = uint32_t((n + frame.launchWidth - 1) / frame.launchWidth);
-        const std::size_t groups = n ? std::size_t(prepareGroups_[0]) * prepareGroups_[1] : 0;
+        preparePoints_ = n;
+        prepareWorkgroups_ = n ? std::size_t(prepareGroups_[0]) * prepareGroups_[1] : 0;
         // The mesh path's draw lists: a count per slot and workgroup, scanned as the bins are.
-        const std::size_t drawCounts = planeSlots_ * groups;
+        const std::size_t drawCounts = planeSlots_ * prepareWorkgroups_;
         if (mesh_ && drawCounts > std::size_t(kScanBlock) * kScanBlock)
             ThrowInput("render.splat = \"mesh\": the frame's {} points on {} need {} draw-list counts, more "
                        "than the device's preparation scans ({}); fewer points or recording planes, or "
                        "render.splat = \"compute\"",
                        n, DescribePlanes(planes_), drawCounts, std::size_t(kScanBlock) * kScanBlock);
-        const uint32_t drawBlocks = uint32_t((drawCounts + kScanBlock - 1) / kScanBlock);
+    }
 
-        // Prepare, count and scan, then wait for the total.
+    // What the tile bins of a joined frame hold: their buffer, or HOLO_VULKAN_BIN_CAPACITY's bound.
+    uint32_t JoinedBinCapacity() const {
+        const std::size_t buffer = tileDisks_.size / sizeof(uint32_t);
+        return uint32_t(std::min<std::size_t>({buffer, std::size_t(~0u) - 1, std::size_t(BinCapacityBound())}));
+    }
+
+    // pass 1's bound on the bins (GpuPrepareFrame::binCapacity), in the frame's constants.
+    void SetBinCapacity(uint32_t capacity) {
+        binCapacity_ = capacity;
+        std::memcpy(static_cast<uint8_t*>(prepareFrame_.mapped) + offsetof(GpuPrepareFrame, binCapacity), &capacity,
+                    sizeof(capacity));
+    }
+
+    // Records prepare.comp pass 0 on the points of preparePointsSet_ (unless `scanOnly`: the
+    // counts are those of the frame recorded before), the scan of the counts into the bins'
+    // offsets, bounded by binCapacity_ (scan.comp), and the copies of the totals and the
+    // workgroups' energies to the host's buffers.
+    void RecordPreparation(VkCommandBuffer commands, bool scanOnly) {
         const std::size_t bins = planeSlots_ * std::size_t(tileCount_);
         const uint32_t blocks = uint32_t((bins + kScanBlock - 1) / kScanBlock);
-        context_.BeginCommands(prepareSlot_);
-        VkCommandBuffer commands = prepareSlot_.commands;
-        if (prepareSlot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, prepareSlot_.queries, 0);
-        vkCmdFillBuffer(commands, binCounts_.buffer, 0, VK_WHOLE_SIZE, 0u);
-        Barrier(commands);
-        if (n) {
-            const uint32_t pass = 0;
-            Dispatch(commands, context_.PrepareKernel(), set, &pass, sizeof(pass), prepareGroups_[0],
-                     prepareGroups_[1]);
+        const std::size_t groups = prepareWorkgroups_;
+        const std::size_t drawCounts = planeSlots_ * groups;
+        const uint32_t drawBlocks = uint32_t((drawCounts + kScanBlock - 1) / kScanBlock);
+        if (!scanOnly) {
+            vkCmdFillBuffer(commands, binCounts_.buffer, 0, VK_WHOLE_SIZE, 0u);
+            Barrier(commands);
+            if (preparePoints_) {
+                const uint32_t pass = 0;
+                Dispatch(commands, context_.PrepareKernel(), preparePointsSet_, &pass, sizeof(pass),
+                         prepareGroups_[0], prepareGroups_[1]);
+            }
         }
         for (uint32_t pass = 0; pass < 3; ++pass) {
-            const uint32_t push[2] = {uint32_t(bins), pass};
-            Dispatch(commands, context_.ScanKernel(), scanSet_, push, sizeof(push), pass == 1 ? 1u : blocks, 1);
+            const ScanPush push{uint32_t(bins), pass, binCapacity_};
+            Dispatch(commands, context_.ScanKernel(), scanSet_, &push, sizeof(push), pass == 1 ? 1u : blocks, 1);
         }
+        if (scanOnly) return;
         for (uint32_t pass = 0; mesh_ && drawCounts && pass < 3; ++pass) {
-            const uint32_t push[2] = {uint32_t(drawCounts), pass};
-            Dispatch(commands, context_.ScanKernel(), drawScanSet_, push, sizeof(push), pass == 1 ? 1u : drawBlocks, 1);
+            const ScanPush push{uint32_t(drawCounts), pass};
+            Dispatch(commands, context_.ScanKernel(), drawScanSet_, &push, sizeof(push), pass == 1 ? 1u : drawBlocks, 1);
         }
         // The whole 64-bit total (scan.comp's blocks[blockCount]) and the binned points.
         const VkBufferCopy totals[2] = {{blocks * sizeof(uint64_t), 0, sizeof(uint64_t)},
@@ -286,32 +351,56 @@ class VulkanFrameBackend final : public FrameBackend {
         // Each workgroup's energy per channel, for the colour balance (WrpEnergy).
         const VkBufferCopy energies{0, 0, std::max<VkDeviceSize>(groups * kChannels * sizeof(double), 8)};
         if (groups) vkCmdCopyBuffer(commands, energy_.buffer, energyHost_.buffer, 1, &energies);
+        Barrier(commands);  // pass 1 binds what the copies read
+    }
+
+    // The preparation's totals as the host reads them once its commands ran: the disk-tile
+    // pairs (the whole 64-bit total) and the binned points; the colour balance summed.
+    struct PrepareTotals {
+        uint64_t diskTiles = 0;
+        uint32_t binnedPoints = 0;
+    };
+    PrepareTotals ReadPreparationTotals() {
+        PrepareTotals totals;
+        std::memcpy(&totals.diskTiles, prepareTotals_.mapped, sizeof(totals.diskTiles));
+        std::memcpy(&totals.binnedPoints, static_cast<const uint8_t*>(prepareTotals_.mapped) + sizeof(uint64_t),
+                    sizeof(totals.binnedPoints));
+        deviceEnergy_ = SumWrpEnergyBlocks(static_cast<const double*>(energyHost_.mapped), prepareWorkgroups_);
+        energyOnDevice_ = true;
+        binsMeasured_ = true;
+        return totals;
+    }
+
+    // The preparation as its own submission (the first frame on these planes, the mesh path,
+    // HOLO_VULKAN_PREPARE_WAIT): pass 0 and the scan, then the wait for the totals, the bins'
+    // buffer grown to them.
+    void RunPreparation(KernelStats& kernel) {
+        context_.BeginCommands(prepareSlot_);
+        VkCommandBuffer commands = prepareSlot_.commands;
+        if (prepareSlot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, prepareSlot_.queries, 0);
+        RecordPreparation(commands, false);
         if (prepareSlot_.queries)
             vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, prepareSlot_.queries, 1);
         BarrierToHost(commands);
         context_.SubmitCommands(prepareSlot_);
-        uint64_t diskTiles = 0;
-        uint32_t binnedPoints = 0;
-        std::memcpy(&diskTiles, prepareTotals_.mapped, sizeof(diskTiles));
-        std::memcpy(&binnedPoints, static_cast<const uint8_t*>(prepareTotals_.mapped) + sizeof(diskTiles),
-                    sizeof(binnedPoints));
+        const PrepareTotals totals = ReadPreparationTotals();
         prepareMs_ = prepareSlot_.queries ? context_.TimestampMs(prepareSlot_, 0, 1) : 0.0;
-        deviceEnergy_ = SumWrpEnergyBlocks(static_cast<const double*>(energyHost_.mapped), groups);
-        energyOnDevice_ = true;
         if (mesh_) {
             // Slot s's disks at drawList_[drawFirst_[s] .. drawFirst_[s + 1]).
             drawFirst_.assign(planeSlots_ + 1, 0u);
-            if (drawCounts)
+            if (planeSlots_ * prepareWorkgroups_ != 0)
                 std::memcpy(drawFirst_.data(), static_cast<const uint8_t*>(prepareTotals_.mapped) + 2 * sizeof(uint64_t),
                             (planeSlots_ + 1) * sizeof(uint32_t));
-            HOLO_CHECK(drawFirst_[planeSlots_] == binnedPoints);
+            HOLO_CHECK(drawFirst_[planeSlots_] == totals.binnedPoints);
         } else {  // the tile bins: the mesh path has none
-            CheckDiskTiles(n, diskTiles);
-            EnsureTileDisks(std::size_t(diskTiles));
+            CheckDiskTiles(preparePoints_, totals.diskTiles);
+            // Room for the next frames to join their preparation to the splat (Encode).
+            EnsureTileDisks(std::size_t(totals.diskTiles + totals.diskTiles / 4));
+            SetBinCapacity(uint32_t(std::min<std::size_t>(tileDisks_.size / sizeof(uint32_t), ~0u - 1)));
         }
-        kernel.points += binnedPoints;
-        kernel.diskTiles += diskTiles;
-        binOnDevice_ = n != 0;
+        kernel.points += totals.binnedPoints;
+        kernel.diskTiles += totals.diskTiles;
+        prepareWaits_ = 1;
     }
 
     // The bins' offsets are 32-bit.
@@ -378,9 +467,14 @@ class VulkanFrameBackend final : public FrameBackend {
         binOnDevice_ = false;
     }
 
+    // What of the device's preparation the frame's command buffer records before the binning:
+    // none (the host prepared, or the preparation was its own submission), all of it (joined),
+    // or the scan again (the frame recorded again with its bins' buffer grown, Encode).
+    enum PrepareStep { kPrepareNone, kPrepareAll, kPrepareScan };
+
     // Records the frame's splat: every tile of every plane is written (so no clear), binned
     // or not; with the preparation on the device, the binning and the sort first.
-    void RecordSplat() {
+    void RecordSplat(PrepareStep step) {
         CheckVulkan(vkResetCommandBuffer(slot_.commands, 0), "vkResetCommandBuffer");
         VkCommandBufferBeginInfo begin{VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
         begin.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
@@ -389,6 +483,9 @@ class VulkanFrameBackend final : public FrameBackend {
             vkCmdResetQueryPool(slot_.commands, slot_.queries, 0, kTimestamps);
             vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, kStart);
         }
+        if (step != kPrepareNone) RecordPreparation(slot_.commands, step == kPrepareScan);
+        if (slot_.queries)
+            vkCmdWriteTimestamp(slot_.commands, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT, slot_.queries, kPrepared);
         const SplatPush push{width_,
                              height_,
                              tilesX_,
@@ -427,6 +524,7 @@ class VulkanFrameBackend final : public FrameBackend {
 
     void Accumulate(bool first) override {
         HOLO_CHECK(recording_);
+        HOLO_CHECK(!joined_);  // NextSplatAccumulates came first: the frame is not recorded twice
         if (!total_.buffer) {
             total_ = context_.CreateBuffer(VkDeviceSize(planeSlots_ * planePixels_ * sizeof(Complex)), kStorage,
                                            MemoryUse::Device);
@@ -524,6 +622,9 @@ class VulkanFrameBackend final : public FrameBackend {
             CheckVulkan(vkQueueSubmit(context_.Queue(), 1, &submit, slot_.fence), "vkQueueSubmit");
         }
         submitted_ = true;
+        // The joined preparation reads the rays' points in this submission: they are kept until
+        // it is done (VulkanContext::HoldFramePointsReader).
+        if (joined_ && readsFramePoints_) context_.HoldFramePointsReader(slot_.fence);
     }
 
     void Encode(std::array<std::vector<uint8_t>, kChannels>& levels, std::array<ComplexPlane, kChannels>* fields,
@@ -532,8 +633,9 @@ class VulkanFrameBackend final : public FrameBackend {
         HOLO_CHECK(readFields_ || !fields);  // Submit(false) was told no fields would be asked for
         submitted_ = false;
         const bool readFields = readFields_;
-        CheckVulkan(vkWaitForFences(context_.Device(), 1, &slot_.fence, VK_TRUE, UINT64_MAX), "vkWaitForFences");
-        CheckVulkan(vkResetFences(context_.Device(), 1, &slot_.fence), "vkResetFences");
+        WaitForFrame();
+        joinedEncoded_ = joined_;
+        if (joined_) FinishJoinedPreparation(stats);
         // Non-coherent readback memory would need vkInvalidateMappedMemoryRanges; CreateBuffer
         // asks for coherent memory.
 
@@ -571,12 +673,14 @@ class VulkanFrameBackend final : public FrameBackend {
                         "vkGetQueryPoolResults");
             const double msPerTick = double(context_.TimestampPeriodNs()) * 1e-6;
             auto span = [&](int a, int b) { return double(ticks[b] - ticks[a]) * msPerTick; };
-            stats.AddTime("gpu_splat", span(kStart, kSplatDone));
+            // A joined preparation is the span before kPrepared; its own submission's, prepareMs_.
+            stats.AddTime("gpu_splat", span(kPrepared, kSplatDone));
             stats.AddTime("gpu_propagate", span(kSplatDone, kPropagateDone));
             stats.AddTime("gpu_encode", span(kPropagateDone, kEncodeDone));
-            if (devicePrepare_) stats.AddTime("gpu_prepare", prepareMs_);
+            if (devicePrepare_) stats.AddTime("gpu_prepare", prepareMs_ + span(kStart, kPrepared));
             stats.AddTime("gpu_total", span(kStart, kEncodeDone) + (devicePrepare_ ? prepareMs_ : 0.0));
         }
+        if (devicePrepare_) stats.Count("splat_prepare_waits", prepareWaits_);
         if (devicePrepare_ && uploadedPoints_) stats.Count("splat_points_uploaded", int64_t(uploadedPoints_));
         stats.labels["device_splat_prepare"] = devicePrepare_ ? context_.DeviceName() : std::string("cpu");
         stats.labels["device"] = context_.DeviceName();
@@ -584,6 +688,40 @@ class VulkanFrameBackend final : public FrameBackend {
     }
 
   private:
+    // The frame's fence waited for and reset; the rays' points it read released first.
+    void WaitForFrame() {
+        CheckVulkan(vkWaitForFences(context_.Device(), 1, &slot_.fence, VK_TRUE, UINT64_MAX), "vkWaitForFences");
+        context_.ReleaseFramePointsReader(slot_.fence);
+        CheckVulkan(vkResetFences(context_.Device(), 1, &slot_.fence), "vkResetFences");
+    }
+
+    // A joined preparation's totals, read with the frame. Where the frame's disk-tile pairs
+    // outgrew the bins (scan.comp and pass 1 kept inside them, so some disks were left out),
+    // the bins' buffer grows and the frame is recorded again from the scan on (the counts and
+    // disks pass 0 left are the frame's own), submitted and waited for; either way the buffer
+    // keeps a quarter more than the frame needed, for the next ones.
+    void FinishJoinedPreparation(Stats& stats) {
+        joined_ = false;
+        const PrepareTotals totals = ReadPreparationTotals();
+        CheckDiskTiles(preparePoints_, totals.diskTiles);
+        EnsureTileDisks(std::size_t(totals.diskTiles + totals.diskTiles / 4));
+        if (totals.diskTiles > binCapacity_) {
+            SetBinCapacity(uint32_t(std::min<std::size_t>(tileDisks_.size / sizeof(uint32_t), ~0u - 1)));
+            const bool propagate = propagated_;
+            readsFramePoints_ = false;  // the scan on: pass 0 is not recorded again
+            RecordSplat(kPrepareScan);
+            if (propagate) Propagate();
+            Submit(readFields_);
+            submitted_ = false;
+            WaitForFrame();
+            stats.Count("splat_recorded_again", 1);
+        }
+        if (pendingKernel_) {
+            pendingKernel_->points += totals.binnedPoints;
+            pendingKernel_->diskTiles += totals.diskTiles;
+        }
+    }
+
     // After the first frame (docs/gpu.md "Caches on disk"): which of the frame's VkFFT plans
     // came from disk, how much of the pipeline cache did, and the pipeline cache saved with
     // what this first frame added to it.
@@ -813,7 +951,8 @@ class VulkanFrameBackend final : public FrameBackend {
     void Destroy() {
         VkDevice device = context_.Device();
         if (submitted_) vkWaitForFences(device, 1, &slot_.fence, VK_TRUE, UINT64_MAX);  // its buffers are in use
-        submitted_ = false;
+        if (slot_.fence) context_.ReleaseFramePointsReader(slot_.fence);
+        submitted_ = joined_ = joinedEncoded_ = binsMeasured_ = false;
         forward_.reset();
         inverse_.reset();
         mesh_.reset();
@@ -999,7 +1138,19 @@ class VulkanFrameBackend final : public FrameBackend {
     static constexpr uint32_t kNoMasks = 0, kMasksHalves = 1, kMasksWords = 2;
     CommandSlot prepareSlot_;
     uint32_t prepareGroups_[2] = {1, 1};
-    double prepareMs_ = 0.0;
+    double prepareMs_ = 0.0;  // the preparation's own submission (0 when joined)
+    // The last preparation's points, its workgroups, the set pass 0 reads them through; the
+    // bins' bound pass 1 and the scan keep to (GpuPrepareFrame::binCapacity).
+    std::size_t preparePoints_ = 0, prepareWorkgroups_ = 0;
+    VkDescriptorSet preparePointsSet_ = VK_NULL_HANDLE;
+    uint32_t binCapacity_ = ~0u;
+    // joined_: the frame being recorded or in flight prepares in its own command buffer (no
+    // wait before the splat); joinedEncoded_: the last Encode's frame did (EncodedWrpEnergy);
+    // binsMeasured_: a frame on these planes sized the bins' buffer; readsFramePoints_: the
+    // preparation reads the rays' buffers; nextAccumulates_: NextSplatAccumulates was called.
+    bool joined_ = false, joinedEncoded_ = false, binsMeasured_ = false, readsFramePoints_ = false,
+         nextAccumulates_ = false;
+    int64_t prepareWaits_ = 0;  // the host's waits for the preparation this frame (timings.json)
     static constexpr uint32_t kScanBlock = 2048;  // scan.comp's values per workgroup and blocks at most
     VkDescriptorSet splatSet_ = VK_NULL_HANDLE, multiplySet_ = VK_NULL_HANDLE, encodeSet_ = VK_NULL_HANDLE,
                     sumSet_ = VK_NULL_HANDLE, embedSet_ = VK_NULL_HANDLE, accumulateSet_ = VK_NULL_HANDLE,

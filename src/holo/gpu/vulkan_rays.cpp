@@ -358,8 +358,8 @@ class VulkanRays final : public DeviceRays {
             RecordDispatch(commands, *surfaceKernel_, surfaceSet_, &countPass, sizeof(countPass), x, y);
             for (uint32_t pass = 0; pass < 3; ++pass) {
                 RecordBarrier(commands, compute, compute);
-                const uint32_t push[2] = {uint32_t(groups), pass};
-                RecordDispatch(commands, context_.ScanKernel(), scanSet_, push, sizeof(push), pass == 1 ? 1u : blocks,
+                const ScanPush push{uint32_t(groups), pass};
+                RecordDispatch(commands, context_.ScanKernel(), scanSet_, &push, sizeof(push), pass == 1 ? 1u : blocks,
                                1);
             }
             RecordBarrier(commands, compute, compute);
@@ -1030,6 +1030,7 @@ class VulkanRays final : public DeviceRays {
         }
         if (projected_.buffer && projectCapacity_ >= count) return;
         const std::size_t capacity = Doubled(projectCapacity_, count);
+        context_.WaitForFramePointsReader();  // a frame in flight may still read them
         context_.DestroyBuffer(projected_);
         context_.DestroyBuffer(projectedHost_);
         // Device memory for the splat's preparation, which reads the points there; the host's
@@ -1277,6 +1278,7 @@ class VulkanRays final : public DeviceRays {
     void Destroy() {
         VkDevice device = context_.Device();
         if (deviceCopy_) Unpublish();
+        context_.WaitForFramePointsReader();
         context_.DestroyCommandSlot(slot_);
         if (pool_) vkDestroyDescriptorPool(device, pool_, nullptr);
         for (VulkanBuffer* b : {&frame_, &culled_, &culledHost_, &rayCounts_, &rayCountsHost_, &points_, &masks_, &shadeFrame_, &lights_, &shadePoints_,
@@ -1295,6 +1297,7 @@ class VulkanRays final : public DeviceRays {
         if (points_.buffer && capacity_ >= count) return;
         const std::size_t capacity = Doubled(capacity_, count);
         Unpublish();
+        context_.WaitForFramePointsReader();  // a frame in flight may still read the masks
         context_.DestroyBuffer(points_);  // no dispatch in flight: SegmentMasks waited for it
         context_.DestroyBuffer(masks_);
         context_.DestroyBuffer(masksHost_);

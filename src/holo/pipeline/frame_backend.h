@@ -7,6 +7,7 @@
 #include <array>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -67,6 +68,10 @@ class FrameBackend {
     // the default is EstimateWrpEnergy's incoherent sum over the points.
     virtual std::array<double, kChannels> WrpEnergy(const HologramPoints& points, const uint16_t* segmentMasks,
                                                     const RunOptions& options);
+    // Where WrpEnergy cannot know it yet (a GPU backend that reads it back with the frame: the
+    // Vulkan backend's joined preparation), the last Splat's energy once Encode returned; the
+    // default: none, WrpEnergy's stands.
+    virtual std::optional<std::array<double, kChannels>> EncodedWrpEnergy() { return std::nullopt; }
     // The recording planes the next frames use (hologram.wrp, recording_planes.h), chosen by
     // the frame renderer from the first frame's points (before the first Splat).
     virtual void UsePlanes(const RecordingPlanes& planes) = 0;
@@ -75,6 +80,9 @@ class FrameBackend {
     // sum starts with them) and the planes become that sum, so that what propagates is every
     // batch so far (the planes are linear in the points).
     virtual void Accumulate(bool first) = 0;
+    // Said before a Splat that Accumulate will follow (a backend that might record the frame
+    // twice records it once). The default ignores it.
+    virtual void NextSplatAccumulates() {}
 };
 
 // Per channel, the sum over its points of each disk's energy: a^2 under hologram.amplitude =

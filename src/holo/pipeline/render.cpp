@@ -113,6 +113,7 @@ void FrameRenderer::Start(const SplatInput& given, bool keepFields, bool accumul
         if (input.deviceCopy)
             backend_->UseDevicePoints(input.download ? device
                                                      : DevicePoints{input.deviceCopy, input.visibilityWeighted});
+        if (accumulate) backend_->NextSplatAccumulates();
         backend_->Splat(points, masks, kernel_);
     }
     if (accumulate) {
@@ -137,6 +138,7 @@ void FrameRenderer::Finish(bool keepFields, FrameResult& result) {
         ScopedTimer timer(&stats, "encode");
         backend_->Encode(result.levels, keepFields ? &result.fields : nullptr, stats);
     }
+    if (const auto energy = backend_->EncodedWrpEnergy()) result.energy = *energy;
     stats.Count("fragments", int64_t(kernel_.fragments));
     stats.Count("recording_planes", planes_->Count());
     stats.labels["recording_planes"] = DescribePlanes(*planes_);

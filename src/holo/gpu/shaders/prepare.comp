@@ -83,10 +83,14 @@ uint VisitTiles(uint p, GpuDisk disk, uint pass) {
             if (!DiskReachesTile(disk.column, disk.row, disk.radiusSquared, colLo, colHi, rowLo, rowHi)) continue;
             if (pass == 2u) return 1u;
             const uint bin = base + uint(ty * frame.tilesX + tx);
-            if (pass == 0u)
+            if (pass == 0u) {
                 atomicAdd(counts[bin], 1u);
-            else
-                tileDisks[atomicAdd(cursor[bin], 1u)] = p;
+            } else {
+                // Inside the bins' buffer (scan.comp bounds the offsets by it): a frame that
+                // outgrows it is recorded again, grown (vulkan_frame.cpp, the joined preparation).
+                const uint at = atomicAdd(cursor[bin], 1u);
+                if (at < frame.binCapacity) tileDisks[at] = p;
+            }
             ++tiles;
         }
     }

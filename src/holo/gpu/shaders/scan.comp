@@ -6,7 +6,10 @@
 //  0  each block's values scanned within the block into offsets, its sum into blocks[g];
 //  1  one workgroup scans the block sums in place, their total into blocks[blockCount];
 //  2  each block's offsets moved by its block's start, copied to the binning's cursors, and
-//     the total written after the last bin (offsets[count]).
+//     the total written after the last bin (offsets[count]); every offset no larger than
+//     `capacity` (the bins' buffer), so that a frame whose bins outgrow it reads and writes
+//     inside it (the joined preparation, vulkan_frame.cpp: its host sees the whole total and
+//     records the frame again with the buffer grown).
 // The sums are 64-bit and the total is also kept whole (blocks[blockCount]): the offsets are
 // 32-bit, so the host refuses a frame whose total does not fit (vulkan_frame.cpp).
 layout(local_size_x = 256) in;
@@ -17,8 +20,9 @@ layout(std430, set = 0, binding = 2) writeonly buffer Cursor { uint cursor[]; };
 layout(std430, set = 0, binding = 3) buffer Blocks { uint64_t blocks[]; };
 
 layout(push_constant) uniform Push {
-    uint count;  // bins
+    uint count;     // bins
     uint pass;
+    uint capacity;  // the bins' buffer, in indices (0xFFFFFFFF: no bound)
 } pc;
 
 const uint kPerThread = 8u, kBlock = 256u * kPerThread;
@@ -44,16 +48,16 @@ void main() {
     const uint t = gl_LocalInvocationID.x, g = gl_WorkGroupID.x;
     const uint blockCount = (pc.count + kBlock - 1u) / kBlock;
     if (pc.pass == 2u) {
-        const uint start = uint(blocks[g]);
+        const uint64_t start = blocks[g], capacity = uint64_t(pc.capacity);
         for (uint k = 0u; k < kPerThread; ++k) {
             const uint e = g * kBlock + t * kPerThread + k;
             if (e < pc.count) {
-                const uint offset = offsets[e] + start;
+                const uint offset = uint(min(uint64_t(offsets[e]) + start, capacity));
                 offsets[e] = offset;
                 cursor[e] = offset;
             }
         }
-        if (g == 0u && t == 0u) offsets[pc.count] = uint(blocks[blockCount]);
+        if (g == 0u && t == 0u) offsets[pc.count] = uint(min(blocks[blockCount], capacity));
         return;
     }
     // Pass 0 scans this block of counts into offsets; pass 1 the block sums in place.
