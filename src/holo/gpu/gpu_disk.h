@@ -39,6 +39,11 @@ struct GpuDisk {
     double radius;          // rho_max / p (PreparedDisk::radius: the tile range)
 };
 
+// The mesh path's disks per mesh workgroup (diskfan.mesh: 5 x 16 triangles x 3 vertices <= 256),
+// and the disks of one draw at most: 65535 workgroups (the least maxMeshWorkGroupCount[0]).
+#define HOLO_FAN_DISKS 5
+#define HOLO_FAN_CHUNK (65535 * HOLO_FAN_DISKS)
+
 // Recording planes at most (core/options.h kMaxRecordingPlanes).
 #define HOLO_PREPARE_MAX_PLANES 16
 // Points one preparation workgroup takes.
@@ -66,7 +71,12 @@ struct GpuPrepareFrame {
     // The tile bins' buffer, in indices: pass 1 writes none beyond it (the joined preparation's
     // frame may outgrow it; its host records the frame again, grown: vulkan_frame.cpp).
     HOLO_GPU_UINT binCapacity;
-    HOLO_GPU_UINT padding;
+    // The mesh path's draws (prepare.comp pass 3): per slot, drawChunks draws of at most
+    // drawDisks disks of its list (HOLO_FAN_CHUNK, or fewer: MeshDrawDisks); drawGroups: pass
+    // 0's and 1's workgroups (the draw lists' offsets are per slot and workgroup).
+    HOLO_GPU_UINT drawChunks;
+    HOLO_GPU_UINT drawGroups;
+    HOLO_GPU_UINT drawDisks;
     // The colour balance's tan(theta_max) per channel (SlmOptions::TanThetaMax, as
     // EstimateWrpEnergy takes it), for each workgroup's sum of PointWrpEnergy (assign_math.h).
     double energyTanThetaMax[3];
@@ -102,7 +112,7 @@ static_assert(sizeof(GpuDisk) == 128, "GpuDisk must match the std430 layout of s
 #endif
 #ifdef __cplusplus
 static_assert(sizeof(GpuDiskOptics) == 48, "GpuDiskOptics must match the std430 layout of prepare.comp");
-static_assert(sizeof(GpuPrepareFrame) == 352, "GpuPrepareFrame must match the std430 layout of prepare.comp");
+static_assert(sizeof(GpuPrepareFrame) == 360, "GpuPrepareFrame must match the std430 layout of prepare.comp");
 }  // namespace holo
 #endif
 #undef HOLO_GPU_UINT

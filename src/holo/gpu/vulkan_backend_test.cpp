@@ -627,6 +627,31 @@ TEST_P(VulkanMeshPreparedOnDevice, SameDrawListsAndFields) {
     ComparePreparations(*host, *device, setup.points, std::string("mesh_") + GetParam().name, options);
 }
 
+// The mesh path's draws on the device's lists (prepare.comp pass 3 writes each draw's range
+// and indirect command; no list length comes to the host, so the preparation joins the frame
+// from the first frame on: splat_prepare_waits 0). HOLO_VULKAN_MESH_DRAW_DISKS=7 splits each
+// slot's list of some 200 disks into draws of 7 (on the host's lists too): the fields are the
+// host preparation's (ComparePreparations), as with one draw a slot; "0" is an input error.
+TEST(VulkanMeshPreparedOnDevice, ManyDrawsASlotWithoutAWait) {
+    HOLO_REQUIRE_MESH_SPLAT();
+    HOLO_REQUIRE_DEVICE_PREPARE();
+    const Comparison setup(Variant{"accurate", {}}, 19);
+    RunOptions options = setup.options;
+    options.render.splat = SplatPath::Mesh;
+    std::unique_ptr<FrameBackend> host = VulkanBackendPreparedOn("host", options, setup.layout, setup.luts);
+    std::unique_ptr<FrameBackend> device = VulkanBackendPreparedOn("gpu", options, setup.layout, setup.luts);
+    host->UsePlanes(PaperPlanes());
+    device->UsePlanes(PaperPlanes());
+    const Frame first = RunBackend(*device, setup.points, true, &options);
+    EXPECT_EQ(first.stats.counters.at("splat_prepare_waits"), 0);
+    ComparePreparations(*host, *device, setup.points, "mesh_one_draw", options);
+    setenv("HOLO_VULKAN_MESH_DRAW_DISKS", "7", 1);
+    ComparePreparations(*host, *device, setup.points, "mesh_draws_of_7", options);
+    setenv("HOLO_VULKAN_MESH_DRAW_DISKS", "0", 1);
+    EXPECT_THROW(RunBackend(*device, setup.points, true, &options), InputError);
+    unsetenv("HOLO_VULKAN_MESH_DRAW_DISKS");
+}
+
 INSTANTIATE_TEST_SUITE_P(Vulkan, VulkanMeshPreparedOnDevice,
                          ::testing::Values(Variant{"accurate", {}}, Variant{"inverse_r", {"hologram.inverse_r=true"}},
                                            Variant{"on_slm", {}, "slm"}, Variant{"two_planes", {}, "28"},

@@ -489,7 +489,11 @@ VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder, cons
         if (meshProblem_.empty()) {
             drawMeshTasks_ = reinterpret_cast<PFN_vkCmdDrawMeshTasksEXT>(
                 vkGetDeviceProcAddr(device_, "vkCmdDrawMeshTasksEXT"));
-            if (!drawMeshTasks_) meshProblem_ = fmt::format("the Vulkan driver of {} has no vkCmdDrawMeshTasksEXT", deviceName_);
+            drawMeshTasksIndirect_ = reinterpret_cast<PFN_vkCmdDrawMeshTasksIndirectEXT>(
+                vkGetDeviceProcAddr(device_, "vkCmdDrawMeshTasksIndirectEXT"));
+            if (!drawMeshTasks_ || !drawMeshTasksIndirect_)
+                meshProblem_ = fmt::format("the Vulkan driver of {} has no vkCmdDrawMeshTasksEXT or "
+                                           "vkCmdDrawMeshTasksIndirectEXT", deviceName_);
         }
         VkCommandPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_COMMAND_POOL_CREATE_INFO};
         poolInfo.flags = VK_COMMAND_POOL_CREATE_RESET_COMMAND_BUFFER_BIT;
@@ -504,7 +508,7 @@ VulkanContext::VulkanContext(const std::optional<std::string>& cacheFolder, cons
         spectrumSum_ = MakeKernel(kSumSpirv, sizeof(kSumSpirv), 3, 20);
         embed_ = MakeKernel(kEmbedSpirv, sizeof(kEmbedSpirv), 2, 32);
         accumulate_ = MakeKernel(kAccumulateSpirv, sizeof(kAccumulateSpirv), 2, 8);
-        if (hasInt64_) prepare_ = MakeKernel(kPrepareSpirv, sizeof(kPrepareSpirv), 11, 4);
+        if (hasInt64_) prepare_ = MakeKernel(kPrepareSpirv, sizeof(kPrepareSpirv), 13, 4);
         if (hasInt64_) {
             scan_ = MakeKernel(kScanSpirv, sizeof(kScanSpirv), 4, sizeof(ScanPush));
             sort_ = MakeKernel(kSortSpirv, sizeof(kSortSpirv), 2, 4);

@@ -225,6 +225,7 @@ class VulkanContext {
     // command, loaded where it can.
     const std::string& MeshShaderProblem() const { return meshProblem_; }
     PFN_vkCmdDrawMeshTasksEXT DrawMeshTasks() const { return drawMeshTasks_; }
+    PFN_vkCmdDrawMeshTasksIndirectEXT DrawMeshTasksIndirect() const { return drawMeshTasksIndirect_; }
 
     const ComputeKernel& SplatKernel() const { return splat_; }
     const ComputeKernel& MultiplyKernel() const { return multiply_; }
@@ -234,9 +235,11 @@ class VulkanContext {
     const ComputeKernel& AccumulateKernel() const { return accumulate_; }
     // The splat's preparation on the device (docs/gpu.md "Preparation on the device"):
     // prepare.comp (binding 0 the GpuPrepareFrame, 1 the points, 2 the masks, 3 the disks, 4
-    // the bin counts, 5 the cursors, 6 the bins' point indices; push: the pass), made where the
-    // device has 64-bit integers (HasInt64); scan.comp (counts, offsets, cursors, block sums;
-    // push: count, pass) and sort.comp (offsets, the bins' indices; push: tiles per plane).
+    // the bin counts, 5 the cursors, 6 the bins' point indices, 7 the workgroups' energies, 8-10
+    // the mesh path's draw-list counts, offsets and lists, 11-12 its draws' ranges and indirect
+    // commands; push: the pass), made where the device has 64-bit integers (HasInt64);
+    // scan.comp (counts, offsets, cursors, block sums; push: ScanPush) and sort.comp (offsets,
+    // the bins' indices; push: tiles per plane).
     bool HasInt64() const { return hasInt64_; }
     // The device's frame points: replaced by their owner (the rays; an empty value before it
     // frees or overwrites the buffers), read by the splat's preparation, which holds them in
@@ -326,6 +329,7 @@ class VulkanContext {
     std::mutex queueMutex_;
     std::string meshProblem_;
     PFN_vkCmdDrawMeshTasksEXT drawMeshTasks_ = nullptr;
+    PFN_vkCmdDrawMeshTasksIndirectEXT drawMeshTasksIndirect_ = nullptr;
     ComputeKernel splat_, multiply_, encode_, spectrumSum_, embed_, accumulate_, prepare_, scan_, sort_;
     bool hasInt64_ = false, cpuDevice_ = false;
     VkDeviceSize maxStorageBufferRange_ = 0;

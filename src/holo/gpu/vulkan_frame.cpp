@@ -183,9 +183,11 @@ class VulkanFrameBackend final : public FrameBackend {
         HOLO_CHECK(!devicePoints_.deviceOnly || (devicePrepare_ && points.empty() && !masks));
         if (!devicePoints_.deviceOnly) CheckHologramPoints(points);
         // The preparation joins the frame's command buffer where the bins' buffer was sized by
-        // an earlier frame (a frame that outgrows it is recorded again, Encode) and nothing
+        // an earlier frame (a frame that outgrows it is recorded again, Encode), or there are no
+        // bins (the mesh path's draws come from the device's counts, indirect), and nothing
         // will be accumulated onto the planes (which a second recording would add twice).
-        joined_ = devicePrepare_ && !mesh_ && binsMeasured_ && !std::exchange(nextAccumulates_, false) &&
+        // (The mesh path has no tile bins: its draw lists are sized by the points.)
+        joined_ = devicePrepare_ && (mesh_ || binsMeasured_) && !std::exchange(nextAccumulates_, false) &&
                   !PrepareWaitForced();
         readsFramePoints_ = false;
         if (devicePrepare_)
@@ -224,7 +226,8 @@ class VulkanFrameBackend final : public FrameBackend {
                 BindBuffers(prepareDeviceSet_,
                             {prepareFrame_.buffer, onDevice.points, masks ? onDevice.masks : masks_.buffer,
                              disks_.buffer, binCounts_.buffer, binCursor_.buffer, tileDisks_.buffer, energy_.buffer,
-                             drawCounts_.buffer, drawOffsets_.buffer, drawList_.buffer});
+                             drawCounts_.buffer, drawOffsets_.buffer, drawList_.buffer, drawRanges_.buffer,
+                             drawCommands_.buffer});
                 uploadedPoints_ = 0;
             } else {
                 UploadPoints(points, hostMasks);
@@ -277,15 +280,19 @@ class VulkanFrameBackend final : public FrameBackend {
         frame.drawLists = mesh_ ? 1u : 0u;
         // Joined: the bins hold what their buffer does (a frame beyond it is recorded again);
         // otherwise the buffer is grown to the frame's total before pass 1 (SetBinCapacity).
-        binCapacity_ = joined_ ? JoinedBinCapacity() : ~0u;
+        binCapacity_ = joined_ && !mesh_ ? JoinedBinCapacity() : ~0u;
         frame.binCapacity = binCapacity_;
         for (int c = 0; c < kChannels; ++c) frame.energyTanThetaMax[c] = options_.slm.TanThetaMax(c);
         frame.launchWidth = PrepareLaunchWidth(n);
-        std::memcpy(prepareFrame_.mapped, &frame, sizeof(frame));
         prepareGroups_[0] = (frame.launchWidth + HOLO_PREPARE_GROUP - 1) / HOLO_PREPARE_GROUP;
         prepareGroups_[1] = uint32_t((n + frame.launchWidth - 1) / frame.launchWidth);
         preparePoints_ = n;
         prepareWorkgroups_ = n ? std::size_t(prepareGroups_[0]) * prepareGroups_[1] : 0;
+        frame.drawDisks = mesh_ ? MeshDrawDisks() : HOLO_FAN_CHUNK;
+        drawChunks_ = DrawChunks(n, frame.drawDisks);
+        frame.drawChunks = mesh_ ? drawChunks_ : 0u;
+        frame.drawGroups = uint32_t(prepareWorkgroups_);
+        std::memcpy(prepareFrame_.mapped, &frame, sizeof(frame));
         // The mesh path's draw lists: a count per slot and workgroup, scanned as the bins are.
         const std::size_t drawCounts = planeSlots_ * prepareWorkgroups_;
         if (mesh_ && drawCounts > std::size_t(kScanBlock) * kScanBlock)
@@ -341,13 +348,6 @@ class VulkanFrameBackend final : public FrameBackend {
                                         {bins * sizeof(uint32_t), sizeof(uint64_t), sizeof(uint32_t)}};
         vkCmdCopyBuffer(commands, scanBlocks_.buffer, prepareTotals_.buffer, 1, &totals[0]);
         vkCmdCopyBuffer(commands, binCounts_.buffer, prepareTotals_.buffer, 1, &totals[1]);
-        // Where each slot's draw list starts (its first workgroup's offset), and their end, after the totals.
-        std::vector<VkBufferCopy> firsts;
-        for (std::size_t slot = 0; slot <= planeSlots_ && mesh_ && drawCounts; ++slot)
-            firsts.push_back({slot * groups * sizeof(uint32_t), 2 * sizeof(uint64_t) + slot * sizeof(uint32_t),
-                              sizeof(uint32_t)});
-        if (!firsts.empty())
-            vkCmdCopyBuffer(commands, drawOffsets_.buffer, prepareTotals_.buffer, uint32_t(firsts.size()), firsts.data());
         // Each workgroup's energy per channel, for the colour balance (WrpEnergy).
         const VkBufferCopy energies{0, 0, std::max<VkDeviceSize>(groups * kChannels * sizeof(double), 8)};
         if (groups) vkCmdCopyBuffer(commands, energy_.buffer, energyHost_.buffer, 1, &energies);
@@ -371,8 +371,8 @@ class VulkanFrameBackend final : public FrameBackend {
         return totals;
     }
 
-    // The preparation as its own submission (the first frame on these planes, the mesh path,
-    // HOLO_VULKAN_PREPARE_WAIT): pass 0 and the scan, then the wait for the totals, the bins'
+    // The preparation as its own submission (the first frame on these planes, a frame that
+    // accumulates, HOLO_VULKAN_PREPARE_WAIT): pass 0 and the scan, then the wait for the totals, the bins'
     // buffer grown to them.
     void RunPreparation(KernelStats& kernel) {
         context_.BeginCommands(prepareSlot_);
@@ -385,14 +385,7 @@ class VulkanFrameBackend final : public FrameBackend {
         context_.SubmitCommands(prepareSlot_);
         const PrepareTotals totals = ReadPreparationTotals();
         prepareMs_ = prepareSlot_.queries ? context_.TimestampMs(prepareSlot_, 0, 1) : 0.0;
-        if (mesh_) {
-            // Slot s's disks at drawList_[drawFirst_[s] .. drawFirst_[s + 1]).
-            drawFirst_.assign(planeSlots_ + 1, 0u);
-            if (planeSlots_ * prepareWorkgroups_ != 0)
-                std::memcpy(drawFirst_.data(), static_cast<const uint8_t*>(prepareTotals_.mapped) + 2 * sizeof(uint64_t),
-                            (planeSlots_ + 1) * sizeof(uint32_t));
-            HOLO_CHECK(drawFirst_[planeSlots_] == totals.binnedPoints);
-        } else {  // the tile bins: the mesh path has none
+        if (!mesh_) {  // the tile bins: the mesh path has none
             CheckDiskTiles(preparePoints_, totals.diskTiles);
             // Room for the next frames to join their preparation to the splat (Encode).
             EnsureTileDisks(std::size_t(totals.diskTiles + totals.diskTiles / 4));
@@ -504,15 +497,22 @@ class VulkanFrameBackend final : public FrameBackend {
             if (!mesh_)
                 Dispatch(context_.SortKernel(), sortSet_, &tiles, sizeof(tiles), uint32_t(tileCount_),
                          uint32_t(planeSlots_));
+            // Pass 3: the mesh path's draws, their ranges and indirect commands.
+            const uint32_t draws = uint32_t(planeSlots_) * drawChunks_, drawPass = 3;
+            if (mesh_)
+                Dispatch(context_.PrepareKernel(), prepareSet_, &drawPass, sizeof(drawPass),
+                         (draws + HOLO_PREPARE_GROUP - 1) / HOLO_PREPARE_GROUP, 1, false);
         }
         if (mesh_ && binOnDevice_) {  // render.splat = "mesh" on the device's draw lists and disks
             VkMemoryBarrier written{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
             written.srcAccessMask = VK_ACCESS_SHADER_WRITE_BIT;
-            written.dstAccessMask = VK_ACCESS_SHADER_READ_BIT;
+            written.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_INDIRECT_COMMAND_READ_BIT;
             vkCmdPipelineBarrier(slot_.commands, VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT,
-                                 VK_PIPELINE_STAGE_MESH_SHADER_BIT_EXT | VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT, 0, 1,
-                                 &written, 0, nullptr, 0, nullptr);
-            mesh_->RecordLists(slot_.commands, disks_, drawList_, drawFirst_, push.fastTrig != 0, fragments_, wrp_);
+                                 VK_PIPELINE_STAGE_DRAW_INDIRECT_BIT | VK_PIPELINE_STAGE_MESH_SHADER_BIT_EXT |
+                                     VK_PIPELINE_STAGE_FRAGMENT_SHADER_BIT,
+                                 0, 1, &written, 0, nullptr, 0, nullptr);
+            mesh_->RecordIndirect(slot_.commands, disks_, drawList_, drawRanges_, drawCommands_, drawChunks_,
+                                  push.fastTrig != 0, fragments_, wrp_);
         } else if (mesh_)  // render.splat = "mesh": the same disks, drawn (vulkan_mesh_splat.h)
             mesh_->Record(slot_.commands, disks_, meshSlot_, push.fastTrig != 0, fragments_, wrp_);
         else
@@ -703,9 +703,11 @@ class VulkanFrameBackend final : public FrameBackend {
     void FinishJoinedPreparation(Stats& stats) {
         joined_ = false;
         const PrepareTotals totals = ReadPreparationTotals();
-        CheckDiskTiles(preparePoints_, totals.diskTiles);
-        EnsureTileDisks(std::size_t(totals.diskTiles + totals.diskTiles / 4));
-        if (totals.diskTiles > binCapacity_) {
+        if (!mesh_) {  // the mesh path has no tile bins
+            CheckDiskTiles(preparePoints_, totals.diskTiles);
+            EnsureTileDisks(std::size_t(totals.diskTiles + totals.diskTiles / 4));
+        }
+        if (!mesh_ && totals.diskTiles > binCapacity_) {
             SetBinCapacity(uint32_t(std::min<std::size_t>(tileDisks_.size / sizeof(uint32_t), ~0u - 1)));
             const bool propagate = propagated_;
             readsFramePoints_ = false;  // the scan on: pass 0 is not recorded again
@@ -962,7 +964,7 @@ class VulkanFrameBackend final : public FrameBackend {
         for (VulkanBuffer* b : {&wrp_, &work_, &sum_, &total_, &transfer_, &lut_, &levels_, &peak_, &offsets_,
                                 &fragments_, &disks_, &tileDisks_, &fieldReadback_, &points_, &masks_, &binCounts_, &binCursor_,
                                 &scanBlocks_, &prepareFrame_, &prepareTotals_, &energy_, &energyHost_, &drawCounts_,
-                                &drawOffsets_, &drawList_, &drawCursor_, &drawScanBlocks_})
+                                &drawOffsets_, &drawList_, &drawCursor_, &drawScanBlocks_, &drawRanges_, &drawCommands_})
             context_.DestroyBuffer(*b);
         descriptorPool_ = VK_NULL_HANDLE;
         created_ = recording_ = false;
@@ -1016,7 +1018,8 @@ class VulkanFrameBackend final : public FrameBackend {
     // and masks go up; on the host the disks and bins go up.
     // One binding spans at most the device's maxStorageBufferRange: beyond, the frame is
     // refused with a message naming what it holds.
-    void Grow(VulkanBuffer& buffer, std::size_t count, std::size_t itemBytes, MemoryUse use, const char* what) {
+    void Grow(VulkanBuffer& buffer, std::size_t count, std::size_t itemBytes, MemoryUse use, const char* what,
+              VkBufferUsageFlags usage = kStorage) {
         if (buffer.buffer && buffer.size >= count * itemBytes) return;
         const std::size_t most = std::size_t(context_.MaxStorageBufferRange()) / itemBytes;
         if (count > most)
@@ -1028,12 +1031,12 @@ class VulkanFrameBackend final : public FrameBackend {
         while (capacity < count) capacity *= 2;
         capacity = std::min(capacity, most);
         context_.DestroyBuffer(buffer);  // no frame in flight: Encode() waited for it
-        buffer = context_.CreateBuffer(VkDeviceSize(capacity * itemBytes), kStorage, use);
+        buffer = context_.CreateBuffer(VkDeviceSize(capacity * itemBytes), usage, use);
         if (disks_.buffer && tileDisks_.buffer) Bind(splatSet_, {&disks_, &offsets_, &tileDisks_, &wrp_, &fragments_});
         if (devicePrepare_ && disks_.buffer && tileDisks_.buffer && points_.buffer && masks_.buffer && energy_.buffer &&
-            drawList_.buffer && drawCursor_.buffer) {
+            drawList_.buffer && drawCursor_.buffer && drawRanges_.buffer && drawCommands_.buffer) {
             Bind(prepareSet_, {&prepareFrame_, &points_, &masks_, &disks_, &binCounts_, &binCursor_, &tileDisks_,
-                               &energy_, &drawCounts_, &drawOffsets_, &drawList_});
+                               &energy_, &drawCounts_, &drawOffsets_, &drawList_, &drawRanges_, &drawCommands_});
             Bind(sortSet_, {&offsets_, &tileDisks_});
             Bind(drawScanSet_, {&drawCounts_, &drawOffsets_, &drawCursor_, &drawScanBlocks_});
         }
@@ -1057,6 +1060,11 @@ class VulkanFrameBackend final : public FrameBackend {
         Grow(drawOffsets_, drawCounts + 1, sizeof(uint32_t), MemoryUse::Device, "draw-list counts");
         Grow(drawList_, mesh ? std::max<std::size_t>(count, 1) : 1, sizeof(uint32_t), MemoryUse::Device, "draw lists");
         Grow(drawCursor_, drawCounts, sizeof(uint32_t), MemoryUse::Device, "draw-list counts");
+        // The mesh path's draws (prepare.comp pass 3): a range and an indirect command each.
+        const std::size_t draws = mesh ? planeSlots_ * DrawChunks(std::max<std::size_t>(count, 1), MeshDrawDisks()) : 1;
+        Grow(drawRanges_, draws, 2 * sizeof(uint32_t), MemoryUse::Device, "mesh draws");
+        Grow(drawCommands_, draws, sizeof(VkDrawMeshTasksIndirectCommandEXT), MemoryUse::Device, "mesh draws",
+             kStorage | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT);
         Grow(points_, std::max<std::size_t>(count, 1), sizeof(GpuProjectedPoint), MemoryUse::Upload, "points");
         Grow(masks_, std::max<std::size_t>((count + 1) / 2, 1), sizeof(uint32_t), MemoryUse::Upload, "masks");
     }
@@ -1064,6 +1072,11 @@ class VulkanFrameBackend final : public FrameBackend {
     // HOLO_PREPARE_GROUP points each (launchWidth is a multiple of it wherever there are rows).
     static uint32_t PrepareLaunchWidth(std::size_t n) {
         return uint32_t(std::min<std::size_t>(std::max<std::size_t>(n, 1), 65535u * HOLO_PREPARE_GROUP));
+    }
+    // The mesh path's draws a slot for n points (a slot's list holds at most n disks), of at
+    // most `disks` each.
+    static uint32_t DrawChunks(std::size_t n, uint32_t disks) {
+        return uint32_t(std::max<std::size_t>(1, (n + disks - 1) / disks));
     }
     static std::size_t PrepareGroupCount(std::size_t n) {
         const std::size_t width = PrepareLaunchWidth(n);
@@ -1123,9 +1136,10 @@ class VulkanFrameBackend final : public FrameBackend {
     VulkanBuffer energy_, energyHost_;
     // The mesh path's draw lists made by the device's preparation (prepare.comp): the drawn
     // points per slot and workgroup, their scan (with the scan's cursors and block sums), the
-    // lists; each slot's first index in them; the scan's set.
-    VulkanBuffer drawCounts_, drawOffsets_, drawList_, drawCursor_, drawScanBlocks_;
-    std::vector<uint32_t> drawFirst_;
+    // lists, their draws' ranges and indirect commands (pass 3), drawChunks_ a slot; the
+    // scan's set (drawScanSet_).
+    VulkanBuffer drawCounts_, drawOffsets_, drawList_, drawCursor_, drawScanBlocks_, drawRanges_, drawCommands_;
+    uint32_t drawChunks_ = 1;
     VkDescriptorSet drawScanSet_ = VK_NULL_HANDLE;
     std::array<double, kChannels> deviceEnergy_{};
     bool energyOnDevice_ = false;

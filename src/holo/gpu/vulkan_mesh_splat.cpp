@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 
 #include "holo/gpu/gpu_disk.h"
@@ -15,15 +16,14 @@ namespace holo {
 namespace {
 
 constexpr int kTile = HOLO_SPLAT_TILE;
-constexpr uint32_t kDisksPerGroup = 5;  // diskfan.glsl HOLO_FAN_DISKS
-constexpr uint32_t kMaxGroups = 65535;  // per draw: the least maxMeshWorkGroupCount[0] allowed
+constexpr uint32_t kDisksPerGroup = HOLO_FAN_DISKS;
 constexpr VkFormat kFormat = VK_FORMAT_R32G32_SFLOAT;
 constexpr VkShaderStageFlags kStages = VK_SHADER_STAGE_MESH_BIT_EXT | VK_SHADER_STAGE_FRAGMENT_BIT;
 
 // diskfan.glsl's push constants.
 struct FanPush {
     int32_t gridWidth, gridHeight, tilesX, tileCount;
-    uint32_t first, count, slot;
+    uint32_t draw, spare, slot;
     int32_t fastTrig;
     double cot1, cot2, cot3;
 };
@@ -46,6 +46,18 @@ VkShaderModule Module(VkDevice device, const uint32_t* code, std::size_t bytes) 
 
 void RequireMeshSplat(const VulkanContext& context) {
     if (!context.MeshShaderProblem().empty()) Unsupported(context.MeshShaderProblem());
+}
+
+uint32_t MeshDrawDisks() {
+    // 65535 workgroups a draw: the least maxMeshWorkGroupCount[0] the extension allows.
+    const char* value = std::getenv("HOLO_VULKAN_MESH_DRAW_DISKS");
+    if (!value || !*value) return HOLO_FAN_CHUNK;
+    char* end = nullptr;
+    const unsigned long n = std::strtoul(value, &end, 10);
+    if (*end != '\0' || value[0] == '-' || n == 0 || n > HOLO_FAN_CHUNK)
+        ThrowInput("HOLO_VULKAN_MESH_DRAW_DISKS = \"{}\": expected a whole number of disks from 1 to {}", value,
+                   HOLO_FAN_CHUNK);
+    return uint32_t(n);
 }
 
 MeshSplat::MeshSplat(VulkanContext& context, int width, int height, std::size_t slots)
@@ -94,12 +106,12 @@ MeshSplat::MeshSplat(VulkanContext& context, int width, int height, std::size_t 
             views_.push_back(view);
         }
 
-        // Descriptors: the disks, the draw list, the fragment counters.
-        VkDescriptorSetLayoutBinding bindings[3];
-        for (uint32_t b = 0; b < 3; ++b)
+        // Descriptors: the disks, the draw list, the fragment counters, the draws' ranges.
+        VkDescriptorSetLayoutBinding bindings[4];
+        for (uint32_t b = 0; b < 4; ++b)
             bindings[b] = {b, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 1, kStages, nullptr};
         VkDescriptorSetLayoutCreateInfo setInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_SET_LAYOUT_CREATE_INFO};
-        setInfo.bindingCount = 3;
+        setInfo.bindingCount = 4;
         setInfo.pBindings = bindings;
         CheckVulkan(vkCreateDescriptorSetLayout(device, &setInfo, nullptr, &setLayout_), "vkCreateDescriptorSetLayout");
         VkPushConstantRange push{kStages, 0, sizeof(FanPush)};
@@ -109,7 +121,7 @@ MeshSplat::MeshSplat(VulkanContext& context, int width, int height, std::size_t 
         layoutInfo.pushConstantRangeCount = 1;
         layoutInfo.pPushConstantRanges = &push;
         CheckVulkan(vkCreatePipelineLayout(device, &layoutInfo, nullptr, &layout_), "vkCreatePipelineLayout");
-        VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 3};
+        VkDescriptorPoolSize poolSize{VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, 4};
         VkDescriptorPoolCreateInfo poolInfo{VK_STRUCTURE_TYPE_DESCRIPTOR_POOL_CREATE_INFO};
         poolInfo.maxSets = 1;
         poolInfo.poolSizeCount = 1;
@@ -188,6 +200,7 @@ void MeshSplat::Release() {
     if (image_) vkDestroyImage(device, image_, nullptr);
     if (imageMemory_) vkFreeMemory(device, imageMemory_, nullptr);
     context_.DestroyBuffer(drawList_);
+    context_.DestroyBuffer(hostRanges_);
     pipeline_ = VK_NULL_HANDLE;
     pool_ = VK_NULL_HANDLE;
     layout_ = VK_NULL_HANDLE;
@@ -218,19 +231,46 @@ void MeshSplat::Record(VkCommandBuffer commands, const VulkanBuffer& disks, cons
         for (std::size_t i = 0; i < slot.size(); ++i)
             if (slot[i] < slots_) list[cursor[slot[i]]++] = uint32_t(i);
     }
-    RecordLists(commands, disks, drawList_, first, fastTrig, fragments, planes);
+    // The draws: each slot's list in chunks of at most MeshDrawDisks() disks, their ranges uploaded.
+    const uint32_t chunk = MeshDrawDisks();
+    draws_.assign(1, 0u);
+    drawGroups_.clear();
+    std::vector<uint32_t> ranges;
+    for (std::size_t s = 0; s < slots_; ++s) {
+        for (uint32_t at = first[s]; at < first[s + 1]; at += chunk) {
+            const uint32_t count = std::min(first[s + 1] - at, chunk);
+            ranges.insert(ranges.end(), {at, count});
+            drawGroups_.push_back((count + kDisksPerGroup - 1) / kDisksPerGroup);
+        }
+        draws_.push_back(uint32_t(drawGroups_.size()));
+    }
+    const std::size_t bytes = std::max<std::size_t>(ranges.size(), 2) * sizeof(uint32_t);
+    if (!hostRanges_.buffer || hostRanges_.size < bytes) {
+        context_.DestroyBuffer(hostRanges_);
+        hostRanges_ = context_.CreateBuffer(VkDeviceSize(std::max<std::size_t>(bytes, 256)),
+                                            VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, MemoryUse::Upload);
+    }
+    if (!ranges.empty()) std::memcpy(hostRanges_.mapped, ranges.data(), ranges.size() * sizeof(uint32_t));
+    RecordFans(commands, disks, drawList_, hostRanges_, nullptr, fastTrig, fragments, planes);
 }
 
-void MeshSplat::RecordLists(VkCommandBuffer commands, const VulkanBuffer& disks, const VulkanBuffer& drawList,
-                            const std::vector<uint32_t>& first, bool fastTrig, const VulkanBuffer& fragments,
-                            const VulkanBuffer& planes) {
-    HOLO_CHECK(first.size() == slots_ + 1);
-    first_ = first;
-    VkDescriptorBufferInfo infos[3] = {{disks.buffer, 0, VK_WHOLE_SIZE},
+void MeshSplat::RecordIndirect(VkCommandBuffer commands, const VulkanBuffer& disks, const VulkanBuffer& drawList,
+                               const VulkanBuffer& ranges, const VulkanBuffer& indirect, uint32_t chunks,
+                               bool fastTrig, const VulkanBuffer& fragments, const VulkanBuffer& planes) {
+    draws_.assign(slots_ + 1, 0u);
+    for (std::size_t s = 0; s <= slots_; ++s) draws_[s] = uint32_t(s) * chunks;
+    RecordFans(commands, disks, drawList, ranges, &indirect, fastTrig, fragments, planes);
+}
+
+void MeshSplat::RecordFans(VkCommandBuffer commands, const VulkanBuffer& disks, const VulkanBuffer& drawList,
+                           const VulkanBuffer& ranges, const VulkanBuffer* indirect, bool fastTrig,
+                           const VulkanBuffer& fragments, const VulkanBuffer& planes) {
+    VkDescriptorBufferInfo infos[4] = {{disks.buffer, 0, VK_WHOLE_SIZE},
                                        {drawList.buffer, 0, VK_WHOLE_SIZE},
-                                       {fragments.buffer, 0, VK_WHOLE_SIZE}};
-    VkWriteDescriptorSet writes[3];
-    for (uint32_t b = 0; b < 3; ++b) {
+                                       {fragments.buffer, 0, VK_WHOLE_SIZE},
+                                       {ranges.buffer, 0, VK_WHOLE_SIZE}};
+    VkWriteDescriptorSet writes[4];
+    for (uint32_t b = 0; b < 4; ++b) {
         writes[b] = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
         writes[b].dstSet = set_;
         writes[b].dstBinding = b;
@@ -238,7 +278,7 @@ void MeshSplat::RecordLists(VkCommandBuffer commands, const VulkanBuffer& disks,
         writes[b].descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
         writes[b].pBufferInfo = &infos[b];
     }
-    vkUpdateDescriptorSets(context_.Device(), 3, writes, 0, nullptr);
+    vkUpdateDescriptorSets(context_.Device(), 4, writes, 0, nullptr);
 
     // The counters start at zero (the compute splat writes each; here fragments add to them).
     vkCmdFillBuffer(commands, fragments.buffer, 0, VkDeviceSize(slots_ * std::size_t(tileCount_)) * sizeof(uint32_t),
@@ -276,11 +316,15 @@ void MeshSplat::RecordLists(VkCommandBuffer commands, const VulkanBuffer& disks,
         vkCmdBindPipeline(commands, VK_PIPELINE_BIND_POINT_GRAPHICS, pipeline_);
         vkCmdBindDescriptorSets(commands, VK_PIPELINE_BIND_POINT_GRAPHICS, layout_, 0, 1, &set_, 0, nullptr);
         push.slot = uint32_t(s);
-        for (uint32_t first = first_[s]; first < first_[s + 1]; first += kMaxGroups * kDisksPerGroup) {
-            push.first = first;
-            push.count = std::min(first_[s + 1] - first, kMaxGroups * kDisksPerGroup);
+        for (uint32_t draw = draws_[s]; draw < draws_[s + 1]; ++draw) {
+            push.draw = draw;
             vkCmdPushConstants(commands, layout_, kStages, 0, sizeof(push), &push);
-            context_.DrawMeshTasks()(commands, (push.count + kDisksPerGroup - 1) / kDisksPerGroup, 1, 1);
+            if (indirect)  // the workgroups prepare.comp pass 3 wrote
+                context_.DrawMeshTasksIndirect()(commands, indirect->buffer,
+                                                 VkDeviceSize(draw) * sizeof(VkDrawMeshTasksIndirectCommandEXT), 1,
+                                                 sizeof(VkDrawMeshTasksIndirectCommandEXT));
+            else
+                context_.DrawMeshTasks()(commands, drawGroups_[draw], 1, 1);
         }
         vkCmdEndRendering(commands);
     }

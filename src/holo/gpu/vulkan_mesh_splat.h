@@ -19,6 +19,11 @@ namespace holo {
 // Throws InputError naming render.splat where `context`'s device cannot run the mesh path.
 void RequireMeshSplat(const VulkanContext& context);
 
+// The disks one mesh draw takes at most: HOLO_FAN_CHUNK (65535 workgroups), or
+// HOLO_VULKAN_MESH_DRAW_DISKS=N (N from 1 up: for tests, many draws a slot at small sizes;
+// another value: one line naming the variable).
+uint32_t MeshDrawDisks();
+
 class MeshSplat {
   public:
     // For `slots` planes of width x height pixels (fragment counters per 16 x 16 tile, as the
@@ -35,14 +40,20 @@ class MeshSplat {
     void Record(VkCommandBuffer commands, const VulkanBuffer& disks, const std::vector<uint32_t>& slot,
                 bool fastTrig, const VulkanBuffer& fragments, const VulkanBuffer& planes);
     // The same from draw lists already on the device (the splat's preparation there writes
-    // them, prepare.comp): slot s's disks at drawList[first[s] .. first[s + 1]), in point
-    // order; `first` has slots + 1 entries.
-    void RecordLists(VkCommandBuffer commands, const VulkanBuffer& disks, const VulkanBuffer& drawList,
-                     const std::vector<uint32_t>& first, bool fastTrig, const VulkanBuffer& fragments,
-                     const VulkanBuffer& planes);
+    // them, prepare.comp pass 1), slot s's disks in point order, drawn by `chunks` indirect
+    // draws a slot whose ranges in drawList and commands (VkDrawMeshTasksIndirectCommandEXT)
+    // prepare.comp pass 3 wrote: draw s chunks + j at ranges[s chunks + j] (first, count).
+    void RecordIndirect(VkCommandBuffer commands, const VulkanBuffer& disks, const VulkanBuffer& drawList,
+                        const VulkanBuffer& ranges, const VulkanBuffer& indirect, uint32_t chunks, bool fastTrig,
+                        const VulkanBuffer& fragments, const VulkanBuffer& planes);
 
   private:
     void Release();
+    // The fans of draws_[s] .. draws_[s + 1] for each slot s, each draw's range at ranges[draw];
+    // their workgroups from `indirect`, or drawGroups_ where it is null.
+    void RecordFans(VkCommandBuffer commands, const VulkanBuffer& disks, const VulkanBuffer& drawList,
+                    const VulkanBuffer& ranges, const VulkanBuffer* indirect, bool fastTrig,
+                    const VulkanBuffer& fragments, const VulkanBuffer& planes);
 
     VulkanContext& context_;
     int width_, height_, tilesX_, tileCount_;
@@ -55,8 +66,9 @@ class MeshSplat {
     VkPipeline pipeline_ = VK_NULL_HANDLE;
     VkDescriptorPool pool_ = VK_NULL_HANDLE;
     VkDescriptorSet set_ = VK_NULL_HANDLE;
-    VulkanBuffer drawList_;        // Record's draw list (the host's)
-    std::vector<uint32_t> first_;  // slot s's disks at the draw list's [first_[s] .. first_[s + 1])
+    VulkanBuffer drawList_, hostRanges_;  // Record's draw list and draws' ranges (the host's)
+    std::vector<uint32_t> draws_;          // slot s's draws: [draws_[s], draws_[s + 1])
+    std::vector<uint32_t> drawGroups_;     // Record's: each draw's workgroups
 };
 
 }  // namespace holo

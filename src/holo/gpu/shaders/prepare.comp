@@ -19,7 +19,10 @@
 // a tile) per slot, at drawCounts[slot G + group] (G workgroups); scan.comp turns those into
 // offsets (drawOffsets: slot s's list starts at drawOffsets[s G], the workgroups' points after
 // one another); pass 1 writes each drawn point at its workgroup's offset plus its rank among
-// the workgroup's earlier points of its slot.
+// the workgroup's earlier points of its slot; pass 3, one invocation per draw (drawChunks a
+// slot), writes each draw's range of its slot's list (at most drawDisks disks) and its
+// indirect command (VkDrawMeshTasksIndirectCommandEXT: the workgroups of HOLO_FAN_DISKS), so
+// that the draws need no count from the host.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
 
@@ -46,6 +49,8 @@ layout(std430, set = 0, binding = 7) writeonly buffer Energy { double energy[]; 
 layout(std430, set = 0, binding = 8) writeonly buffer DrawCounts { uint drawCounts[]; };
 layout(std430, set = 0, binding = 9) readonly buffer DrawOffsets { uint drawOffsets[]; };
 layout(std430, set = 0, binding = 10) writeonly buffer DrawList { uint drawList[]; };
+layout(std430, set = 0, binding = 11) writeonly buffer DrawRanges { uvec2 drawRanges[]; };
+layout(std430, set = 0, binding = 12) writeonly buffer DrawCommands { uint drawCommands[]; };
 
 shared double groupEnergy[HOLO_PREPARE_GROUP];
 shared uint groupChannel[HOLO_PREPARE_GROUP];
@@ -132,7 +137,25 @@ double Prepare(uint p, out uint c, out uint drawnSlot) {
     return e;
 }
 
+// Pass 3: draw i, the chunk i % drawChunks of slot i / drawChunks's list.
+void WriteDraw(uint i) {
+    if (i >= frame.planeCount * 3u * frame.drawChunks) return;
+    const uint slot = i / frame.drawChunks, chunk = i % frame.drawChunks;
+    // Slot s's list: [drawOffsets[s G], drawOffsets[(s + 1) G]); the last ends at the total.
+    const uint begin = drawOffsets[slot * frame.drawGroups], end = drawOffsets[(slot + 1u) * frame.drawGroups];
+    const uint first = begin + min(chunk * frame.drawDisks, end - begin);
+    const uint count = min(end - first, frame.drawDisks);
+    drawRanges[i] = uvec2(first, count);
+    drawCommands[3u * i] = (count + uint(HOLO_FAN_DISKS) - 1u) / uint(HOLO_FAN_DISKS);
+    drawCommands[3u * i + 1u] = 1u;
+    drawCommands[3u * i + 2u] = 1u;
+}
+
 void main() {
+    if (pc.pass == 3u) {
+        WriteDraw(gl_GlobalInvocationID.x);
+        return;
+    }
     const uint p = gl_WorkGroupID.y * frame.launchWidth + gl_GlobalInvocationID.x;
     const bool inside = gl_GlobalInvocationID.x < frame.launchWidth && p < frame.count;
     const uint lane = gl_LocalInvocationID.x;
