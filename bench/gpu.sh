@@ -235,6 +235,22 @@ run)
             --points 100000 --set render.rays=gpu --set 'render.scatter="viewports:3"'
     done
     summary | tee "$out/summary.txt"
+    # The next frame submitted before the current one's files are written (the default on a GPU)
+    # against the writes first (HOLO_NEXT_FRAME_FIRST=0): 20 frames of 1e5 points with their
+    # files, the wall time of each whole run (docs/gpu.md "The host's part of a GPU frame").
+    for first in 1 0; do
+        limit=$(seconds_for 60)
+        if ((limit == 0)); then echo "render HOLO_NEXT_FRAME_FIRST=$first: skipped"; continue; fi
+        start=$(date +%s%N)
+        if HOLO_NEXT_FRAME_FIRST=$first timeout "$limit" "$holo" render --backend vulkan --frames 20 --points 100000 \
+            --out "/tmp/render-next-$first" >"/tmp/render-next-$first.log" 2>&1; then
+            echo "render 20 frames, n_p 100000, HOLO_NEXT_FRAME_FIRST=$first: wall $((($(date +%s%N) - start) / 1000000)) ms" |
+                tee -a "$out/next-frame-first.txt"
+            cp "/tmp/render-next-$first/timings.json" "$out/timings-next-first-$first.json"
+        else
+            echo "render HOLO_NEXT_FRAME_FIRST=$first: $(tail -1 "/tmp/render-next-$first.log")"
+        fi
+    done
     # 7. Last, the Vulkan tests on this device (GPU against CPU, mesh against compute, the
     # preparation on the device against the host's, the rays against Embree): their measured
     # errors and verdicts, in $out/vulkan-tests.txt; the CLI tests run the bundle's holo.

@@ -329,6 +329,13 @@ TEST(VulkanFrame, RecordingPlanesAndRefine) {
     gpu.RenderSequence(6, 2, true, [&](int f, FrameResult& result) {
         compare(result, cpu.Render(f, true), fmt::format("sequence frame {}", f));
     });
+    // The next frame submitted before this one is handed over (a GPU's order; lavapipe's
+    // device shares the host's cores, so only HOLO_NEXT_FRAME_FIRST asks it there).
+    setenv("HOLO_NEXT_FRAME_FIRST", "1", 1);
+    gpu.RenderSequence(8, 3, true, [&](int f, FrameResult& result) {
+        compare(result, cpu.Render(f, true), fmt::format("sequence, next frame first, frame {}", f));
+    });
+    unsetenv("HOLO_NEXT_FRAME_FIRST");
 }
 
 // The C++ API's refine on the Vulkan backend (it used to be refused there), on two recording

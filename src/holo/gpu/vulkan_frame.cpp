@@ -162,6 +162,10 @@ class VulkanFrameBackend final : public FrameBackend {
 
     void NextSplatAccumulates() override { nextAccumulates_ = true; }
 
+    // A GPU; lavapipe's device is the host's own cores (its frames and the host's writes would
+    // share them).
+    bool DeviceBesideHost() const override { return !context_.IsCpuDevice(); }
+
     void UseDevicePoints(const DevicePoints& points) override { devicePoints_ = points; }
 
     bool ReadsDevicePoints() const override { return devicePrepare_ && !VulkanHostPointsForced(); }

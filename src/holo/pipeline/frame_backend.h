@@ -80,6 +80,10 @@ class FrameBackend {
     // sum starts with them) and the planes become that sum, so that what propagates is every
     // batch so far (the planes are linear in the points).
     virtual void Accumulate(bool first) = 0;
+    // Whether the backend's device works while the host does (a GPU; not the CPU backend, nor a
+    // device that runs on the host's own cores): FrameRenderer::RenderSequence then starts the
+    // next frame before it hands the current one over. The default: no.
+    virtual bool DeviceBesideHost() const { return false; }
     // Said before a Splat that Accumulate will follow (a backend that might record the frame
     // twice records it once). The default ignores it.
     virtual void NextSplatAccumulates() {}

@@ -8,7 +8,9 @@
 #include <bit>
 #include <chrono>
 #include <complex>
+#include <cstdlib>
 #include <memory>
+#include <string>
 #include <type_traits>
 
 #include "holo/encode/double_phase.h"
@@ -54,28 +56,52 @@ FrameResult FrameRenderer::RenderImpl(int frame, bool keepFields, bool accumulat
     return result;
 }
 
+namespace {
+// Whether RenderSequence starts the next frame before it hands the current one over:
+// HOLO_NEXT_FRAME_FIRST = "1" or "0", else where the backend's device works beside the host.
+bool NextFrameFirst(const FrameBackend& backend) {
+    const char* value = std::getenv("HOLO_NEXT_FRAME_FIRST");
+    const std::string choice = value ? value : "";
+    if (choice.empty()) return backend.DeviceBesideHost();
+    if (choice != "0" && choice != "1")
+        ThrowInput("HOLO_NEXT_FRAME_FIRST = \"{}\": expected 1 or 0 (or unset: where the device works beside the host)",
+                   choice);
+    return choice == "1";
+}
+}  // namespace
+
 void FrameRenderer::RenderSequence(int first, int count, bool keepFields,
                                    const std::function<void(int, FrameResult&)>& onFrame) {
     if (count <= 0) return;
     using Clock = std::chrono::steady_clock;
     auto since = [](Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); };
+    // The next frame started (on a GPU: recorded and submitted) before this one is handed over,
+    // so that onFrame (holo render's file writes) runs while the device works on it.
+    const bool early = NextFrameFirst(*backend_);
     // A GPU backend: the next frame's points (its rays, on the host) while the device works on
     // this one. The CPU backend: nothing would overlap them (Submit does nothing), they would
     // only hold back this frame's result, and the first frame's total would hold two frames'
-    // points; so the frame is handed over first.
-    const bool overlap = options_.render.backend != RenderBackend::Cpu;
+    // points; so the frame is handed over first (unless the next one starts early).
+    const bool overlap = early || options_.render.backend != RenderBackend::Cpu;
     FrameResult current;
     Clock::time_point mark = Clock::now();
     SplatInput input = source_(first, current.stats);
+    bool started = false;   // `current` was started early, during the previous frame's turn
+    double handOverMs = 0;  // that previous frame's onFrame, inside `current`'s interval
     for (int n = 0; n < count; ++n) {
-        Start(input, keepFields, false, current);
+        if (!started) Start(input, keepFields, false, current);
         FrameResult next;
         const bool more = n + 1 < count;
         if (overlap && more) input = source_(first + n + 1, next.stats);
         Finish(keepFields, current);
-        current.stats.AddTime("total", since(mark));
+        current.stats.AddTime("total", since(mark) - handOverMs);
+        started = early && more;
+        const Clock::time_point nextMark = Clock::now();
+        if (started) Start(input, keepFields, false, next);
+        const Clock::time_point handed = Clock::now();
         onFrame(first + n, current);
-        mark = Clock::now();
+        handOverMs = started ? since(handed) : 0.0;
+        mark = started ? nextMark : Clock::now();
         if (!overlap && more) input = source_(first + n + 1, next.stats);
         current = std::move(next);
     }

@@ -79,8 +79,13 @@ class FrameRenderer {
     // Frames first .. first + count - 1, each handed to onFrame in order (the same results as
     // Render). On a GPU backend the next frame's points are made while the backend finishes the
     // current frame (its rays on the host overlap the device's splat, propagation and
-    // encoding); on the CPU, after the current frame is handed over. A frame's "total" is the
-    // time from the previous frame's hand-over to its own.
+    // encoding); on the CPU, after the current frame is handed over. Where the backend's device
+    // works beside the host (FrameBackend::DeviceBesideHost: a GPU, not lavapipe), the next
+    // frame is also started before the current one is handed over, so that onFrame (holo
+    // render's writes) runs while the device works on it: onFrame must not use this renderer.
+    // HOLO_NEXT_FRAME_FIRST = "1" or "0" forces either order (another value: InputError naming
+    // it). A frame's "total" is the time from the previous frame's hand-over to its own, less
+    // the previous frame's onFrame where it ran inside that interval.
     void RenderSequence(int first, int count, bool keepFields, const std::function<void(int, FrameResult&)>& onFrame);
     void ResetAccumulation();
     int AccumulatedFrames() const { return accumulated_; }

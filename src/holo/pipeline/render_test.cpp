@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <cstring>
 
 #include <fmt/format.h>
@@ -14,6 +15,7 @@
 #include "holo/pipeline/sources.h"
 #include "holo/project/pipeline.h"
 #include "holo/reconstruct/reconstruct.h"
+#include "holo/util/error.h"
 #include "holo/splat/psf.h"
 #include "holo/util/config.h"
 #include "holo/util/parallel.h"
@@ -111,6 +113,34 @@ TEST(RenderSequence, SameFramesAsRenderOneByOne) {
         EXPECT_GT(result.stats.milliseconds["total"], 0.0);
     });
     EXPECT_EQ(order, (std::vector<int>{2, 3, 4}));
+}
+
+// The next frame started before the current one is handed over (HOLO_NEXT_FRAME_FIRST=1, the
+// order a GPU backend uses, asked here of the CPU backend): the same frames as one Render after
+// another, byte for byte, handed over in order (the frame started early does not touch the one
+// being handed over); an unknown value is an input error.
+TEST(RenderSequence, NextFrameStartedFirstHandsOverTheSameFrames) {
+    RunOptions options = SmallOptions(160, 90, 2000);
+    FrameRenderer single(options, MakePointSource(options, ""));
+    FrameRenderer pipelined(options, MakePointSource(options, ""));
+    std::vector<int> order;
+    setenv("HOLO_NEXT_FRAME_FIRST", "1", 1);
+    pipelined.RenderSequence(1, 3, true, [&](int f, FrameResult& result) {
+        order.push_back(f);
+        FrameResult reference = single.Render(f, true);
+        for (int c = 0; c < kChannels; ++c) {
+            EXPECT_EQ(result.levels[c], reference.levels[c]) << "frame " << f << " channel " << c;
+            EXPECT_EQ(result.fields[c].data, reference.fields[c].data) << "frame " << f << " channel " << c;
+        }
+        EXPECT_EQ(result.energy, reference.energy);
+        for (const char* counter : {"points", "fragments", "recording_planes", "occlusion_rays"})
+            EXPECT_EQ(result.stats.counters[counter], reference.stats.counters[counter]) << counter;
+        EXPECT_GT(result.stats.milliseconds["total"], 0.0);
+    });
+    EXPECT_EQ(order, (std::vector<int>{1, 2, 3}));
+    setenv("HOLO_NEXT_FRAME_FIRST", "yes", 1);
+    EXPECT_THROW(pipelined.RenderSequence(0, 1, false, [](int, FrameResult&) {}), InputError);
+    unsetenv("HOLO_NEXT_FRAME_FIRST");
 }
 
 // --stats' set-up counters: a frame on the paper's plane uses one transfer function per
