@@ -90,56 +90,46 @@ TEST(RenderAccumulate, BatchesSuperpose) {
     EXPECT_LT(RelativeL2(first.fields[1], single.Render(0, true).fields[1]), 1e-6);
 }
 
+// Frames first .. first + count - 1 of a RenderSequence against one Render after another on a
+// second renderer: levels, fields, energy and counters byte for byte, handed over in order,
+// each frame's total positive.
+void ExpectSequenceEqualsRenders(const RunOptions& options, int first, int count) {
+    FrameRenderer single(options, MakePointSource(options, ""));
+    FrameRenderer pipelined(options, MakePointSource(options, ""));
+    std::vector<int> order, expected;
+    pipelined.RenderSequence(first, count, true, [&](int f, FrameResult& result) {
+        order.push_back(f);
+        FrameResult reference = single.Render(f, true);
+        for (int c = 0; c < kChannels; ++c) {
+            EXPECT_EQ(result.levels[c], reference.levels[c]) << "frame " << f << " channel " << c;
+            EXPECT_EQ(result.fields[c].data, reference.fields[c].data) << "frame " << f << " channel " << c;
+        }
+        EXPECT_EQ(result.energy, reference.energy);
+        for (const char* counter : {"points", "fragments", "recording_planes", "occlusion_rays"})
+            EXPECT_EQ(result.stats.counters[counter], reference.stats.counters[counter]) << counter;
+        EXPECT_GT(result.stats.milliseconds["total"], 0.0);
+    });
+    for (int f = first; f < first + count; ++f) expected.push_back(f);
+    EXPECT_EQ(order, expected);
+}
+
 // DESIGN.md "Time multiplexing": the same seed gives the same bytes whatever the thread
 // count (scatter, shading, occlusion, splat, propagation and encoding all included).
 // The pipelined loop (the next frame's points made while the backend finishes the current
-// one) hands over the same frames as one Render call after another: levels, fields, energy and
-// counters, byte for byte; each frame's total is positive.
-TEST(RenderSequence, SameFramesAsRenderOneByOne) {
-    RunOptions options = SmallOptions(160, 90, 2000);
-    FrameRenderer single(options, MakePointSource(options, ""));
-    FrameRenderer pipelined(options, MakePointSource(options, ""));
-    std::vector<int> order;
-    pipelined.RenderSequence(2, 3, true, [&](int f, FrameResult& result) {
-        order.push_back(f);
-        FrameResult reference = single.Render(f, true);
-        for (int c = 0; c < kChannels; ++c) {
-            EXPECT_EQ(result.levels[c], reference.levels[c]) << "frame " << f << " channel " << c;
-            EXPECT_EQ(result.fields[c].data, reference.fields[c].data) << "frame " << f << " channel " << c;
-        }
-        EXPECT_EQ(result.energy, reference.energy);
-        for (const char* counter : {"points", "fragments", "recording_planes", "occlusion_rays"})
-            EXPECT_EQ(result.stats.counters[counter], reference.stats.counters[counter]) << counter;
-        EXPECT_GT(result.stats.milliseconds["total"], 0.0);
-    });
-    EXPECT_EQ(order, (std::vector<int>{2, 3, 4}));
-}
+// one) hands over the same frames as one Render call after another.
+TEST(RenderSequence, SameFramesAsRenderOneByOne) { ExpectSequenceEqualsRenders(SmallOptions(160, 90, 2000), 2, 3); }
 
 // The next frame started before the current one is handed over (HOLO_NEXT_FRAME_FIRST=1, the
 // order a GPU backend uses, asked here of the CPU backend): the same frames as one Render after
-// another, byte for byte, handed over in order (the frame started early does not touch the one
-// being handed over); an unknown value is an input error.
+// another, byte for byte, in order (the frame started early does not touch the one being
+// handed over); an unknown value is an input error.
 TEST(RenderSequence, NextFrameStartedFirstHandsOverTheSameFrames) {
-    RunOptions options = SmallOptions(160, 90, 2000);
-    FrameRenderer single(options, MakePointSource(options, ""));
-    FrameRenderer pipelined(options, MakePointSource(options, ""));
-    std::vector<int> order;
+    const RunOptions options = SmallOptions(160, 90, 2000);
     setenv("HOLO_NEXT_FRAME_FIRST", "1", 1);
-    pipelined.RenderSequence(1, 3, true, [&](int f, FrameResult& result) {
-        order.push_back(f);
-        FrameResult reference = single.Render(f, true);
-        for (int c = 0; c < kChannels; ++c) {
-            EXPECT_EQ(result.levels[c], reference.levels[c]) << "frame " << f << " channel " << c;
-            EXPECT_EQ(result.fields[c].data, reference.fields[c].data) << "frame " << f << " channel " << c;
-        }
-        EXPECT_EQ(result.energy, reference.energy);
-        for (const char* counter : {"points", "fragments", "recording_planes", "occlusion_rays"})
-            EXPECT_EQ(result.stats.counters[counter], reference.stats.counters[counter]) << counter;
-        EXPECT_GT(result.stats.milliseconds["total"], 0.0);
-    });
-    EXPECT_EQ(order, (std::vector<int>{1, 2, 3}));
+    ExpectSequenceEqualsRenders(options, 1, 3);
     setenv("HOLO_NEXT_FRAME_FIRST", "yes", 1);
-    EXPECT_THROW(pipelined.RenderSequence(0, 1, false, [](int, FrameResult&) {}), InputError);
+    FrameRenderer renderer(options, MakePointSource(options, ""));
+    EXPECT_THROW(renderer.RenderSequence(0, 1, false, [](int, FrameResult&) {}), InputError);
     unsetenv("HOLO_NEXT_FRAME_FIRST");
 }
 
