@@ -190,7 +190,6 @@ class VulkanFrameBackend final : public FrameBackend {
         // an earlier frame (a frame that outgrows it is recorded again, Encode), or there are no
         // bins (the mesh path's draws come from the device's counts, indirect), and nothing
         // will be accumulated onto the planes (which a second recording would add twice).
-        // (The mesh path has no tile bins: its draw lists are sized by the points.)
         joined_ = devicePrepare_ && (mesh_ || binsMeasured_) && !std::exchange(nextAccumulates_, false) &&
                   !PrepareWaitForced();
         readsFramePoints_ = false;
