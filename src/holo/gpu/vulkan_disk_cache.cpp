@@ -44,16 +44,21 @@ std::string VulkanCacheFolder(const std::string& cacheDir) {
     return (std::filesystem::path(root) / "vulkan").string();
 }
 
-std::size_t EnvironmentBytes(const char* name, std::size_t fallback, const std::string& hint) {
+std::size_t EnvironmentNumber(const char* name, std::size_t fallback, std::size_t low, std::size_t high,
+                              const char* expected, const std::string& hint) {
     const char* value = std::getenv(name);
     if (!value || !*value) return fallback;
     // Digits only: from_chars takes no sign, space or suffix, and reports a value too large.
     const char* end = value + std::strlen(value);
-    std::size_t bytes = 0;
-    const std::from_chars_result parsed = std::from_chars(value, end, bytes);
-    if (parsed.ec != std::errc() || parsed.ptr != end)
-        ThrowInput("{} = \"{}\": expected a byte count, {}", name, value, hint);
-    return bytes;
+    std::size_t number = 0;
+    const std::from_chars_result parsed = std::from_chars(value, end, number);
+    if (parsed.ec != std::errc() || parsed.ptr != end || number < low || number > high)
+        ThrowInput("{} = \"{}\": expected {}, {}", name, value, expected, hint);
+    return number;
+}
+
+std::size_t EnvironmentBytes(const char* name, std::size_t fallback, const std::string& hint) {
+    return EnvironmentNumber(name, fallback, 0, SIZE_MAX, "a byte count", hint);
 }
 
 std::size_t VulkanCacheBudget() {
@@ -130,12 +135,8 @@ bool WriteVulkanCacheFile(const std::string& path, const std::string& key, const
 }
 
 std::size_t VulkanMaxBufferBytes() {
-    const std::size_t bytes = EnvironmentBytes("HOLO_VULKAN_MAX_BUFFER_BYTES", SIZE_MAX,
-                                           "a positive integer (unset: the device's limit)");
-    if (bytes == 0)
-        ThrowInput("HOLO_VULKAN_MAX_BUFFER_BYTES = \"0\": expected a byte count, a positive integer (unset: the "
-                   "device's limit)");
-    return bytes;
+    return EnvironmentNumber("HOLO_VULKAN_MAX_BUFFER_BYTES", SIZE_MAX, 1, SIZE_MAX, "a byte count",
+                             "a positive integer (unset: the device's limit)");
 }
 
 }  // namespace holo

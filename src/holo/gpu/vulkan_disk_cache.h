@@ -34,8 +34,12 @@ inline constexpr std::size_t kDefaultVulkanCacheBytes = std::size_t(256) << 20;
 // MakeDeviceRays before it (there a failed context means "trace on the CPU").
 std::size_t VulkanCacheBudget();
 
-// The byte count the environment variable `name` holds, `fallback` when unset or empty; digits
-// only (no sign, space or suffix), else one line naming the variable, with `hint`, exit 2.
+// The whole number the environment variable `name` holds, `fallback` when unset or empty;
+// digits only (no sign, space or suffix) from `low` to `high`, else one line naming the
+// variable, "expected <expected>, <hint>", exit 2.
+std::size_t EnvironmentNumber(const char* name, std::size_t fallback, std::size_t low, std::size_t high,
+                              const char* expected, const std::string& hint);
+// EnvironmentNumber of a byte count, any size.
 std::size_t EnvironmentBytes(const char* name, std::size_t fallback, const std::string& hint);
 
 // HOLO_VULKAN_MAX_BUFFER_BYTES (docs/gpu.md): the most bytes one buffer may span, below the

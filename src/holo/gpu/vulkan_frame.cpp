@@ -113,14 +113,8 @@ bool PrepareWaitForced() { return VulkanSwitchOn("HOLO_VULKAN_PREPARE_WAIT"); }
 // HOLO_VULKAN_BIN_CAPACITY=N: a joined frame's tile bins hold at most N indices (however large
 // their buffer), so that tests see a frame outgrow them and be recorded again. Unset: no bound.
 uint32_t BinCapacityBound() {
-    const char* value = std::getenv("HOLO_VULKAN_BIN_CAPACITY");
-    if (!value || !*value) return ~0u;
-    char* end = nullptr;
-    const unsigned long long n = std::strtoull(value, &end, 10);
-    if (*end != '\0' || n == 0 || n >= ~0u || value[0] == '-')
-        ThrowInput("HOLO_VULKAN_BIN_CAPACITY = \"{}\": expected a whole number of bin entries from 1 to {}", value,
-                   ~0u - 1);
-    return uint32_t(n);
+    return uint32_t(EnvironmentNumber("HOLO_VULKAN_BIN_CAPACITY", ~0u, 1, ~0u - 1, "a number of bin entries",
+                                      fmt::format("from 1 to {}", ~0u - 1)));
 }
 
 uint32_t Groups(std::size_t count, uint32_t cap) {

@@ -3,12 +3,12 @@
 #include <fmt/format.h>
 
 #include <algorithm>
-#include <cstdlib>
 #include <cstring>
 
 #include "holo/gpu/gpu_disk.h"
 #include "holo/gpu/shaders/diskfan.spv.h"
 #include "holo/gpu/shaders/diskpixel.spv.h"
+#include "holo/gpu/vulkan_disk_cache.h"
 #include "holo/splat/fragment_math.h"
 #include "holo/util/error.h"
 
@@ -50,14 +50,8 @@ void RequireMeshSplat(const VulkanContext& context) {
 
 uint32_t MeshDrawDisks() {
     // 65535 workgroups a draw: the least maxMeshWorkGroupCount[0] the extension allows.
-    const char* value = std::getenv("HOLO_VULKAN_MESH_DRAW_DISKS");
-    if (!value || !*value) return HOLO_FAN_CHUNK;
-    char* end = nullptr;
-    const unsigned long n = std::strtoul(value, &end, 10);
-    if (*end != '\0' || value[0] == '-' || n == 0 || n > HOLO_FAN_CHUNK)
-        ThrowInput("HOLO_VULKAN_MESH_DRAW_DISKS = \"{}\": expected a whole number of disks from 1 to {}", value,
-                   HOLO_FAN_CHUNK);
-    return uint32_t(n);
+    return uint32_t(EnvironmentNumber("HOLO_VULKAN_MESH_DRAW_DISKS", HOLO_FAN_CHUNK, 1, HOLO_FAN_CHUNK,
+                                      "a number of disks", fmt::format("from 1 to {}", HOLO_FAN_CHUNK)));
 }
 
 MeshSplat::MeshSplat(VulkanContext& context, int width, int height, std::size_t slots)
