@@ -154,12 +154,16 @@ class DeviceRays {
     // Scatterer::Viewports draws them on the host (the same pixels and weights), a copy of its
     // point and radiance. `points` is left empty on the host, shaded, with points.deviceCopy
     // naming the device's copy, which ShadeAndProject reads where it is (none where no view
-    // pixel has light, as on the host). Adds gpu_scatter (GPU timestamps) to `stats` when
-    // given. With `lighting`, views not yet shaded are shaded first, in the same submission
-    // (as Shade would: their shadow rays to `stats` as shadow_rays, gpu_shade), and views
-    // PrimaryPoints left recorded join it too (its gpu_scatter). False, with `points` untouched,
-    // where `views` are not on the device only, or not shaded without `lighting`: the caller
-    // draws on the host then.
+    // pixel has light, as on the host). With `lighting`, views not yet shaded are shaded first,
+    // in the same commands, and views PrimaryPoints left recorded join them too. Where the
+    // drawn points fit the shading's buffers, the commands are left recorded for
+    // ShadeAndProject on `points` to join (one submission a frame): it adds their device times
+    // (gpu_scatter, gpu_shade) to its stats and the views' shadow rays to its ShadeStats, and
+    // drops the frame's points where the draw found no light; any other call submits them
+    // first (their shadow rays to its `stats` as shadow_rays). Else they are submitted here,
+    // gpu_scatter, gpu_shade and shadow_rays added to `stats` when given. False, with `points`
+    // untouched, where `views` are not on the device only, or not shaded without `lighting`:
+    // the caller draws on the host then.
     virtual bool DrawViewPoints(const ScenePoints& views, const Lighting* lighting, uint64_t frameKey,
                                 std::size_t count, ScenePoints& points, Stats* stats) = 0;
     // The scene changed (not the camera): refit or rebuild the acceleration structures.

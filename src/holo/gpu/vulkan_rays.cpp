@@ -107,7 +107,10 @@ class VulkanRays final : public DeviceRays {
         // PrimaryPoints' commands for these points, still recorded: the shading and the
         // projection join them (one submission), bounded by their sample count until the hits'
         // count comes back with the rest. Other points submit them first.
-        const bool joined = pending_.active && points.empty() && points.deviceCopy == surfaceCopy_ && !points.shaded;
+        // viewports:K's points drawn on the device (DrawViewPoints), shaded there, join the same way.
+        const bool joined = pending_.active && points.empty() && points.deviceCopy == surfaceCopy_ &&
+                            points.shaded == pending_.drawn;
+        const PendingSurface pending = pending_;
         if (!joined) SubmitPending(stats);
         std::size_t n = PointCount(points);
         frame.deviceCopy = 0;
@@ -209,13 +212,20 @@ class VulkanRays final : public DeviceRays {
             occlusion ? OcclusionStage() : VkPipelineStageFlags(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
         Finish(last, "gpu_project", nullptr);
         const uint32_t projectEnd = occlusion ? kProjectDone : 1;
+        const bool drawn = joined && pending.drawn;
         if (slot_.queries && stats) {
-            stats->AddTime("gpu_project", context_.TimestampMs(slot_, shadeHere ? kShadeDone : 0, projectEnd));
+            const uint32_t projectStart = drawn ? kDrawDone : shadeHere ? kShadeDone : 0;
+            stats->AddTime("gpu_project", context_.TimestampMs(slot_, projectStart, projectEnd));
             if (occlusion) stats->AddTime("gpu_occlusion", context_.TimestampMs(slot_, kProjectDone, 1));
-            AddJoinedTimes(*stats, joined, shadeHere);
+            AddJoinedTimes(*stats, joined, shadeHere || pending.drawnShaded);
+            if (drawn) stats->AddTime("gpu_scatter", context_.TimestampMs(slot_, kShadeDone, kDrawDone));
         }
         if (joined) n = ResolvePending();  // the hits' count: the points the rest reads
         if (shadeHere) shading = CollectShade(points, n, !deviceOnly);
+        if (drawn && pending.drawnShaded) shading.shadowRays += SumWords(rayCountsHost_, HOLO_COUNT_WORDS);
+        // Drawn without light in any view: no point, as on the host (what ran on the stand-ins
+        // viewdraw.comp wrote is dropped).
+        if (drawn && n == 0) return shading;
         // The workgroups' flags (project.comp).
         const auto* groupFlags = static_cast<const uint32_t*>(projectFlags_.mapped);
         const std::size_t groups = ProjectGroups(g.launchWidth, n);
@@ -443,21 +453,28 @@ class VulkanRays final : public DeviceRays {
         Write(viewDrawSet_, {&viewDrawFrame_, &shadePoints_, &shadeResults_, &viewCdf_, &viewStarts_, &drawnPoints_,
                              &drawnResults_},
               false);
-        // The views' shading (after the surface pass, where it joined: kScatterDone; its end
-        // kShadeDone), the four passes, then (where the shading's buffers hold the drawn points
-        // already) the drawn points into them for the projection; the total to the host.
+        // The views' shading, the four passes, then (where the shading's buffers hold the drawn
+        // points already) the drawn points into them for the projection; the total to the host.
+        // Where they fit, the commands stay recorded for ShadeAndProject, which joins them
+        // (pending_.drawn: one submission a frame, the total read after it); else they are
+        // submitted here. Timestamps: the surface pass's end kScatterDone (written here where it
+        // did not join), the shading's kShadeDone, the draw's kDrawDone.
+        const bool fits = shadeCapacity_ >= count;
         if (joined)
             RecordPendingCount(false);
         else
             Begin();
         VkCommandBuffer commands = slot_.commands;
         const auto compute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
+        const auto rays = VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR;
+        if (slot_.queries && fits && !joined)
+            vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, kScatterDone);
         if (shadeHere) {
             RecordShade(pixels);
-            if (slot_.queries)
-                vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, slot_.queries, kShadeDone);
-            RecordBarrier(commands, VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, compute);
+            RecordBarrier(commands, rays, compute);
         }
+        if (slot_.queries && (shadeHere || fits))
+            vkCmdWriteTimestamp(commands, shadeHere ? rays : compute, slot_.queries, kShadeDone);
         for (uint32_t pass = 0; pass < 4; ++pass) {
             const std::size_t items = pass == 0 ? blocks : pass == 1 ? 1 : pass == 2 ? pixels : count;
             const std::size_t groups = (items + 63) / 64;
@@ -466,10 +483,19 @@ class VulkanRays final : public DeviceRays {
             RecordDispatch(commands, context_.ViewDrawKernel(), viewDrawSet_, &pass, sizeof(pass), x,
                            uint32_t((groups + x - 1) / x));
         }
-        const bool fits = shadeCapacity_ >= count;
-        if (fits) CopyDrawnIntoShading(count);
         copies_.push_back({viewStarts_.buffer, viewTotal_.buffer, VkDeviceSize(sizeof(double)),
                            VkDeviceSize(blocks * sizeof(double))});
+        if (fits) {
+            // The drawn points over the views they were drawn from, before the projection reads them.
+            RecordBarrier(commands, compute, VK_PIPELINE_STAGE_TRANSFER_BIT);
+            RecordCopies(commands, DrawnIntoShading(count));
+            RecordBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT, compute | rays);
+            if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TRANSFER_BIT, slot_.queries, kDrawDone);
+            pending_ = PendingSurface{true, 0, false, true, shadeHere};
+            surfaceCopy_ = points.deviceCopy = NewDeviceCopy();
+            surfaceCount_ = count;
+            return true;
+        }
         Finish(compute, "gpu_scatter", nullptr);
         if (slot_.queries && stats) {
             const uint32_t drawStart = shadeHere ? kShadeDone : joined ? kScatterDone : 0;
@@ -478,37 +504,46 @@ class VulkanRays final : public DeviceRays {
         }
         if (joined) ResolvePending();
         if (shadeHere && stats) stats->Count("shadow_rays", int64_t(SumWords(rayCountsHost_, HOLO_COUNT_WORDS)));
-        if (!fits) {
-            // The shading's buffers grow (the views in them are drawn from already), then take
-            // the drawn points.
-            GrowShade(count, 0);
-            Begin();
-            RecordBarrier(slot_.commands, compute, VK_PIPELINE_STAGE_TRANSFER_BIT);
-            CopyDrawnIntoShading(count);
-            Finish(compute, "gpu_scatter", stats);
-        }
-        double total = 0.0;
-        std::memcpy(&total, viewTotal_.mapped, sizeof(total));
-        if (!(total > 0.0)) return true;  // no light in any view: no point, as on the host
+        // The shading's buffers grow (the views in them are drawn from already), then take the
+        // drawn points.
+        GrowShade(count, 0);
+        Begin();
+        RecordBarrier(slot_.commands, compute, VK_PIPELINE_STAGE_TRANSFER_BIT);
+        for (const Copy& c : DrawnIntoShading(count)) copies_.push_back(c);
+        Finish(compute, "gpu_scatter", stats);
+        if (!(ViewTotal() > 0.0)) return true;  // no light in any view: no point, as on the host
         surfaceCopy_ = points.deviceCopy = NewDeviceCopy();
         surfaceCount_ = count;
         return true;
     }
 
   private:
+    // A buffer copy recorded by a submission (copies_, uploads_).
+    struct Copy {
+        VkBuffer from, to;
+        VkDeviceSize bytes;
+        VkDeviceSize fromOffset = 0;
+    };
+
     // PrimaryPoints' commands left recorded for ShadeAndProject (pending_) submitted now, for
     // a call that does not join them: their device time added to `stats` as gpu_scatter.
+    // viewports:K's drawn points: the views' shadow rays to `stats` as shadow_rays.
     void SubmitPending(Stats* stats) {
         if (!pending_.active) return;
+        const bool shaded = pending_.drawnShaded;
         Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, "gpu_scatter", stats);
         ResolvePending();
+        if (shaded && stats) stats->Count("shadow_rays", int64_t(SumWords(rayCountsHost_, HOLO_COUNT_WORDS)));
     }
 
     // After the submission of pending_'s commands: the hits' count (the scan's total after the
-    // last workgroup's offset), now the surface points' count.
+    // last workgroup's offset), now the surface points' count; viewports:K's drawn points: all
+    // of them, or none where no view pixel has light (as on the host).
     std::size_t ResolvePending() {
         const std::size_t n =
-            pending_.dense ? surfaceCount_ : static_cast<const uint32_t*>(groupOffsets_.mapped)[pending_.groups];
+            pending_.drawn   ? (ViewTotal() > 0.0 ? surfaceCount_ : 0)
+            : pending_.dense ? surfaceCount_
+                             : static_cast<const uint32_t*>(groupOffsets_.mapped)[pending_.groups];
         HOLO_CHECK(n <= surfaceCount_);
         surfaceCount_ = n;
         pending_ = PendingSurface{};
@@ -525,12 +560,13 @@ class VulkanRays final : public DeviceRays {
 
     // Joining pending_'s commands, after the surface pass: the hits' count copied into the
     // shading's and the projection's constants, where the host wrote their bound (with
-    // `occlusion`, into the occlusion rays' too); dense views' count is the host's already.
+    // `occlusion`, into the occlusion rays' too); dense views' count and drawn points' are the
+    // host's already.
     void RecordPendingCount(bool occlusion) {
         HOLO_CHECK(uploads_.empty());
         VkCommandBuffer commands = slot_.commands;
         const auto rays = VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, compute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
-        if (pending_.dense) {
+        if (pending_.dense || pending_.drawn) {
             RecordBarrier(commands, compute, rays | compute);
             return;
         }
@@ -545,10 +581,17 @@ class VulkanRays final : public DeviceRays {
         RecordBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT, rays | compute);
     }
 
-    // The drawn points and radiances into the shading's buffers, by the next Finish.
-    void CopyDrawnIntoShading(std::size_t count) {
-        copies_.push_back({drawnPoints_.buffer, shadePoints_.buffer, VkDeviceSize(count * sizeof(GpuShadePoint))});
-        copies_.push_back({drawnResults_.buffer, shadeResults_.buffer, VkDeviceSize(count * sizeof(GpuShadeResult))});
+    // The copies of the drawn points and radiances into the shading's buffers.
+    std::vector<Copy> DrawnIntoShading(std::size_t count) const {
+        return {{drawnPoints_.buffer, shadePoints_.buffer, VkDeviceSize(count * sizeof(GpuShadePoint))},
+                {drawnResults_.buffer, shadeResults_.buffer, VkDeviceSize(count * sizeof(GpuShadeResult))}};
+    }
+
+    // The sum of every view pixel's luminance that viewdraw.comp drew by (read after its submission).
+    double ViewTotal() const {
+        double total = 0.0;
+        std::memcpy(&total, viewTotal_.mapped, sizeof(total));
+        return total;
     }
 
     // viewports:K's draw's buffers, made on first use and grown like the others.
@@ -917,6 +960,13 @@ class VulkanRays final : public DeviceRays {
     // (occlusion.rgen), the path every ray-tracing device runs (docs/gpu.md "Rays").
     static bool WantsRayQueries() { return VulkanSwitchOn("HOLO_VULKAN_RAY_QUERY"); }
 
+    static void RecordCopies(VkCommandBuffer commands, const std::vector<Copy>& copies) {
+        for (const Copy& c : copies) {
+            const VkBufferCopy region{c.fromOffset, 0, c.bytes};
+            vkCmdCopyBuffer(commands, c.from, c.to, 1, &region);
+        }
+    }
+
     // Begins a dispatch's commands: its first timestamp, then the host-to-device copies it
     // reads (uploads_).
     void Begin() {
@@ -925,10 +975,7 @@ class VulkanRays final : public DeviceRays {
         VkCommandBuffer commands = slot_.commands;
         if (slot_.queries) vkCmdWriteTimestamp(commands, VK_PIPELINE_STAGE_TOP_OF_PIPE_BIT, slot_.queries, 0);
         if (uploads_.empty()) return;
-        for (const Copy& c : uploads_) {
-            const VkBufferCopy region{c.fromOffset, 0, c.bytes};
-            vkCmdCopyBuffer(commands, c.from, c.to, 1, &region);
-        }
+        RecordCopies(commands, uploads_);
         uploads_.clear();
         RecordBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT,
                       VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR);
@@ -949,10 +996,7 @@ class VulkanRays final : public DeviceRays {
             toCopy.dstAccessMask = VK_ACCESS_TRANSFER_READ_BIT;
             vkCmdPipelineBarrier(commands, stage, VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1, &toCopy, 0, nullptr, 0,
                                  nullptr);
-            for (const Copy& c : copies_) {
-                const VkBufferCopy region{c.fromOffset, 0, c.bytes};
-                vkCmdCopyBuffer(commands, c.from, c.to, 1, &region);
-            }
+            RecordCopies(commands, copies_);
             copies_.clear();
             last = VK_PIPELINE_STAGE_TRANSFER_BIT;
             written = VK_ACCESS_TRANSFER_WRITE_BIT;
@@ -1272,7 +1316,7 @@ class VulkanRays final : public DeviceRays {
             querySet_ = AllocateSet(*queryKernel_);
         }
         Grow(1024);
-        slot_ = context_.CreateCommandSlot(5);  // a submission's start and end, kShadeDone, kScatterDone, kProjectDone
+        slot_ = context_.CreateCommandSlot(6);  // a submission's start and end, kShadeDone, kScatterDone, kProjectDone, kDrawDone
     }
 
     void Destroy() {
@@ -1318,13 +1362,17 @@ class VulkanRays final : public DeviceRays {
     // The timestamps of ShadeAndProject's submission (0 and 1: its start and end): after the
     // shading, after the surface pass where PrimaryPoints' commands joined it, and after the
     // projection where the occlusion rays did.
-    static constexpr uint32_t kShadeDone = 2, kScatterDone = 3, kProjectDone = 4;
+    // viewports:K's draw joined: its end (kDrawDone, after the shading and the draw).
+    static constexpr uint32_t kShadeDone = 2, kScatterDone = 3, kProjectDone = 4, kDrawDone = 5;
     // PrimaryPoints' commands recorded in slot_ and not yet submitted (for ShadeAndProject to
-    // join), and their surface pass's workgroups (the hits' count after their offsets).
+    // join), and their surface pass's workgroups (the hits' count after their offsets); or
+    // DrawViewPoints' (drawn), with the views' shading where it ran (drawnShaded).
     struct PendingSurface {
         bool active = false;
         std::size_t groups = 0;
         bool dense = false;  // viewports:K's views: every ray a point, their count the host's
+        bool drawn = false;  // viewports:K's points drawn: their count the host's, none without light
+        bool drawnShaded = false;
     };
     PendingSurface pending_;
     std::atomic<uint64_t> submissions_{0};  // Finish's submissions, each waited for
@@ -1336,11 +1384,6 @@ class VulkanRays final : public DeviceRays {
     VulkanBuffer culled_, culledHost_;  // the occlusion rays' culled segments (HOLO_CULLED_WORDS words)
     VulkanBuffer rayCounts_, rayCountsHost_;  // the shading's shadow rays (HOLO_COUNT_WORDS words)
     // Device-to-host copies the next Finish records (device results the host reads too).
-    struct Copy {
-        VkBuffer from, to;
-        VkDeviceSize bytes;
-        VkDeviceSize fromOffset = 0;
-    };
     std::vector<Copy> copies_;
     std::vector<Copy> uploads_;  // host-to-device copies the next Begin records
     std::size_t capacity_ = 0;

@@ -278,13 +278,46 @@ TEST(VulkanSurface, RecordedRaysJoinTheShadingOrGoFirst) {
     }
 }
 
+// Frame f of `gpu` with the device's viewports:K draw (HostPoints::None; the hologram points
+// downloaded after, where they stayed on the device) and with the host's draw from the views
+// read back (HOLO_VULKAN_HOST_SURFACES=1, HostPoints::All): the device frame's ray
+// submissions, its device copy, and whether its projection read the points back itself. From
+// the second frame on the device's rays are one submission (the views, their shading, the draw
+// and the projection: DrawViewPoints leaves its commands for ShadeAndProject to join; the
+// first frame may grow the shading's buffers for the drawn points, then the draw is submitted
+// by itself), and both count the same shadow rays.
+struct DeviceAndHostFrame {
+    FramePoints device, host;
+    PointStats deviceStats, hostStats;
+    uint64_t submissions = 0, deviceCopy = 0;
+    bool projectionReadBack = false;
+};
+DeviceAndHostFrame RunDeviceAndHostFrame(const PointPipeline& gpu, int f) {
+    DeviceAndHostFrame run;
+    DeviceRays* rays = gpu.GpuRays();
+    const uint64_t before = rays->Submissions();
+    gpu.Frame(f, run.device, &run.deviceStats, HostPoints::None);
+    run.submissions = rays->Submissions() - before;
+    run.deviceCopy = run.device.deviceCopy;
+    run.projectionReadBack = !run.device.hologram.empty();
+    if (run.device.deviceOnly) rays->DownloadFrame(run.device, nullptr, nullptr);
+    const testing::ScopedEnvironment hostDraw("HOLO_VULKAN_HOST_SURFACES", "1");
+    gpu.Frame(f, run.host, &run.hostStats, HostPoints::All);
+    if (f > 0) {
+        EXPECT_EQ(run.submissions, 1u) << "frame " << f;
+    }
+    EXPECT_EQ(run.deviceStats.shadowRays, run.hostStats.shadowRays) << "frame " << f;
+    return run;
+}
+
 // viewports:K drawing its points on the device (DeviceRays::DrawViewPoints, viewdraw.comp:
 // the blocked CDF over the views' luminance, upper_bound and weight, viewport_math.h) against
 // the host's draw from the views read back (HOLO_VULKAN_HOST_SURFACES=1): two frames of
 // viewports:2 and viewports:3 (an odd count: the centre view), the hologram points bit for bit
 // (their amplitudes carry the draw's weights, their positions the pixels drawn), nothing of the
 // views read back or uploaded on the device's side; the shadow rays the same; the second
-// frame's rays in two submissions (the views, their shading and the draw; the projection).
+// frame's rays in one submission (the views, their shading, the draw and the projection:
+// DrawViewPoints leaves its commands for ShadeAndProject to join).
 TEST(VulkanSurface, ViewportsDrawTheirPointsOnTheDevice) {
     HOLO_SKIP_UNDER_ASAN();
     for (const char* scatter : {"viewports:2", "viewports:3"}) {
@@ -294,32 +327,16 @@ TEST(VulkanSurface, ViewportsDrawTheirPointsOnTheDevice) {
         DeviceRays* rays = gpu.GpuRays();
         if (!rays) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
         for (int f = 0; f < 2; ++f) {
-            FramePoints device, host;
-            PointStats deviceStats, hostStats;
-            const uint64_t before = rays->Submissions();
-            gpu.Frame(f, device, &deviceStats, HostPoints::None);
-            // The views' rays, their shading and the draw in one submission, the projection in
-            // another (the first frame may grow the shading's buffers for the drawn points: one more).
-            if (f > 0) {
-                EXPECT_EQ(rays->Submissions() - before, 2u) << scatter;
-            }
-            ASSERT_NE(device.deviceCopy, 0u);
-            if (!device.hologram.empty()) {
-                ADD_FAILURE() << "the projection read the points back";
-            } else {
-                rays->DownloadFrame(device, nullptr, nullptr);
-            }
-            {
-                const testing::ScopedEnvironment hostDraw("HOLO_VULKAN_HOST_SURFACES", "1");
-                gpu.Frame(f, host, &hostStats, HostPoints::All);
-            }
-            EXPECT_EQ(deviceStats.pointsReadBack, 0u) << scatter;
-            EXPECT_EQ(deviceStats.shadePointsUploaded, 0u) << scatter;
-            EXPECT_GT(hostStats.shadePointsUploaded, 0u) << scatter;
-            EXPECT_EQ(deviceStats.shadowRays, hostStats.shadowRays) << scatter;
-            ASSERT_EQ(device.size(), host.size()) << scatter;
-            ASSERT_EQ(device.size(), 3000u) << scatter;
-            const HologramPoints &a = device.hologram, &b = host.hologram;
+            SCOPED_TRACE(scatter);
+            const DeviceAndHostFrame run = RunDeviceAndHostFrame(gpu, f);
+            ASSERT_NE(run.deviceCopy, 0u);
+            EXPECT_FALSE(run.projectionReadBack) << "the projection read the points back";
+            EXPECT_EQ(run.deviceStats.pointsReadBack, 0u);
+            EXPECT_EQ(run.deviceStats.shadePointsUploaded, 0u);
+            EXPECT_GT(run.hostStats.shadePointsUploaded, 0u);
+            ASSERT_EQ(run.device.size(), run.host.size());
+            ASSERT_EQ(run.device.size(), 3000u);
+            const HologramPoints &a = run.device.hologram, &b = run.host.hologram;
             for (std::size_t i = 0; i < a.size(); ++i) {
                 ASSERT_EQ(a.x[i], b.x[i]) << scatter << " point " << i;
                 ASSERT_EQ(a.y[i], b.y[i]) << scatter << " point " << i;
@@ -329,6 +346,27 @@ TEST(VulkanSurface, ViewportsDrawTheirPointsOnTheDevice) {
                 ASSERT_EQ(a.channel[i], b.channel[i]) << scatter << " point " << i;
             }
         }
+    }
+}
+
+// viewports:K without light in any view (scene.ambient 0, the one light at intensity 0): the
+// host draws no point, and so does the device, whose draw joined the projection (the total
+// read after their one submission): both frames empty, on the device's copy too, the shadow
+// rays the host's.
+TEST(VulkanSurface, ViewportsWithoutLightDrawNoPointOnTheDevice) {
+    HOLO_SKIP_UNDER_ASAN();
+    const RunOptions o = SmallRunOptions(
+        {"render.points=3000", "render.rays=\"gpu\"", "render.scatter=\"viewports:2\"", "scene.ambient=[0,0,0]",
+         "scene.lights=[{type=\"directional\", direction=[0,0,-1], intensity=0.0}]"});
+    const PointPipeline gpu(AttributeScene(), o, LoadOptions{false});
+    DeviceRays* rays = gpu.GpuRays();
+    if (!rays) GTEST_SKIP() << "no GPU rays (the run said why on stderr)";
+    for (int f = 0; f < 2; ++f) {
+        const DeviceAndHostFrame run = RunDeviceAndHostFrame(gpu, f);
+        EXPECT_EQ(run.host.Count(), 0u) << "frame " << f;
+        EXPECT_EQ(run.device.Count(), 0u) << "frame " << f;
+        EXPECT_EQ(run.deviceCopy, 0u) << "frame " << f;
+        EXPECT_EQ(run.deviceStats.points, 0u) << "frame " << f;
     }
 }
 

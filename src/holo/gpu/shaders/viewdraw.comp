@@ -10,7 +10,8 @@
 //  2  one invocation per pixel: its entry moved by its block's start (start + sum);
 //  3  one invocation per sample s: u = UnitDoubleOf of its ViewportSample bits, the first pixel q
 //     whose entry exceeds u times the total (std::upper_bound; the last pixel where none does),
-//     a copy of q's point with ViewSampleWeight, and q's radiance (no shadow rays of its own).
+//     a copy of q's point with ViewSampleWeight, and q's radiance (no shadow rays of its own);
+//     where the total is not positive, a stand-in of weight and radiance 0 (no point).
 // The host's order of every addition: the same bits.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
@@ -59,7 +60,17 @@ void main() {
         cdf[i] = starts[i / uint(HOLO_VIEW_CDF_BLOCK)] + cdf[i];
     } else {
         const double total = starts[frame.blocks];
-        if (i >= frame.samples || !(total > 0.0)) return;
+        if (i >= frame.samples) return;
+        if (!(total > 0.0)) {
+            // No light in any view: no point (the host reads the total after the submission);
+            // until then a finite stand-in, pixel 0's point without weight or radiance, for
+            // whatever joined the draw to read.
+            GpuShadePoint point = views[0];
+            point.weight = 0.0;
+            drawn[i] = point;
+            drawnRadiance[i] = GpuShadeResult(float[3](0.0, 0.0, 0.0), 0u);
+            return;
+        }
         const double target =
             UnitDoubleOf(RandomIndexBits(frame.frameKey, uint64_t(i), uint64_t(HOLO_PURPOSE_VIEWPORT_SAMPLE))) * total;
         uint lo = 0u, hi = frame.pixels;  // std::upper_bound
