@@ -236,19 +236,23 @@ run)
     done
     summary | tee "$out/summary.txt"
     # The next frame submitted before the current one's files are written (the default on a GPU)
-    # against the writes first (HOLO_NEXT_FRAME_FIRST=0): 20 frames of 1e5 points with their
-    # files, the wall time of each whole run (docs/gpu.md "The host's part of a GPU frame").
-    for first in 1 0; do
+    # against the writes first (HOLO_NEXT_FRAME_FIRST=0), and the splat recorded while the rays
+    # run (the default on a GPU) against the host waiting for the rays first
+    # (HOLO_VULKAN_RAYS_WAIT=1): 20 frames of 1e5 points with their files, the wall time of each
+    # whole run (docs/gpu.md "The host's part of a GPU frame", "The splat recorded while the
+    # rays run").
+    for setting in HOLO_NEXT_FRAME_FIRST=1 HOLO_NEXT_FRAME_FIRST=0 HOLO_VULKAN_RAYS_WAIT=1; do
+        tag=${setting#HOLO_}
         limit=$(seconds_for 60)
-        if ((limit == 0)); then echo "render HOLO_NEXT_FRAME_FIRST=$first: skipped"; continue; fi
+        if ((limit == 0)); then echo "render $setting: skipped"; continue; fi
         start=$(date +%s%N)
-        if HOLO_NEXT_FRAME_FIRST=$first timeout "$limit" "$holo" render --backend vulkan --frames 20 --points 100000 \
-            --out "/tmp/render-next-$first" >"/tmp/render-next-$first.log" 2>&1; then
-            echo "render 20 frames, n_p 100000, HOLO_NEXT_FRAME_FIRST=$first: wall $((($(date +%s%N) - start) / 1000000)) ms" |
+        if env "$setting" timeout "$limit" "$holo" render --backend vulkan --frames 20 --points 100000 \
+            --out "/tmp/render-$tag" >"/tmp/render-$tag.log" 2>&1; then
+            echo "render 20 frames, n_p 100000, $setting: wall $((($(date +%s%N) - start) / 1000000)) ms" |
                 tee -a "$out/next-frame-first.txt"
-            cp "/tmp/render-next-$first/timings.json" "$out/timings-next-first-$first.json"
+            cp "/tmp/render-$tag/timings.json" "$out/timings-wall-$tag.json"
         else
-            echo "render HOLO_NEXT_FRAME_FIRST=$first: $(tail -1 "/tmp/render-next-$first.log")"
+            echo "render $setting: $(tail -1 "/tmp/render-$tag.log")"
         fi
     done
     # 7. Last, the Vulkan tests on this device (GPU against CPU, mesh against compute, the

@@ -107,10 +107,22 @@ class DeviceRays {
     // time is added to `stats` as gpu_scatter. With `occlusion`, the occlusion rays of the
     // projected points join the submission too (JoinedOcclusion; gpu_occlusion to `stats`),
     // but with HOLO_VULKAN_HOST_POINTS=1, where they are left to FrameSegmentMasks on the
-    // host's points.
+    // host's points. With `later` and without `hostPoints`, the submission is not waited for
+    // where nothing has to come back now (not viewports:K's drawn points, which decide after it
+    // whether the frame has any; nor with HOLO_VULKAN_RAYS_WAIT=1): frame.projectionPending is
+    // then set, frame.deviceOnly is the points' bound (the sample count, where the device finds
+    // the hits' count: it publishes where it holds it, VulkanContext's DeviceFramePoints), and
+    // FinishProjection returns what this would have (the shading's and the occlusion rays'
+    // counts, the device times; the points brought back where they fail a check or have no
+    // light), so that the splat can be recorded while the rays run. Every other call waits for
+    // such a submission first.
     virtual ShadeStats ShadeAndProject(const Lighting& lighting, FramePoints& frame,
                                        const ProjectConstants& constants, Stats* stats, bool hostPoints,
-                                       JoinedOcclusion* occlusion) = 0;
+                                       JoinedOcclusion* occlusion, bool later) = 0;
+    // The rest of a ShadeAndProject left pending (frame.projectionPending, cleared): its
+    // ShadeStats, its stats added to `stats`, its occlusion counts into `occlusion` (cast set),
+    // frame.deviceOnly the points' count (0 where they came back).
+    virtual ShadeStats FinishProjection(FramePoints& frame, Stats* stats, JoinedOcclusion* occlusion) = 0;
     // The hologram points of frame.deviceCopy, this device's last projection, into
     // frame.hologram and frame.diskRadius (frame.deviceOnly 0 after), and with `masks` the
     // occlusion rays' masks of them (FrameSegmentMasks cast on them). Adds gpu_download (GPU
@@ -169,7 +181,8 @@ class DeviceRays {
     // The scene changed (not the camera): refit or rebuild the acceleration structures.
     virtual void UpdateScene(const Scene& scene) = 0;
     virtual std::string DeviceName() const = 0;
-    // The submissions the rays have made since they were made, each waited for on the host
+    // The submissions the rays have made since they were made, each waited for on the host,
+    // before the call returns or (ShadeAndProject's `later`) by FinishProjection
     // (timings.json "ray_submissions": a frame's).
     virtual uint64_t Submissions() const = 0;
     // How the occlusion rays are cast: "ray-tracing pipeline" (the default, every device with

@@ -967,7 +967,7 @@ void VulkanContext::WaitForFramePointsReader() {
     framePointsReader_ = VK_NULL_HANDLE;
 }
 
-void VulkanContext::SubmitCommands(CommandSlot& slot) {
+void VulkanContext::SubmitCommands(CommandSlot& slot, bool wait) {
     CheckVulkan(vkEndCommandBuffer(slot.commands), "vkEndCommandBuffer");
     {
         std::lock_guard<std::mutex> guard(queueMutex_);
@@ -976,6 +976,10 @@ void VulkanContext::SubmitCommands(CommandSlot& slot) {
         submit.pCommandBuffers = &slot.commands;
         CheckVulkan(vkQueueSubmit(queue_, 1, &submit, slot.fence), "vkQueueSubmit");
     }
+    if (wait) WaitCommands(slot);
+}
+
+void VulkanContext::WaitCommands(CommandSlot& slot) {
     CheckVulkan(vkWaitForFences(device_, 1, &slot.fence, VK_TRUE, UINT64_MAX), "vkWaitForFences");
     CheckVulkan(vkResetFences(device_, 1, &slot.fence), "vkResetFences");
 }

@@ -76,6 +76,10 @@ struct DeviceFramePoints {
     std::size_t count = 0;
     VkBuffer points = VK_NULL_HANDLE;  // GpuProjectedPoint per point
     VkBuffer masks = VK_NULL_HANDLE;   // the occlusion rays' masks of these points, a uint32 each, once cast
+    // Where the count is still the device's (the rays' submission not yet waited for): a
+    // uint32 at countOffset of countBuffer, `count` its bound; VK_NULL_HANDLE where `count` is it.
+    VkBuffer countBuffer = VK_NULL_HANDLE;
+    VkDeviceSize countOffset = 0;
 };
 
 // scan.comp's push constants: the values scanned, the pass (0, 1, 2), the bound on the offsets
@@ -215,8 +219,11 @@ class VulkanContext {
     // Resets the slot's command buffer and begins recording (one-time submit), resetting its
     // queries when it has them.
     void BeginCommands(CommandSlot& slot);
-    // Ends, submits (under the queue mutex) and waits for the slot's command buffer.
-    void SubmitCommands(CommandSlot& slot);
+    // Ends, submits (under the queue mutex) and, with `wait`, waits for the slot's command
+    // buffer (else WaitCommands does, before the slot is used again).
+    void SubmitCommands(CommandSlot& slot, bool wait = true);
+    // Waits for the slot's submission and resets its fence.
+    void WaitCommands(CommandSlot& slot);
     // The milliseconds between timestamps `from` and `to` of the slot's last submission.
     double TimestampMs(const CommandSlot& slot, uint32_t from, uint32_t to) const;
 

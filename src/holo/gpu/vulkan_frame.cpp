@@ -230,6 +230,11 @@ class VulkanFrameBackend final : public FrameBackend {
                 UploadPoints(points, hostMasks);
             }
             readsFramePoints_ = read;
+            // Their count where the device still holds it (the rays' submission not yet waited
+            // for): `n` is its bound, the launches' size; the shaders stop at the count, copied
+            // into the frame's constants before pass 0 (RecordPreparation).
+            pointsCount_ = read ? onDevice.countBuffer : VK_NULL_HANDLE;
+            pointsCountOffset_ = onDevice.countOffset;
             preparePointsSet_ = read ? prepareDeviceSet_ : prepareSet_;
             WritePrepareFrame(n, masks ? (read ? kMasksWords : kMasksHalves) : kNoMasks, read && weighted);
             binOnDevice_ = n != 0;
@@ -323,6 +328,20 @@ class VulkanFrameBackend final : public FrameBackend {
         const std::size_t drawCounts = planeSlots_ * groups;
         const uint32_t drawBlocks = uint32_t((drawCounts + kScanBlock - 1) / kScanBlock);
         if (!scanOnly) {
+            if (readsFramePoints_) {
+                // The rays' writes of the points, masks and count, in an earlier submission that
+                // the host may not have waited for: visible to this one's reads.
+                VkMemoryBarrier written{VK_STRUCTURE_TYPE_MEMORY_BARRIER};
+                written.srcAccessMask = VK_ACCESS_MEMORY_WRITE_BIT;
+                written.dstAccessMask = VK_ACCESS_SHADER_READ_BIT | VK_ACCESS_TRANSFER_READ_BIT;
+                vkCmdPipelineBarrier(commands, VK_PIPELINE_STAGE_ALL_COMMANDS_BIT,
+                                     VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_TRANSFER_BIT, 0, 1,
+                                     &written, 0, nullptr, 0, nullptr);
+            }
+            if (readsFramePoints_ && pointsCount_) {
+                const VkBufferCopy count{pointsCountOffset_, offsetof(GpuPrepareFrame, count), sizeof(uint32_t)};
+                vkCmdCopyBuffer(commands, pointsCount_, prepareFrame_.buffer, 1, &count);
+            }
             vkCmdFillBuffer(commands, binCounts_.buffer, 0, VK_WHOLE_SIZE, 0u);
             Barrier(commands);
             if (preparePoints_) {
@@ -1161,6 +1180,9 @@ class VulkanFrameBackend final : public FrameBackend {
     // preparation reads the rays' buffers; nextAccumulates_: NextSplatAccumulates was called.
     bool joined_ = false, joinedEncoded_ = false, binsMeasured_ = false, readsFramePoints_ = false,
          nextAccumulates_ = false;
+    // The rays' points' count where it is still the device's (DeviceFramePoints::countBuffer).
+    VkBuffer pointsCount_ = VK_NULL_HANDLE;
+    VkDeviceSize pointsCountOffset_ = 0;
     int64_t prepareWaits_ = 0;  // the host's waits for the preparation this frame (timings.json)
     static constexpr uint32_t kScanBlock = 2048;  // scan.comp's values per workgroup and blocks at most
     VkDescriptorSet splatSet_ = VK_NULL_HANDLE, multiplySet_ = VK_NULL_HANDLE, encodeSet_ = VK_NULL_HANDLE,

@@ -101,8 +101,10 @@ class VulkanRays final : public DeviceRays {
     }
 
     ShadeStats ShadeAndProject(const Lighting& lighting, FramePoints& frame, const ProjectConstants& constants,
-                               Stats* stats, bool hostPoints, JoinedOcclusion* occlusion) override {
+                               Stats* stats, bool hostPoints, JoinedOcclusion* occlusion, bool later) override {
         std::lock_guard<std::mutex> guard(mutex_);
+        CompleteDeferred();
+        frame.projectionPending = false;
         ScenePoints& points = frame.scene;
         // PrimaryPoints' commands for these points, still recorded: the shading and the
         // projection join them (one submission), bounded by their sample count until the hits'
@@ -210,52 +212,49 @@ class VulkanRays final : public DeviceRays {
         }
         const VkPipelineStageFlags last =
             occlusion ? OcclusionStage() : VkPipelineStageFlags(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT);
-        Finish(last, "gpu_project", nullptr);
-        const uint32_t projectEnd = occlusion ? kProjectDone : 1;
-        const bool drawn = joined && pending.drawn;
-        if (slot_.queries && stats) {
-            const uint32_t projectStart = drawn ? kDrawDone : shadeHere ? kShadeDone : 0;
-            stats->AddTime("gpu_project", context_.TimestampMs(slot_, projectStart, projectEnd));
-            if (occlusion) stats->AddTime("gpu_occlusion", context_.TimestampMs(slot_, kProjectDone, 1));
-            AddJoinedTimes(*stats, joined, shadeHere || pending.drawnShaded);
-            if (drawn) stats->AddTime("gpu_scatter", context_.TimestampMs(slot_, kShadeDone, kDrawDone));
-        }
-        if (joined) n = ResolvePending();  // the hits' count: the points the rest reads
-        if (shadeHere) shading = CollectShade(points, n, !deviceOnly);
-        if (drawn && pending.drawnShaded) shading.shadowRays += SumWords(rayCountsHost_, HOLO_COUNT_WORDS);
-        // Drawn without light in any view: no point, as on the host (what ran on the stand-ins
-        // viewdraw.comp wrote is dropped).
-        if (drawn && n == 0) return shading;
-        // The workgroups' flags (project.comp).
-        const auto* groupFlags = static_cast<const uint32_t*>(projectFlags_.mapped);
-        const std::size_t groups = ProjectGroups(g.launchWidth, n);
-        uint32_t flags = 0;
-        for (std::size_t w = 0; w < groups; ++w) flags |= groupFlags[w];
-        deviceCopy_ = frame.deviceCopy = NewDeviceCopy();
-        deviceCopyCount_ = n;
-        if (occlusion) {
-            masksCopy_ = deviceCopy_;
-            occlusion->stats = CollectOcclusion(n, hostPoints ? masks : nullptr);
-        }
-        // Points that fail the splat's checks, or a frame without light, come back all the
-        // same (with their masks): the host's checks and warnings then speak as they do for the
-        // host's points.
-        if (hostPoints || (flags & HOLO_PROJECT_INVALID) || !(flags & HOLO_PROJECT_LIT)) {
-            if (hostPoints) {
-                UnpackProjected(frame, n);
-                if (stats) stats->Count("hologram_points_read_back", int64_t(n));
-            } else {
-                DownloadLocked(frame, masks, stats);
-            }
-        } else {
+        ProjectionTail tail;
+        tail.joined = joined, tail.shadeHere = shadeHere, tail.deviceOnly = deviceOnly, tail.hostPoints = hostPoints;
+        tail.occlusion = occlusion != nullptr;
+        tail.pending = pending;
+        tail.n = n;
+        tail.launchWidth = g.launchWidth;
+        tail.start = start;
+        tail.masks = masks;
+        // `later`: the submission is not waited for here where nothing of it has to come back
+        // now (the hologram points stay on the device, their count where the device finds
+        // it): the splat is recorded meanwhile and FinishProjection reads the rest (docs/gpu.md
+        // "The splat recorded while the rays run"). viewports:K's drawn points decide after the
+        // submission whether the frame has any, so they are waited for.
+        if (later && !hostPoints && !(joined && pending.drawn) && !RaysWaited()) {
+            End(last);
+            deviceCopy_ = frame.deviceCopy = NewDeviceCopy();
+            deviceCopyCount_ = n;  // the bound until FinishProjection
             frame.deviceOnly = n;
+            frame.projectionPending = true;
+            if (occlusion) masksCopy_ = deviceCopy_;
+            // The count where the device has it: the surface scan's total.
+            const bool counted = joined && !pending.dense;
+            Publish(occlusion != nullptr, counted ? groupOffsets_.buffer : VK_NULL_HANDLE,
+                    VkDeviceSize(pending.groups * sizeof(uint32_t)));
+            deferred_ = DeferredProjection{true, tail, &frame};
+            return shading;
         }
-        Publish(occlusion != nullptr);
-        if (stats)
-            stats->AddTime(
-                "project",
-                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
-        return shading;
+        Finish(last, "gpu_project", nullptr);
+        return CollectProjection(tail, frame, stats, occlusion ? &occlusion->stats : nullptr, false);
+    }
+
+    ShadeStats FinishProjection(FramePoints& frame, Stats* stats, JoinedOcclusion* occlusion) override {
+        std::lock_guard<std::mutex> guard(mutex_);
+        CompleteDeferred();
+        HOLO_CHECK(frame.projectionPending && deferredResults_.ready && deferredResults_.frame == &frame);
+        frame.projectionPending = false;
+        deferredResults_.ready = false;
+        if (stats) stats->Merge(deferredResults_.stats);
+        if (occlusion) {
+            occlusion->cast = true;
+            occlusion->stats = deferredResults_.occlusion;
+        }
+        return deferredResults_.shading;
     }
 
     void DownloadFrame(FramePoints& frame, std::vector<uint16_t>* masks, Stats* stats) override {
@@ -525,10 +524,122 @@ class VulkanRays final : public DeviceRays {
         VkDeviceSize fromOffset = 0;
     };
 
+    // PrimaryPoints' commands recorded in slot_ and not yet submitted (for ShadeAndProject to
+    // join), and their surface pass's workgroups (the hits' count after their offsets); or
+    // DrawViewPoints' (drawn), with the views' shading where it ran (drawnShaded).
+    struct PendingSurface {
+        bool active = false;
+        std::size_t groups = 0;
+        bool dense = false;  // viewports:K's views: every ray a point, their count the host's
+        bool drawn = false;  // viewports:K's points drawn: their count the host's, none without light
+        bool drawnShaded = false;
+    };
+    // What ShadeAndProject's submission leaves for CollectProjection to read after it.
+    struct ProjectionTail {
+        bool joined = false, shadeHere = false, deviceOnly = false, hostPoints = false, occlusion = false;
+        PendingSurface pending;  // the rays it joined
+        std::size_t n = 0;       // the points, or where it joined the rays their bound (the samples)
+        uint32_t launchWidth = 0;
+        std::chrono::steady_clock::time_point start;
+        std::vector<uint16_t>* masks = nullptr;  // the host's masks, where they come back
+    };
+    // ShadeAndProject's submission not yet waited for (`later`), and its frame.
+    struct DeferredProjection {
+        bool active = false;
+        ProjectionTail tail;
+        FramePoints* frame = nullptr;
+    };
+    // Its results once read, until FinishProjection takes them.
+    struct DeferredResults {
+        bool ready = false;
+        const FramePoints* frame = nullptr;
+        ShadeStats shading;
+        OcclusionStats occlusion;
+        Stats stats;
+    };
+
+    // After ShadeAndProject's submission (waited for): its device times to `stats`, the hits'
+    // count, the shading's and the occlusion rays' counts (into `occlusionStats` where they
+    // were cast), the projection's flags, and the points published, on the device or, where
+    // asked or where they fail a check or have no light, on the host. `deferred`: the
+    // submission's device copy was named when it was made.
+    ShadeStats CollectProjection(const ProjectionTail& t, FramePoints& frame, Stats* stats,
+                                 OcclusionStats* occlusionStats, bool deferred) {
+        const bool joined = t.joined, shadeHere = t.shadeHere, hostPoints = t.hostPoints;
+        const PendingSurface& pending = t.pending;
+        std::size_t n = t.n;
+        ShadeStats shading;
+        ScenePoints& points = frame.scene;
+        std::vector<uint16_t>* masks = t.masks;
+        const uint32_t projectEnd = t.occlusion ? kProjectDone : 1;
+        const bool drawn = joined && pending.drawn;
+        if (slot_.queries && stats) {
+            const uint32_t projectStart = drawn ? kDrawDone : shadeHere ? kShadeDone : 0;
+            stats->AddTime("gpu_project", context_.TimestampMs(slot_, projectStart, projectEnd));
+            if (t.occlusion) stats->AddTime("gpu_occlusion", context_.TimestampMs(slot_, kProjectDone, 1));
+            AddJoinedTimes(*stats, joined, shadeHere || pending.drawnShaded);
+            if (drawn) stats->AddTime("gpu_scatter", context_.TimestampMs(slot_, kShadeDone, kDrawDone));
+        }
+        if (joined) n = ResolvePending();  // the hits' count: the points the rest reads
+        if (shadeHere) shading = CollectShade(points, n, !t.deviceOnly);
+        if (drawn && pending.drawnShaded) shading.shadowRays += SumWords(rayCountsHost_, HOLO_COUNT_WORDS);
+        // Drawn without light in any view: no point, as on the host (what ran on the stand-ins
+        // viewdraw.comp wrote is dropped).
+        if (drawn && n == 0) return shading;
+        // The workgroups' flags (project.comp).
+        const auto* groupFlags = static_cast<const uint32_t*>(projectFlags_.mapped);
+        const std::size_t groups = ProjectGroups(t.launchWidth, n);
+        uint32_t flags = 0;
+        for (std::size_t w = 0; w < groups; ++w) flags |= groupFlags[w];
+        if (!deferred) deviceCopy_ = frame.deviceCopy = NewDeviceCopy();
+        HOLO_CHECK(frame.deviceCopy == deviceCopy_);
+        deviceCopyCount_ = n;
+        frame.deviceOnly = 0;
+        if (t.occlusion) {
+            masksCopy_ = deviceCopy_;
+            const OcclusionStats occlusion = CollectOcclusion(n, hostPoints ? masks : nullptr);
+            if (occlusionStats) *occlusionStats = occlusion;
+        }
+        // Points that fail the splat's checks, or a frame without light, come back all the
+        // same (with their masks): the host's checks and warnings then speak as they do for the
+        // host's points.
+        if (hostPoints || (flags & HOLO_PROJECT_INVALID) || !(flags & HOLO_PROJECT_LIT)) {
+            if (hostPoints) {
+                UnpackProjected(frame, n);
+                if (stats) stats->Count("hologram_points_read_back", int64_t(n));
+            } else {
+                DownloadLocked(frame, masks, stats);
+            }
+        } else {
+            frame.deviceOnly = n;
+        }
+        Publish(t.occlusion);
+        if (stats)
+            stats->AddTime(
+                "project",
+                std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t.start).count());
+        return shading;
+    }
+
+    // ShadeAndProject's submission left unwaited (`later`) waited for and its results read
+    // (CollectProjection) for FinishProjection; every other call does this first.
+    void CompleteDeferred() {
+        if (!deferred_.active) return;
+        const DeferredProjection d = std::exchange(deferred_, DeferredProjection{});
+        WaitSubmitted();
+        deferredResults_ = DeferredResults{};
+        deferredResults_.shading =
+            CollectProjection(d.tail, *d.frame, &deferredResults_.stats,
+                              d.tail.occlusion ? &deferredResults_.occlusion : nullptr, true);
+        deferredResults_.frame = d.frame;
+        deferredResults_.ready = true;
+    }
+
     // PrimaryPoints' commands left recorded for ShadeAndProject (pending_) submitted now, for
     // a call that does not join them: their device time added to `stats` as gpu_scatter.
     // viewports:K's drawn points: the views' shadow rays to `stats` as shadow_rays.
     void SubmitPending(Stats* stats) {
+        CompleteDeferred();
         if (!pending_.active) return;
         const bool shaded = pending_.drawnShaded;
         Finish(VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT, "gpu_scatter", stats);
@@ -734,9 +845,12 @@ class VulkanRays final : public DeviceRays {
     // The projection's points (and, with masks, the occlusion rays' of them) published for
     // the splat's preparation (VulkanContext::PublishFramePoints), or none: before any buffer
     // they name is freed or overwritten, which waits for a preparation reading them.
-    void Publish(bool withMasks) {
-        context_.PublishFramePoints(
-            DeviceFramePoints{deviceCopy_, deviceCopyCount_, projected_.buffer, withMasks ? masks_.buffer : VK_NULL_HANDLE});
+    // `countBuffer`: where the device holds their count (a uint32 at countOffset), deviceCopyCount_
+    // being its bound, until the submission that writes it is waited for.
+    void Publish(bool withMasks, VkBuffer countBuffer = VK_NULL_HANDLE, VkDeviceSize countOffset = 0) {
+        context_.PublishFramePoints(DeviceFramePoints{deviceCopy_, deviceCopyCount_, projected_.buffer,
+                                                      withMasks ? masks_.buffer : VK_NULL_HANDLE, countBuffer,
+                                                      countOffset});
     }
     void Unpublish() {
         deviceCopy_ = 0;
@@ -960,6 +1074,14 @@ class VulkanRays final : public DeviceRays {
     // (occlusion.rgen), the path every ray-tracing device runs (docs/gpu.md "Rays").
     static bool WantsRayQueries() { return VulkanSwitchOn("HOLO_VULKAN_RAY_QUERY"); }
 
+    // Whether ShadeAndProject waits for its submission even where the caller could take the
+    // rest later: HOLO_VULKAN_RAYS_WAIT = "1" or "0", else on a device that runs on the host's
+    // own cores (lavapipe: the splat's recording and the rays share the cores, and measured
+    // there the frames came 2-3% slower left running, docs/gpu.md).
+    bool RaysWaited() const {
+        return EnvironmentChoice("HOLO_VULKAN_RAYS_WAIT", context_.IsCpuDevice(), "wait on a CPU device only");
+    }
+
     static void RecordCopies(VkCommandBuffer commands, const std::vector<Copy>& copies) {
         for (const Copy& c : copies) {
             const VkBufferCopy region{c.fromOffset, 0, c.bytes};
@@ -986,6 +1108,14 @@ class VulkanRays final : public DeviceRays {
     // With copies_ (results that stay in device memory for the device's next stages), those
     // are copied into their host-visible twins before the host reads them.
     void Finish(VkPipelineStageFlags stage, const char* timer, Stats* stats) {
+        End(stage);
+        WaitSubmitted();
+        if (slot_.queries && stats) stats->AddTime(timer, context_.TimestampMs(slot_, 0, 1));
+    }
+
+    // Finish's first half: the second timestamp, the copies, the barrier to the host's reads
+    // and the submission, not waited for (WaitSubmitted).
+    void End(VkPipelineStageFlags stage) {
         VkCommandBuffer commands = slot_.commands;
         if (slot_.queries) vkCmdWriteTimestamp(commands, VkPipelineStageFlagBits(stage), slot_.queries, 1);
         VkPipelineStageFlags last = stage;
@@ -1005,10 +1135,11 @@ class VulkanRays final : public DeviceRays {
         toHost.srcAccessMask = written;
         toHost.dstAccessMask = VK_ACCESS_HOST_READ_BIT;
         vkCmdPipelineBarrier(commands, last, VK_PIPELINE_STAGE_HOST_BIT, 0, 1, &toHost, 0, nullptr, 0, nullptr);
-        context_.SubmitCommands(slot_);
+        context_.SubmitCommands(slot_, false);
         ++submissions_;
-        if (slot_.queries && stats) stats->AddTime(timer, context_.TimestampMs(slot_, 0, 1));
     }
+
+    void WaitSubmitted() { context_.WaitCommands(slot_); }
 
     // One dispatch of `kernel` over `count` points in rows of `width`, submitted and waited
     // for; its device time goes to stats[timer].
@@ -1154,6 +1285,7 @@ class VulkanRays final : public DeviceRays {
         if (surfaceExtras_.buffer && surfaceCapacity_ >= count) return;
         const std::size_t capacity = Doubled(surfaceCapacity_, count);
         const std::size_t groups = (capacity + HOLO_SURFACE_GROUP - 1) / HOLO_SURFACE_GROUP;
+        context_.WaitForFramePointsReader();  // a frame in flight may still read the hits' count there
         for (VulkanBuffer* b : {&shadePointsHost_, &surfaceExtras_, &groupCounts_, &groupOffsets_, &groupCursor_})
             context_.DestroyBuffer(*b);
         shadePointsHost_ = context_.CreateBuffer(capacity * sizeof(GpuShadePoint), kStorage, MemoryUse::Readback);
@@ -1321,6 +1453,7 @@ class VulkanRays final : public DeviceRays {
 
     void Destroy() {
         VkDevice device = context_.Device();
+        if (std::exchange(deferred_.active, false)) WaitSubmitted();
         if (deviceCopy_) Unpublish();
         context_.WaitForFramePointsReader();
         context_.DestroyCommandSlot(slot_);
@@ -1364,18 +1497,10 @@ class VulkanRays final : public DeviceRays {
     // projection where the occlusion rays did.
     // viewports:K's draw joined: its end (kDrawDone, after the shading and the draw).
     static constexpr uint32_t kShadeDone = 2, kScatterDone = 3, kProjectDone = 4, kDrawDone = 5;
-    // PrimaryPoints' commands recorded in slot_ and not yet submitted (for ShadeAndProject to
-    // join), and their surface pass's workgroups (the hits' count after their offsets); or
-    // DrawViewPoints' (drawn), with the views' shading where it ran (drawnShaded).
-    struct PendingSurface {
-        bool active = false;
-        std::size_t groups = 0;
-        bool dense = false;  // viewports:K's views: every ray a point, their count the host's
-        bool drawn = false;  // viewports:K's points drawn: their count the host's, none without light
-        bool drawnShaded = false;
-    };
     PendingSurface pending_;
-    std::atomic<uint64_t> submissions_{0};  // Finish's submissions, each waited for
+    DeferredProjection deferred_;
+    DeferredResults deferredResults_;
+    std::atomic<uint64_t> submissions_{0};  // Finish's and End's submissions
 
     VulkanContext& context_;
     const RayKernel& kernel_;

@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <filesystem>
@@ -236,7 +237,7 @@ TEST(VulkanRays, ProjectionMatchesTheCpuOnTheDemo) {
                 gpu.hologram = {};
                 gpu.diskRadius.clear();
                 Stats stats;
-                rays->ShadeAndProject(pipeline.GetLighting(), gpu, constants, &stats, true, nullptr);
+                rays->ShadeAndProject(pipeline.GetLighting(), gpu, constants, &stats, true, nullptr, false);
                 EXPECT_TRUE(gpu.scene.shaded);
                 FramePoints sameInputs = gpu;
                 AssignAndProject(sameInputs, o);
@@ -253,7 +254,7 @@ TEST(VulkanRays, ProjectionMatchesTheCpuOnTheDemo) {
                 uploaded.hologram = {};
                 uploaded.diskRadius.clear();
                 Stats uploadStats;
-                rays->ShadeAndProject(pipeline.GetLighting(), uploaded, constants, &uploadStats, true, nullptr);
+                rays->ShadeAndProject(pipeline.GetLighting(), uploaded, constants, &uploadStats, true, nullptr, false);
                 const ProjectionAgreement host = CompareProjections(uploaded, cpu, slmWidth);
                 fmt::print(
                     "channel_select {} point_phase {} frame {}: {} points; shaded on the GPU {:.6f} agree "
@@ -392,13 +393,22 @@ TEST(VulkanRays, PointSourceChoosesTheDevice) {
     Stats gpuStats;
     // The sources own the buffers their inputs point into: kept while the inputs are read.
     const PointSource gpuSource = ScenePointSource(pipeline);
+    // The rays left running where the caller takes the rest later, as on a GPU (lavapipe waits).
+    const testing::ScopedEnvironment later("HOLO_VULKAN_RAYS_WAIT", "0");
     SplatInput gpu = gpuSource(0, gpuStats);
     // The points and masks stay on the device until asked for (SplatInput::download).
     ASSERT_TRUE(gpu.download);
     EXPECT_TRUE(gpu.points->empty());
     EXPECT_EQ(gpu.segmentMasks, nullptr);
     EXPECT_TRUE(gpu.deviceMasks);
-    const std::size_t onDevice = gpu.deviceOnly;
+    // The rays' submission is left running (SplatInput::finish, which the frame renderer calls
+    // once the splat is recorded): their figures come with it, the points' count too (until
+    // then deviceOnly is its bound, the samples).
+    ASSERT_TRUE(gpu.finish);
+    EXPECT_EQ(gpuStats.labels.count("rays_device"), 0u);
+    const std::size_t onDevice = gpu.finish(gpuStats);
+    EXPECT_LE(onDevice, gpu.deviceOnly);
+    EXPECT_EQ(gpuStats.counters["rays_unwaited"], 1);
     EXPECT_EQ(gpuStats.counters.count("hologram_points_read_back"), 0u);
     gpu = gpu.download(gpuStats, false);
     EXPECT_FALSE(gpu.download);
@@ -633,7 +643,7 @@ TEST(VulkanRays, RenderWithDevicePointsEqualsTheHostHandOff) {
 // CPU's rays as on the GPU's. There the projection flags that no point has light
 // (project.comp's HOLO_PROJECT_LIT) and the points come back for the host's warning: every
 // frame's points are read back, where a lit run reads back only the first frame's
-// (RenderWithDevicePoints).
+// (RenderWithDevicePoints); with the rays left running beside the splat's recording too.
 TEST(VulkanRays, BlackFrameWarnsWithThePointsOnTheDevice) {
     HOLO_SKIP_UNDER_ASAN();
     if (!VulkanDevicePrepareProblem().empty())
@@ -642,21 +652,71 @@ TEST(VulkanRays, BlackFrameWarnsWithThePointsOnTheDevice) {
     const std::string args =
         "render --set slm.width=64 --set slm.height=36 --points 300 --frames 2 --set 'scene.ambient=[0,0,0]' "
         "--set 'scene.lights=[{type=\"directional\", direction=[0,0,-1], intensity=0.0}]'";
-    for (const char* rays : {"cpu", "gpu"}) {
+    // gpu-later: the rays left running while the splat is recorded (HOLO_VULKAN_RAYS_WAIT=0, as
+    // on a GPU): their points come back after it, for the same warning.
+    for (const std::string rays : {"cpu", "gpu", "gpu-later"}) {
         const std::filesystem::path out = dir.Path() / rays;
-        const testing::CommandRun run = testing::RunCommand(
-            fmt::format("HOLO_VULKAN_PREPARE=gpu {} {} --backend vulkan --set render.rays={} --out {}", HOLO_BINARY,
-                        args, rays, out.string()));
+        const testing::CommandRun run = testing::RunCommand(fmt::format(
+            "HOLO_VULKAN_PREPARE=gpu HOLO_VULKAN_RAYS_WAIT={} {} {} --backend vulkan --set render.rays={} --out {}",
+            rays == "gpu-later" ? 0 : 1, HOLO_BINARY, args, rays.substr(0, 3), out.string()));
         ASSERT_EQ(run.status, 0) << run.out;
         const std::string warning = "every point of frame 0 is black";
         ASSERT_NE(run.out.find(warning), std::string::npos) << run.out;
         EXPECT_EQ(run.out.find(warning, run.out.find(warning) + 1), std::string::npos) << "warned once\n" << run.out;
-        if (std::string(rays) == "cpu") continue;
+        if (rays == "cpu") continue;
         const std::string timings = testing::ReadText((out / "timings.json").string());
         if (timings.find("\"rays_device\": \"cpu\"") != std::string::npos)
             GTEST_SKIP() << "the Vulkan device has no ray tracing: " << run.out;
         EXPECT_NE(timings.find("\"points\": 600"), std::string::npos) << timings;
         EXPECT_NE(timings.find("\"hologram_points_read_back\": 600"), std::string::npos) << timings;
+        EXPECT_EQ(timings.find("\"rays_unwaited\": 2") != std::string::npos, rays == "gpu-later") << timings;
+    }
+}
+
+// The rays left running while the splat is recorded (DeviceRays::ShadeAndProject's `later`,
+// SplatInput::finish): `holo render` with the preparation on the device, on a triangle that
+// most samples miss (149 points of 1200 samples over three frames: the splat launched over the
+// samples, the hits' count read on the device), compute and mesh splat, against the same run
+// with HOLO_VULKAN_RAYS_WAIT=1 (the host waits for the rays before it records the splat): the
+// same phase maps and colour balance to the byte, the same points, rays, culled segments and
+// fragments; every frame's rays unwaited (rays_unwaited 3), none with the switch.
+TEST(VulkanRays, SplatRecordedWhileTheRaysRun) {
+    HOLO_SKIP_UNDER_ASAN();
+    if (!VulkanDevicePrepareProblem().empty())
+        GTEST_SKIP() << "no preparation on the device: " << VulkanDevicePrepareProblem();
+    const testing::ScopedTempDir dir;
+    testing::WriteText(dir.File("triangle.obj"), "v -1 -1 0\nv 1 -1 0\nv -1 1 0\nf 1 2 3\n");
+    std::vector<std::string> splats = {"compute"};
+    if (VulkanMeshProblem().empty()) splats.push_back("mesh");
+    const auto counter = [](const std::string& text, const char* name) {
+        const std::size_t at = text.find(fmt::format("\"{}\": ", name));
+        return at == std::string::npos ? int64_t(-1) : std::stoll(text.substr(text.find(':', at) + 1));
+    };
+    for (const std::string& splat : splats) {
+        std::array<std::filesystem::path, 2> out;
+        for (int wait = 0; wait < 2; ++wait) {
+            out[wait] = dir.Path() / fmt::format("{}_{}", splat, wait);
+            const testing::CommandRun run = testing::RunCommand(fmt::format(
+                "HOLO_VULKAN_PREPARE=gpu HOLO_VULKAN_RAYS_WAIT={} {} render --backend vulkan --set render.rays=gpu "
+                "--scene {} --set 'render.splat=\"{}\"' --set slm.width=64 --set slm.height=36 --points 400 "
+                "--frames 3 --out {}",
+                wait, HOLO_BINARY, dir.File("triangle.obj"), splat, out[wait].string()));
+            ASSERT_EQ(run.status, 0) << run.out;
+        }
+        const std::string later = testing::ReadText((out[0] / "timings.json").string());
+        const std::string waited = testing::ReadText((out[1] / "timings.json").string());
+        if (later.find("\"rays_device\": \"cpu\"") != std::string::npos)
+            GTEST_SKIP() << "the Vulkan device has no ray tracing";
+        EXPECT_EQ(counter(later, "rays_unwaited"), 3) << later;
+        EXPECT_EQ(counter(waited, "rays_unwaited"), -1) << waited;
+        const int64_t points = counter(later, "points");
+        EXPECT_GT(points, 0);
+        EXPECT_LT(points, 1200) << "the triangle should leave samples without a hit";
+        for (const char* name : {"points", "rays", "shadow_rays", "occlusion_rays", "segments_culled", "fragments"})
+            EXPECT_EQ(counter(later, name), counter(waited, name)) << splat << " " << name;
+        for (const char* file : {"phase_r_000.png", "phase_g_001.png", "phase_b_002.png", "channel_power.json"})
+            EXPECT_EQ(testing::ReadText((out[0] / file).string()), testing::ReadText((out[1] / file).string()))
+                << splat << " " << file;
     }
 }
 

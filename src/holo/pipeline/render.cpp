@@ -60,13 +60,8 @@ namespace {
 // Whether RenderSequence starts the next frame before it hands the current one over:
 // HOLO_NEXT_FRAME_FIRST = "1" or "0", else where the backend's device works beside the host.
 bool NextFrameFirst(const FrameBackend& backend) {
-    const char* value = std::getenv("HOLO_NEXT_FRAME_FIRST");
-    const std::string choice = value ? value : "";
-    if (choice.empty()) return backend.DeviceBesideHost();
-    if (choice != "0" && choice != "1")
-        ThrowInput("HOLO_NEXT_FRAME_FIRST = \"{}\": expected 1 or 0 (or unset: where the device works beside the host)",
-                   choice);
-    return choice == "1";
+    return EnvironmentChoice("HOLO_NEXT_FRAME_FIRST", backend.DeviceBesideHost(),
+                             "where the device works beside the host");
 }
 }  // namespace
 
@@ -115,7 +110,9 @@ void FrameRenderer::Start(const SplatInput& given, bool keepFields, bool accumul
     SplatInput input = given;
     const DevicePoints device{input.deviceCopy, input.visibilityWeighted, input.deviceOnly, input.deviceMasks};
     const bool choosing = !planes_ && PlanesNeedPoints(options_);
+    std::optional<std::size_t> count;  // the source's, once finished
     if (input.download && (choosing || !backend_->TakesDevicePoints(device))) {
+        if (input.finish) count = input.finish(stats);
         ScopedTimer timer(&stats, "download");
         input = input.download(stats, !backend_->ReadsDevicePoints());
         HOLO_CHECK(!input.download && input.points != nullptr);
@@ -155,7 +152,9 @@ void FrameRenderer::Start(const SplatInput& given, bool keepFields, bool accumul
         ScopedTimer timer(&stats, "encode");
         backend_->Submit(keepFields);
     }
-    stats.Count("points", int64_t(input.Count()));
+    // The source's device work, left running while the splat was recorded, waited for now.
+    if (input.finish && !count) count = input.finish(stats);
+    stats.Count("points", int64_t(count ? *count : input.Count()));
 }
 
 void FrameRenderer::Finish(bool keepFields, FrameResult& result) {

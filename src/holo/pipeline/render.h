@@ -42,6 +42,12 @@ struct SplatInput {
     // frame will be downloaded; the source may then bring the next frames' points with their
     // projection instead (ScenePointSource: in the rays' one submission).
     std::function<SplatInput(Stats& stats, bool everyFrame)> download = nullptr;
+    // Where the source's device work is still running (the GPU's rays, not yet waited for:
+    // FramePoints::projectionPending), deviceOnly is the points' bound and the splat reads
+    // their count on the device; `finish`, called once the splat is recorded (or before a
+    // download), waits for that work, adds the source's stage figures to the frame's stats
+    // and returns the points' count.
+    std::function<std::size_t(Stats& stats)> finish = nullptr;
 
     std::size_t Count() const { return download ? deviceOnly : points->size(); }
 };

@@ -59,44 +59,67 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
     // rays' one submission bringing them (HostPoints::Hologram).
     auto hostEveryFrame = std::make_shared<std::atomic<bool>>(false);
     return [pipeline, frame, masks, hostEveryFrame](int f, Stats& stats) {
-        PointStats pointStats;
         const RunOptions& o = pipeline->Options();
         DeviceRays* gpuRays = pipeline->GpuRays();
         const uint64_t submissions = gpuRays ? gpuRays->Submissions() : 0;
         // The occlusion rays: on the GPU in the projection's submission (JoinedOcclusion),
         // else below.
-        JoinedOcclusion joined;
-        joined.settings = pipeline->FrameOcclusion(uint64_t(f));
-        joined.masks = masks.get();
+        auto joined = std::make_shared<JoinedOcclusion>();
+        joined->settings = pipeline->FrameOcclusion(uint64_t(f));
+        joined->masks = masks.get();
+        auto pointStats = std::make_shared<PointStats>();
         // Nothing here reads the points: the GPU's rays may keep them on the device, for the
-        // splat to read them there or to download them (SplatInput::download).
-        const HostPoints host = hostEveryFrame->load() ? HostPoints::Hologram : HostPoints::None;
-        pipeline->Frame(f, *frame, &pointStats, host, o.render.occlusion ? &joined : nullptr);
-        stats.AddTime("scatter", pointStats.scatterMs);
-        stats.AddTime("shade", pointStats.shadeMs);
-        if (pointStats.gpuScatterMs > 0.0) stats.AddTime("gpu_scatter", pointStats.gpuScatterMs);
-        if (pointStats.gpuShadeMs > 0.0) stats.AddTime("gpu_shade", pointStats.gpuShadeMs);
-        if (pointStats.gpuProjectMs > 0.0) stats.AddTime("gpu_project", pointStats.gpuProjectMs);
-        // Where the shading's and the occlusion's rays ran (render.rays): "cpu" or the GPU's name;
-        // and each point stage (timings.json "stage_devices"): the surface scatterer casts no
-        // rays; the projection (channels, depth remap) runs where the shading does.
-        const std::string rays = gpuRays ? gpuRays->DeviceName() : "cpu";
-        stats.labels["rays_device"] = rays;
-        const RenderOptions& render = pipeline->Options().render;
-        stats.labels["device_scatter"] = render.scatterMethod == ScatterMethod::Surface ? "cpu" : rays;
-        stats.labels["device_shade"] = rays;
-        stats.labels["device_project"] = rays;
-        if (render.occlusion) stats.labels["device_occlusion"] = rays;
-        stats.AddTime("project", pointStats.projectMs);
-        stats.Count("rays", int64_t(pointStats.rays));
-        stats.Count("shadow_rays", int64_t(pointStats.shadowRays));
-        if (pointStats.shadePointsUploaded) stats.Count("shade_points_uploaded", int64_t(pointStats.shadePointsUploaded));
-        if (pointStats.pointsReadBack) stats.Count("surface_points_read_back", int64_t(pointStats.pointsReadBack));
-        if (pointStats.hologramPointsReadBack)
-            stats.Count("hologram_points_read_back", int64_t(pointStats.hologramPointsReadBack));
+        // splat to read them there or to download them (SplatInput::download), and may leave
+        // their submission unwaited until the splat is recorded (SplatInput::finish).
+        const HostPoints host = hostEveryFrame->load() ? HostPoints::Hologram : HostPoints::NoneLater;
+        pipeline->Frame(f, *frame, pointStats.get(), host, o.render.occlusion ? joined.get() : nullptr);
         const bool weighted = o.render.occlusion && o.render.visibilityWeight &&
                               (o.render.scatterMethod == ScatterMethod::Raycast ||
                                o.render.scatterMethod == ScatterMethod::Viewports);
+        // The frame's point figures into `stats`, and the occlusion rays where they did not join
+        // the projection.
+        auto account = [pipeline, frame, masks, joined, pointStats, submissions](Stats& stats) {
+            const PointStats& p = *pointStats;
+            DeviceRays* gpuRays = pipeline->GpuRays();
+            stats.AddTime("scatter", p.scatterMs);
+            stats.AddTime("shade", p.shadeMs);
+            if (p.gpuScatterMs > 0.0) stats.AddTime("gpu_scatter", p.gpuScatterMs);
+            if (p.gpuShadeMs > 0.0) stats.AddTime("gpu_shade", p.gpuShadeMs);
+            if (p.gpuProjectMs > 0.0) stats.AddTime("gpu_project", p.gpuProjectMs);
+            // Where the shading's and the occlusion's rays ran (render.rays): "cpu" or the GPU's
+            // name; and each point stage (timings.json "stage_devices"): the surface scatterer
+            // casts no rays; the projection (channels, depth remap) runs where the shading does.
+            const std::string rays = gpuRays ? gpuRays->DeviceName() : "cpu";
+            stats.labels["rays_device"] = rays;
+            const RenderOptions& render = pipeline->Options().render;
+            stats.labels["device_scatter"] = render.scatterMethod == ScatterMethod::Surface ? "cpu" : rays;
+            stats.labels["device_shade"] = rays;
+            stats.labels["device_project"] = rays;
+            if (render.occlusion) stats.labels["device_occlusion"] = rays;
+            stats.AddTime("project", p.projectMs);
+            stats.Count("rays", int64_t(p.rays));
+            stats.Count("shadow_rays", int64_t(p.shadowRays));
+            if (p.shadePointsUploaded) stats.Count("shade_points_uploaded", int64_t(p.shadePointsUploaded));
+            if (p.pointsReadBack) stats.Count("surface_points_read_back", int64_t(p.pointsReadBack));
+            if (p.hologramPointsReadBack)
+                stats.Count("hologram_points_read_back", int64_t(p.hologramPointsReadBack));
+            if (render.occlusion) {
+                OcclusionStats occlusion = joined->stats;
+                if (joined->cast) {
+                    stats.AddTime("occlusion", p.occlusionMs);
+                    if (p.gpuOcclusionMs > 0.0) stats.AddTime("gpu_occlusion", p.gpuOcclusionMs);
+                } else {
+                    ScopedTimer timer(&stats, "occlusion");
+                    occlusion = gpuRays ? gpuRays->FrameSegmentMasks(*frame, joined->settings, *masks, &stats)
+                                        : ComputeSegmentMasks(pipeline->Tracer(), frame->camera, frame->scene,
+                                                              frame->hologram.channel.data(), joined->settings, *masks);
+                }
+                stats.Count("occlusion_rays", int64_t(occlusion.rays));
+                stats.Count("segments_culled", int64_t(occlusion.segmentsCulled));
+            }
+            // The rays' submissions this frame (DeviceRays::Submissions).
+            if (gpuRays) stats.Count("ray_submissions", int64_t(gpuRays->Submissions() - submissions));
+        };
         // The points (and masks) as the host then holds them; with `download` set, on the device only.
         auto input = [frame, masks, occluded = o.render.occlusion, weighted] {
             return SplatInput{&frame->hologram, occluded ? masks->data() : nullptr, frame->deviceCopy, weighted};
@@ -111,34 +134,26 @@ PointSource ScenePointSource(std::shared_ptr<const PointPipeline> pipeline) {
                 if (everyFrame) hostEveryFrame->store(true);
                 DeviceRays* rays = pipeline->GpuRays();
                 const uint64_t before = rays->Submissions();
-                rays->DownloadFrame(*frame, occluded ? masks.get() : nullptr, &s);
+                if (frame->deviceOnly) rays->DownloadFrame(*frame, occluded ? masks.get() : nullptr, &s);
                 s.Count("ray_submissions", int64_t(rays->Submissions() - before));  // the download's
                 if (weighted) ApplyVisibilityWeights(*masks, frame->hologram.amplitude);
                 return input();
             };
             return in;
         };
-        // The rays' submissions this frame, each a wait on the host (DeviceRays::Submissions).
-        auto countSubmissions = [&] {
-            if (gpuRays) stats.Count("ray_submissions", int64_t(gpuRays->Submissions() - submissions));
-        };
-        if (!o.render.occlusion) {
-            countSubmissions();
-            return frame->deviceOnly ? onDevice() : input();
+        if (frame->projectionPending) {
+            // The rays still at work on the device: the splat is recorded meanwhile, then this
+            // waits for them (PointPipeline::FinishFrame) and counts the frame.
+            SplatInput in = onDevice();
+            in.finish = [pipeline, frame, joined, pointStats, account](Stats& s) {
+                pipeline->FinishFrame(*frame, pointStats.get(), joined.get());
+                account(s);
+                s.Count("rays_unwaited", 1);  // the frames whose splat was recorded beside their rays
+                return frame->Count();
+            };
+            return in;
         }
-        OcclusionStats occlusion = joined.stats;
-        if (joined.cast) {
-            stats.AddTime("occlusion", pointStats.occlusionMs);
-            if (pointStats.gpuOcclusionMs > 0.0) stats.AddTime("gpu_occlusion", pointStats.gpuOcclusionMs);
-        } else {
-            ScopedTimer timer(&stats, "occlusion");
-            occlusion = gpuRays ? gpuRays->FrameSegmentMasks(*frame, joined.settings, *masks, &stats)
-                                : ComputeSegmentMasks(pipeline->Tracer(), frame->camera, frame->scene,
-                                                      frame->hologram.channel.data(), joined.settings, *masks);
-        }
-        stats.Count("occlusion_rays", int64_t(occlusion.rays));
-        stats.Count("segments_culled", int64_t(occlusion.segmentsCulled));
-        countSubmissions();
+        account(stats);
         if (frame->deviceOnly) return onDevice();
         // The weights change the host's amplitudes only: a backend that reads the device's
         // copy applies them there (SplatInput::visibilityWeighted).

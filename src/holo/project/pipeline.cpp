@@ -8,6 +8,7 @@
 
 #include "holo/gpu/device_rays.h"
 #include "holo/gpu/vulkan_run.h"
+#include "holo/splat/pointfield.h"
 
 namespace holo {
 namespace {
@@ -98,23 +99,11 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, HostPo
         start = std::chrono::steady_clock::now();
         if (gpuRays_) {
             Stats device;
-            const ShadeStats shading = gpuRays_->ShadeAndProject(lighting_, out, ProjectConstantsOf(options_, frame),
-                                                                 &device, host != HostPoints::None, occlusion);
-            local.hologramPointsReadBack = uint64_t(device.counters["hologram_points_read_back"]);
-            local.shadowRays += shading.shadowRays;
-            local.gpuScatterMs += device.milliseconds["gpu_scatter"];  // the primary rays, where they joined
-            local.gpuShadeMs += device.milliseconds["gpu_shade"];
-            local.gpuProjectMs = device.milliseconds["gpu_project"];
-            local.shadePointsUploaded += uint64_t(device.counters["shade_points_uploaded"]);
-            local.gpuOcclusionMs = device.milliseconds["gpu_occlusion"];
-            // One host interval: the projection's part (its dispatch and read-back) as the call
-            // timed it, the rest the shading's; of the projection's, the device's time of the
-            // occlusion rays that joined it is theirs.
-            const double both = MillisecondsSince(start);
-            const double project = std::min(device.milliseconds["project"], both);
-            local.occlusionMs = std::min(local.gpuOcclusionMs, project);
-            local.projectMs = project - local.occlusionMs;
-            local.shadeMs = both - project;
+            const bool hostPoints = host == HostPoints::All || host == HostPoints::Hologram;
+            const ShadeStats shading =
+                gpuRays_->ShadeAndProject(lighting_, out, ProjectConstantsOf(options_, frame), &device, hostPoints,
+                                          occlusion, host == HostPoints::NoneLater);
+            AddDeviceProjection(local, device, shading, MillisecondsSince(start));
         } else {
             if (!out.scene.shaded) local.shadowRays += Shade(*tracer_, lighting_, out.scene).shadowRays;
             local.shadeMs = MillisecondsSince(start);
@@ -123,6 +112,51 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, HostPo
             local.projectMs = MillisecondsSince(start);
         }
     });
+    // The GPU's rays still at work: their counts and the checks wait for FinishFrame.
+    if (out.projectionPending) {
+        if (stats) *stats = local;
+        return;
+    }
+    FrameDone(frame, out, local);
+    if (stats) *stats = local;
+}
+
+void PointPipeline::FinishFrame(FramePoints& out, PointStats* stats, JoinedOcclusion* occlusion) const {
+    if (!out.projectionPending) return;
+    PointStats local = stats ? *stats : PointStats{};
+    const auto start = std::chrono::steady_clock::now();
+    Stats device;
+    const ShadeStats shading = gpuRays_->FinishProjection(out, &device, occlusion);
+    AddDeviceProjection(local, device, shading, MillisecondsSince(start));
+    // Points that came back with it (a failed check, no light): checked as the splat checks
+    // the host's, which it did not read.
+    if (!out.hologram.empty()) CheckHologramPoints(out.hologram);
+    FrameDone(out.frame, out, local);
+    if (stats) *stats = local;
+}
+
+// A GPU projection's device figures (ShadeAndProject's or FinishProjection's `device` stats and
+// ShadeStats) added to `local`, over `both` ms of the host's: the projection's part (its
+// dispatch and read-back) as the call timed it, the rest the shading's; of the projection's,
+// the device's time of the occlusion rays that joined it is theirs.
+void PointPipeline::AddDeviceProjection(PointStats& local, Stats& device, const ShadeStats& shading, double both) {
+    local.hologramPointsReadBack += uint64_t(device.counters["hologram_points_read_back"]);
+    local.shadowRays += shading.shadowRays;
+    local.gpuScatterMs += device.milliseconds["gpu_scatter"];  // the primary rays, where they joined
+    local.gpuShadeMs += device.milliseconds["gpu_shade"];
+    local.gpuProjectMs += device.milliseconds["gpu_project"];
+    local.shadePointsUploaded += uint64_t(device.counters["shade_points_uploaded"]);
+    const double occlusionMs = device.milliseconds["gpu_occlusion"];
+    local.gpuOcclusionMs += occlusionMs;
+    const double project = std::min(device.milliseconds["project"], both);
+    const double occlusion = std::min(occlusionMs, project);
+    local.occlusionMs += occlusion;
+    local.projectMs += project - occlusion;
+    local.shadeMs += both - project;
+}
+
+// The frame's point count, and its warnings: no point, or every point black.
+void PointPipeline::FrameDone(int frame, const FramePoints& out, PointStats& local) const {
     local.points = out.Count();
 
     // Never a silent black hologram. Points left on the device have light: its projection
@@ -143,7 +177,6 @@ void PointPipeline::Frame(int frame, FramePoints& out, PointStats* stats, HostPo
                 "{}: every point of frame {} is black (no light reaches them and scene.ambient is 0?)",
                 scene_.source, frame));
     }
-    if (stats) *stats = local;
 }
 
 }  // namespace holo

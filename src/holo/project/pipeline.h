@@ -19,6 +19,7 @@
 #include "holo/scene/scene.h"
 #include "holo/shade/shade.h"
 #include "holo/splat/occlusion.h"
+#include "holo/util/stats.h"
 
 namespace holo {
 
@@ -47,8 +48,10 @@ struct JoinedOcclusion;
 // What of a frame's points the caller of PointPipeline::Frame reads on the host: all of them;
 // the hologram points only (the GPU's rays may keep the scene points on the device:
 // Scatterer::Scatter's hostPoints); or none (the GPU's rays may keep the hologram points there
-// too, FramePoints::deviceOnly, which DeviceRays::DownloadFrame brings on demand).
-enum class HostPoints { All, Hologram, None };
+// too, FramePoints::deviceOnly, which DeviceRays::DownloadFrame brings on demand); or none
+// yet: as None, and the GPU's rays may leave their submission unwaited
+// (FramePoints::projectionPending) until the caller's FinishFrame.
+enum class HostPoints { All, Hologram, None, NoneLater };
 
 class PointPipeline {
   public:
@@ -68,6 +71,10 @@ class PointPipeline {
     // occlusion->cast set); on the CPU they are left to the caller.
     void Frame(int frame, FramePoints& out, PointStats* stats = nullptr, HostPoints host = HostPoints::All,
                JoinedOcclusion* occlusion = nullptr) const;
+    // After Frame with HostPoints::NoneLater left out.projectionPending: waits for the GPU's
+    // rays and completes `stats` (Frame's) and `occlusion` (cast, its counts) as Frame would
+    // have, with its checks and warnings; nothing where the frame is not pending.
+    void FinishFrame(FramePoints& out, PointStats* stats, JoinedOcclusion* occlusion) const;
 
     const Scene& GetScene() const { return scene_; }
     const Camera& GetCamera() const { return camera_; }
@@ -85,6 +92,8 @@ class PointPipeline {
 
   private:
     void Warn(const std::string& message) const;
+    static void AddDeviceProjection(PointStats& local, Stats& device, const ShadeStats& shading, double both);
+    void FrameDone(int frame, const FramePoints& out, PointStats& local) const;
 
     RunOptions options_;
     LoadOptions load_;

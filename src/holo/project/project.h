@@ -34,6 +34,11 @@ struct FramePoints {
     // The number of hologram points left on the device only (DeviceRays::ShadeAndProject
     // without hostPoints): `hologram` and `diskRadius` are then empty; 0 where the host has them.
     std::size_t deviceOnly = 0;
+    // The projection's submission on the device is not yet waited for
+    // (DeviceRays::ShadeAndProject's `later`): deviceOnly is then the points' bound (their count
+    // on the device), and the frame's counts, checks and warnings wait for
+    // PointPipeline::FinishFrame.
+    bool projectionPending = false;
 
     std::size_t size() const { return hologram.size(); }
     // The frame's hologram points, wherever they are.

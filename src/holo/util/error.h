@@ -30,6 +30,10 @@ template <typename... Args>
 
 [[noreturn]] void ThrowInternal(const char* file, int line, const std::string& what);
 
+// An environment variable that forces a choice either way: "1" true, "0" false; unset or
+// empty: `unset`. Any other value: InputError naming it, and what unset means (`unsetMeaning`).
+bool EnvironmentChoice(const char* name, bool unset, const char* unsetMeaning);
+
 }  // namespace holo
 
 #define HOLO_CHECK(cond)                                                         \
