@@ -108,10 +108,10 @@ class DeviceRays {
     // projected points join the submission too (JoinedOcclusion; gpu_occlusion to `stats`),
     // but with HOLO_VULKAN_HOST_POINTS=1, where they are left to FrameSegmentMasks on the
     // host's points. With `later` and without `hostPoints`, the submission is not waited for
-    // where nothing has to come back now (not viewports:K's drawn points, which decide after it
-    // whether the frame has any; nor with HOLO_VULKAN_RAYS_WAIT=1): frame.projectionPending is
+    // (unless HOLO_VULKAN_RAYS_WAIT=1, or unset on a CPU device): frame.projectionPending is
     // then set, frame.deviceOnly is the points' bound (the sample count, where the device finds
-    // the hits' count: it publishes where it holds it, VulkanContext's DeviceFramePoints), and
+    // the count: the hits', viewports:K's drawn points' (0 without light); it publishes where
+    // it holds it, VulkanContext's DeviceFramePoints), and
     // FinishProjection returns what this would have (the shading's and the occlusion rays'
     // counts, the device times; the points brought back where they fail a check or have no
     // light), so that the splat can be recorded while the rays run. Every other call waits for

@@ -536,7 +536,7 @@ const ComputeKernel& VulkanContext::ProjectKernel() {
 
 const ComputeKernel& VulkanContext::ViewDrawKernel() {
     std::lock_guard<std::mutex> guard(rayKernelMutex_);
-    if (!viewDraw_.pipeline) viewDraw_ = MakeKernel(kViewdrawSpirv, sizeof(kViewdrawSpirv), 7, sizeof(uint32_t));
+    if (!viewDraw_.pipeline) viewDraw_ = MakeKernel(kViewdrawSpirv, sizeof(kViewdrawSpirv), 8, sizeof(uint32_t));
     return viewDraw_;
 }
 

@@ -223,19 +223,17 @@ class VulkanRays final : public DeviceRays {
         // `later`: the submission is not waited for here where nothing of it has to come back
         // now (the hologram points stay on the device, their count where the device finds
         // it): the splat is recorded meanwhile and FinishProjection reads the rest (docs/gpu.md
-        // "The splat recorded while the rays run"). viewports:K's drawn points decide after the
-        // submission whether the frame has any, so they are waited for.
-        if (later && !hostPoints && !(joined && pending.drawn) && !RaysWaited()) {
+        // "The splat recorded while the rays run").
+        if (later && !hostPoints && !RaysWaited()) {
             End(last);
             deviceCopy_ = frame.deviceCopy = NewDeviceCopy();
             deviceCopyCount_ = n;  // the bound until FinishProjection
             frame.deviceOnly = n;
             frame.projectionPending = true;
             if (occlusion) masksCopy_ = deviceCopy_;
-            // The count where the device has it: the surface scan's total.
-            const bool counted = joined && !pending.dense;
-            Publish(occlusion != nullptr, counted ? groupOffsets_.buffer : VK_NULL_HANDLE,
-                    VkDeviceSize(pending.groups * sizeof(uint32_t)));
+            // The count where the device has it: the surface scan's total, or the draw's.
+            const PendingCount count = joined && !pending.dense ? PendingCountAt() : PendingCount{};
+            Publish(occlusion != nullptr, count.buffer, count.offset);
             deferred_ = DeferredProjection{true, tail, &frame};
             return shading;
         }
@@ -450,7 +448,7 @@ class VulkanRays final : public DeviceRays {
         const GpuViewDrawFrame frame{frameKey, uint32_t(pixels), uint32_t(count), uint32_t(blocks), 0u};
         std::memcpy(viewDrawFrame_.mapped, &frame, sizeof(frame));
         Write(viewDrawSet_, {&viewDrawFrame_, &shadePoints_, &shadeResults_, &viewCdf_, &viewStarts_, &drawnPoints_,
-                             &drawnResults_},
+                             &drawnResults_, &drawnCount_},
               false);
         // The views' shading, the four passes, then (where the shading's buffers hold the drawn
         // points already) the drawn points into them for the projection; the total to the host.
@@ -583,9 +581,16 @@ class VulkanRays final : public DeviceRays {
         if (joined) n = ResolvePending();  // the hits' count: the points the rest reads
         if (shadeHere) shading = CollectShade(points, n, !t.deviceOnly);
         if (drawn && pending.drawnShaded) shading.shadowRays += SumWords(rayCountsHost_, HOLO_COUNT_WORDS);
-        // Drawn without light in any view: no point, as on the host (what ran on the stand-ins
-        // viewdraw.comp wrote is dropped).
-        if (drawn && n == 0) return shading;
+        // Drawn without light in any view: no point, as on the host (the projection, the
+        // occlusion rays and a splat recorded meanwhile read the draw's count, 0).
+        if (drawn && n == 0) {
+            if (deferred) {
+                Unpublish();
+                frame.deviceCopy = 0;
+                frame.deviceOnly = 0;
+            }
+            return shading;
+        }
         // The workgroups' flags (project.comp).
         const auto* groupFlags = static_cast<const uint32_t*>(projectFlags_.mapped);
         const std::size_t groups = ProjectGroups(t.launchWidth, n);
@@ -671,25 +676,37 @@ class VulkanRays final : public DeviceRays {
 
     // Joining pending_'s commands, after the surface pass: the hits' count copied into the
     // shading's and the projection's constants, where the host wrote their bound (with
-    // `occlusion`, into the occlusion rays' too); dense views' count and drawn points' are the
-    // host's already.
+    // `occlusion`, into the occlusion rays' too); viewports:K's drawn points' count (the
+    // samples, or 0 without light) into the projection's and the occlusion rays'; dense views'
+    // count is the host's already.
     void RecordPendingCount(bool occlusion) {
         HOLO_CHECK(uploads_.empty());
         VkCommandBuffer commands = slot_.commands;
         const auto rays = VK_PIPELINE_STAGE_RAY_TRACING_SHADER_BIT_KHR, compute = VK_PIPELINE_STAGE_COMPUTE_SHADER_BIT;
-        if (pending_.dense || pending_.drawn) {
+        if (pending_.dense) {
             RecordBarrier(commands, compute, rays | compute);
             return;
         }
-        RecordBarrier(commands, compute, VK_PIPELINE_STAGE_TRANSFER_BIT | rays);
-        const VkDeviceSize total = pending_.groups * sizeof(uint32_t);
-        const VkBufferCopy toShade{total, offsetof(GpuShadeFrame, count), sizeof(uint32_t)};
-        const VkBufferCopy toProject{total, offsetof(GpuProjectFrame, count), sizeof(uint32_t)};
-        vkCmdCopyBuffer(commands, groupOffsets_.buffer, shadeFrame_.buffer, 1, &toShade);
-        vkCmdCopyBuffer(commands, groupOffsets_.buffer, projectFrame_.buffer, 1, &toProject);
-        const VkBufferCopy toOcclusion{total, offsetof(GpuOcclusionFrame, count), sizeof(uint32_t)};
-        if (occlusion) vkCmdCopyBuffer(commands, groupOffsets_.buffer, frame_.buffer, 1, &toOcclusion);
+        RecordBarrier(commands, compute | VK_PIPELINE_STAGE_TRANSFER_BIT, VK_PIPELINE_STAGE_TRANSFER_BIT | rays);
+        const PendingCount count = PendingCountAt();
+        const VkBufferCopy toShade{count.offset, offsetof(GpuShadeFrame, count), sizeof(uint32_t)};
+        const VkBufferCopy toProject{count.offset, offsetof(GpuProjectFrame, count), sizeof(uint32_t)};
+        if (!pending_.drawn) vkCmdCopyBuffer(commands, count.buffer, shadeFrame_.buffer, 1, &toShade);
+        vkCmdCopyBuffer(commands, count.buffer, projectFrame_.buffer, 1, &toProject);
+        const VkBufferCopy toOcclusion{count.offset, offsetof(GpuOcclusionFrame, count), sizeof(uint32_t)};
+        if (occlusion) vkCmdCopyBuffer(commands, count.buffer, frame_.buffer, 1, &toOcclusion);
         RecordBarrier(commands, VK_PIPELINE_STAGE_TRANSFER_BIT, rays | compute);
+    }
+
+    // Where pending_'s points' count lies on the device (a uint32): the surface scan's total,
+    // or viewdraw.comp's count of the drawn points.
+    struct PendingCount {
+        VkBuffer buffer = VK_NULL_HANDLE;
+        VkDeviceSize offset = 0;
+    };
+    PendingCount PendingCountAt() const {
+        if (pending_.drawn) return {drawnCount_.buffer, 0};
+        return {groupOffsets_.buffer, VkDeviceSize(pending_.groups * sizeof(uint32_t))};
     }
 
     // The copies of the drawn points and radiances into the shading's buffers.
@@ -710,6 +727,7 @@ class VulkanRays final : public DeviceRays {
         if (!viewDrawSet_) {
             viewDrawFrame_ = context_.CreateBuffer(sizeof(GpuViewDrawFrame), kStorage, MemoryUse::Upload);
             viewTotal_ = context_.CreateBuffer(sizeof(double), kStorage, MemoryUse::Readback);
+            drawnCount_ = context_.CreateBuffer(sizeof(uint32_t), kStorage, MemoryUse::Device);
             viewDrawSet_ = AllocateSet(context_.ViewDrawKernel());
         }
         auto grow = [&](VulkanBuffer& buffer, std::size_t bytes) {
@@ -1464,7 +1482,7 @@ class VulkanRays final : public DeviceRays {
                                 &masksHost_, &shadeResultsHost_, &primarySamplesHost_, &projectFlags_, &surfaceFrame_, &scanBlocks_, &shadePointsHost_, &surfaceExtras_,
                                 &groupCounts_, &groupOffsets_, &groupCursor_, &meshVertices_, &meshTriangles_,
                                 &meshMaterials_, &meshTexels_, &viewDrawFrame_, &viewCdf_, &viewStarts_,
-                                &drawnPoints_, &drawnResults_, &viewTotal_})
+                                &drawnPoints_, &drawnResults_, &viewTotal_, &drawnCount_})
             context_.DestroyBuffer(*b);
         pool_ = VK_NULL_HANDLE;
     }
@@ -1560,6 +1578,7 @@ class VulkanRays final : public DeviceRays {
     // viewports:K's draw (DrawViewPoints): its constants, the CDF, the blocks' starts (the
     // total after them), the drawn points and radiances, the total's host copy; its set.
     VulkanBuffer viewDrawFrame_, viewCdf_, viewStarts_, drawnPoints_, drawnResults_, viewTotal_;
+    VulkanBuffer drawnCount_;  // viewdraw.comp's: the drawn points' count (0 without light)
     VkDescriptorSet viewDrawSet_ = VK_NULL_HANDLE;
 };
 

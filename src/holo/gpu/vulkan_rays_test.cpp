@@ -674,49 +674,64 @@ TEST(VulkanRays, BlackFrameWarnsWithThePointsOnTheDevice) {
 }
 
 // The rays left running while the splat is recorded (DeviceRays::ShadeAndProject's `later`,
-// SplatInput::finish): `holo render` with the preparation on the device, on a triangle that
-// most samples miss (149 points of 1200 samples over three frames: the splat launched over the
-// samples, the hits' count read on the device), compute and mesh splat, against the same run
+// SplatInput::finish): `holo render` with the preparation on the device against the same run
 // with HOLO_VULKAN_RAYS_WAIT=1 (the host waits for the rays before it records the splat): the
 // same phase maps and colour balance to the byte, the same points, rays, culled segments and
-// fragments; every frame's rays unwaited (rays_unwaited 3), none with the switch.
+// fragments; every frame's rays unwaited, none with the switch. On a triangle that most
+// samples miss (149 points of 1200 samples over three frames: the splat launched over the
+// samples, the hits' count read on the device), compute and mesh splat; and viewports:2, lit
+// and without light (its draw's count read on the device: 0 points, the first frame, whose
+// draw is submitted alone, waited for).
 TEST(VulkanRays, SplatRecordedWhileTheRaysRun) {
     HOLO_SKIP_UNDER_ASAN();
     if (!VulkanDevicePrepareProblem().empty())
         GTEST_SKIP() << "no preparation on the device: " << VulkanDevicePrepareProblem();
     const testing::ScopedTempDir dir;
     testing::WriteText(dir.File("triangle.obj"), "v -1 -1 0\nv 1 -1 0\nv -1 1 0\nf 1 2 3\n");
-    std::vector<std::string> splats = {"compute"};
-    if (VulkanMeshProblem().empty()) splats.push_back("mesh");
+    struct Case {
+        std::string name, args;
+        int64_t unwaited;
+        int64_t samples;  // over the three frames
+        bool missing;     // samples without a point
+    };
+    const std::string triangle = "--points 400 --scene " + dir.File("triangle.obj");
+    const std::string viewports = "--points 1500 --set 'render.scatter=\"viewports:2\"'";
+    std::vector<Case> cases = {{"compute", triangle, 3, 1200, true}};
+    if (VulkanMeshProblem().empty())
+        cases.push_back({"mesh", triangle + " --set 'render.splat=\"mesh\"'", 3, 1200, true});
+    cases.push_back({"viewports", viewports, 3, 4500, false});
+    cases.push_back({"viewports-dark",
+                     viewports + " --set 'scene.ambient=[0,0,0]' --set 'scene.lights=[{type=\"directional\", "
+                                 "direction=[0,0,-1], intensity=0.0}]'",
+                     2, 4500, true});
     const auto counter = [](const std::string& text, const char* name) {
         const std::size_t at = text.find(fmt::format("\"{}\": ", name));
         return at == std::string::npos ? int64_t(-1) : std::stoll(text.substr(text.find(':', at) + 1));
     };
-    for (const std::string& splat : splats) {
+    for (const Case& c : cases) {
         std::array<std::filesystem::path, 2> out;
         for (int wait = 0; wait < 2; ++wait) {
-            out[wait] = dir.Path() / fmt::format("{}_{}", splat, wait);
+            out[wait] = dir.Path() / fmt::format("{}_{}", c.name, wait);
             const testing::CommandRun run = testing::RunCommand(fmt::format(
                 "HOLO_VULKAN_PREPARE=gpu HOLO_VULKAN_RAYS_WAIT={} {} render --backend vulkan --set render.rays=gpu "
-                "--scene {} --set 'render.splat=\"{}\"' --set slm.width=64 --set slm.height=36 --points 400 "
-                "--frames 3 --out {}",
-                wait, HOLO_BINARY, dir.File("triangle.obj"), splat, out[wait].string()));
+                "--set slm.width=64 --set slm.height=36 --frames 3 {} --out {}",
+                wait, HOLO_BINARY, c.args, out[wait].string()));
             ASSERT_EQ(run.status, 0) << run.out;
         }
         const std::string later = testing::ReadText((out[0] / "timings.json").string());
         const std::string waited = testing::ReadText((out[1] / "timings.json").string());
         if (later.find("\"rays_device\": \"cpu\"") != std::string::npos)
             GTEST_SKIP() << "the Vulkan device has no ray tracing";
-        EXPECT_EQ(counter(later, "rays_unwaited"), 3) << later;
-        EXPECT_EQ(counter(waited, "rays_unwaited"), -1) << waited;
+        EXPECT_EQ(counter(later, "rays_unwaited"), c.unwaited) << c.name << "\n" << later;
+        EXPECT_EQ(counter(waited, "rays_unwaited"), -1) << c.name << "\n" << waited;
         const int64_t points = counter(later, "points");
-        EXPECT_GT(points, 0);
-        EXPECT_LT(points, 1200) << "the triangle should leave samples without a hit";
+        EXPECT_GE(points, 0) << c.name;
+        EXPECT_EQ(points < c.samples, c.missing) << c.name << ": " << points << " points";
         for (const char* name : {"points", "rays", "shadow_rays", "occlusion_rays", "segments_culled", "fragments"})
-            EXPECT_EQ(counter(later, name), counter(waited, name)) << splat << " " << name;
+            EXPECT_EQ(counter(later, name), counter(waited, name)) << c.name << " " << name;
         for (const char* file : {"phase_r_000.png", "phase_g_001.png", "phase_b_002.png", "channel_power.json"})
             EXPECT_EQ(testing::ReadText((out[0] / file).string()), testing::ReadText((out[1] / file).string()))
-                << splat << " " << file;
+                << c.name << " " << file;
     }
 }
 

@@ -6,12 +6,11 @@
 //  0  one invocation per block of HOLO_VIEW_CDF_BLOCK pixels: ViewLuminance of each pixel (a hit
 //     has a normal), summed in pixel order from 0 into cdf, the block's total into starts;
 //  1  one invocation: the blocks' totals turned into their starts in block order, the total
-//     after the last (starts[blocks]);
+//     after the last (starts[blocks]), and the drawn points' count (0 where it is not positive);
 //  2  one invocation per pixel: its entry moved by its block's start (start + sum);
 //  3  one invocation per sample s: u = UnitDoubleOf of its ViewportSample bits, the first pixel q
 //     whose entry exceeds u times the total (std::upper_bound; the last pixel where none does),
-//     a copy of q's point with ViewSampleWeight, and q's radiance (no shadow rays of its own);
-//     where the total is not positive, a stand-in of weight and radiance 0 (no point).
+//     a copy of q's point with ViewSampleWeight, and q's radiance (no shadow rays of its own).
 // The host's order of every addition: the same bits.
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
@@ -29,6 +28,8 @@ layout(std430, set = 0, binding = 3) buffer Cdf { double cdf[]; };
 layout(std430, set = 0, binding = 4) buffer Starts { double starts[]; };  // blocks + 1
 layout(std430, set = 0, binding = 5) writeonly buffer Drawn { GpuShadePoint drawn[]; };
 layout(std430, set = 0, binding = 6) writeonly buffer DrawnRadiance { GpuShadeResult drawnRadiance[]; };
+// The drawn points' count: the samples, or 0 without light in any view (no point, as on the host).
+layout(std430, set = 0, binding = 7) writeonly buffer DrawnCount { uint drawnCount; };
 
 layout(push_constant) uniform Push { uint pass; } pc;
 
@@ -55,22 +56,13 @@ void main() {
             total += sum;
         }
         starts[frame.blocks] = total;
+        drawnCount = total > 0.0 ? frame.samples : 0u;
     } else if (pc.pass == 2u) {
         if (i >= frame.pixels) return;
         cdf[i] = starts[i / uint(HOLO_VIEW_CDF_BLOCK)] + cdf[i];
     } else {
         const double total = starts[frame.blocks];
-        if (i >= frame.samples) return;
-        if (!(total > 0.0)) {
-            // No light in any view: no point (the host reads the total after the submission);
-            // until then a finite stand-in, pixel 0's point without weight or radiance, for
-            // whatever joined the draw to read.
-            GpuShadePoint point = views[0];
-            point.weight = 0.0;
-            drawn[i] = point;
-            drawnRadiance[i] = GpuShadeResult(float[3](0.0, 0.0, 0.0), 0u);
-            return;
-        }
+        if (i >= frame.samples || !(total > 0.0)) return;
         const double target =
             UnitDoubleOf(RandomIndexBits(frame.frameKey, uint64_t(i), uint64_t(HOLO_PURPOSE_VIEWPORT_SAMPLE))) * total;
         uint lo = 0u, hi = frame.pixels;  // std::upper_bound
